@@ -1,0 +1,2 @@
+//! The `handey` command line (under construction).
+fn main() {}

@@ -1,0 +1,3 @@
+//! Projection of polyhedra into the grasp plane per gripper part, as scan-line regions.
+//!
+//! (Under construction.)

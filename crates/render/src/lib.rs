@@ -1,0 +1,3 @@
+//! SVG figures of projections, C-space slices and plans.
+//!
+//! (Under construction.)
