@@ -1,0 +1,349 @@
+//! C-space obstacles of a translating [`Shape`] among obstacle [`Region`]s, computed from runs.
+
+use crate::region::RowWriter;
+use crate::{Region, Run, Shape};
+
+/// Work counters of a C-space computation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub struct CspaceStats {
+    /// Number of (obstacle run, shape run) pairs turned into forbidden intervals.
+    pub run_pairs: u64,
+    /// Number of runs in the output region (set by `finish`).
+    pub output_runs: u64,
+    /// Output rows skipped by an `add_obstacle` because they were already full.
+    pub rows_skipped_full: u64,
+    /// Number of `add_obstacle` calls skipped entirely because the slice was full.
+    pub adds_skipped_full: u64,
+}
+
+impl std::ops::AddAssign for CspaceStats {
+    fn add_assign(&mut self, o: CspaceStats) {
+        self.run_pairs += o.run_pairs;
+        self.output_runs += o.output_runs;
+        self.rows_skipped_full += o.rows_skipped_full;
+        self.adds_skipped_full += o.adds_skipped_full;
+    }
+}
+
+/// One C-space slice being accumulated: the union of the C-space obstacles of several
+/// (obstacle region, moving shape) pairs on one `width × height` grid.
+///
+/// Cell `p` of the slice is set when, for some added pair, some shape cell `q` has an obstacle
+/// cell at `p + q` (the obstacle `O ⊕ −R`). Obstacle cells are read at the slice's indices; cells
+/// `p + q` outside the obstacle grid count as **free**.
+///
+/// Algorithm (the paper's Figure 13): an obstacle run `[a, b)` in row `yo` and a shape run
+/// `[c, d)` in shape row `dy` forbid, in row `yo − dy`, the reference cells `a − d < p < b − c`,
+/// i.e. the run `[a − d + 1, b − c)`. Intervals are merged per output row in a reusable bit row
+/// (one `u64` per 64 cells) and turned back into runs by [`CspaceSlice::finish`]. Rows already
+/// full are skipped, and an `add_obstacle` on a full slice returns at once.
+///
+/// ```
+/// use handey_scanline::{CspaceSlice, Region, Shape};
+/// let obstacle = Region::rect(10, 5, 4, 2, 6, 3); // cells x 4..6 of row 2
+/// let finger = Shape::from_offsets(&[(0, 0), (1, 0)]); // two cells, reference on the left
+/// let mut slice = CspaceSlice::new(10, 5);
+/// slice.add_obstacle(&obstacle, &finger);
+/// let (c, stats) = slice.finish_with_stats();
+/// // Reference cells 3, 4, 5 of row 2 put a finger cell on the obstacle.
+/// assert_eq!(c, Region::rect(10, 5, 3, 2, 6, 3));
+/// assert_eq!(stats.run_pairs, 1);
+/// ```
+#[derive(Debug, Clone)]
+pub struct CspaceSlice {
+    width: u32,
+    height: u32,
+    words: usize,
+    bits: Vec<u64>,
+    row_full: Vec<bool>,
+    full_rows: u32,
+    stats: CspaceStats,
+}
+
+impl CspaceSlice {
+    /// An empty slice of a `width × height` grid (sides clamped to [`MAX_SIDE`](crate::MAX_SIDE)).
+    pub fn new(width: u32, height: u32) -> CspaceSlice {
+        let e = Region::empty(width, height);
+        let (width, height) = (e.width(), e.height());
+        let words = (width as usize).div_ceil(64);
+        CspaceSlice {
+            width,
+            height,
+            words,
+            bits: vec![0; words * height as usize],
+            row_full: vec![false; height as usize],
+            full_rows: 0,
+            stats: CspaceStats::default(),
+        }
+    }
+
+    /// Empties the slice, keeping its buffers.
+    pub fn clear(&mut self) {
+        self.bits.fill(0);
+        self.row_full.fill(false);
+        self.full_rows = 0;
+        self.stats = CspaceStats::default();
+    }
+
+    /// Grid width.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Grid height.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// True when every cell is forbidden (further additions are skipped).
+    pub fn is_full(&self) -> bool {
+        self.full_rows == self.height
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> CspaceStats {
+        self.stats
+    }
+
+    /// Adds the C-space obstacle of `shape` among `obstacles` (see the type's docs).
+    pub fn add_obstacle(&mut self, obstacles: &Region, shape: &Shape) {
+        if self.is_full() {
+            self.stats.adds_skipped_full += 1;
+            return;
+        }
+        if obstacles.is_empty() || shape.is_empty() {
+            return;
+        }
+        let width = self.width as i32;
+        let words = self.words;
+        let oh = obstacles.height() as i32;
+        let srows: Vec<(i32, &[Run])> = shape.rows().filter(|r| !r.1.is_empty()).collect();
+        let (sy_lo, sy_hi) = match (srows.first(), srows.last()) {
+            (Some(a), Some(b)) => (a.0, b.0),
+            _ => return,
+        };
+        let mut pairs = 0u64;
+        for y in 0..self.height as i32 {
+            // Obstacle rows y + dy for the shape's rows: skip rows that cannot be reached.
+            if y + sy_hi < 0 || y + sy_lo >= oh {
+                continue;
+            }
+            let yi = y as usize;
+            if self.row_full[yi] {
+                self.stats.rows_skipped_full += 1;
+                continue;
+            }
+            let row = &mut self.bits[yi * words..(yi + 1) * words];
+            let mut became_full = false;
+            'rows: for &(dy, sruns) in &srows {
+                let orow = obstacles.row(y + dy);
+                if orow.is_empty() {
+                    continue;
+                }
+                for o in orow {
+                    for s in sruns {
+                        let lo = (o.start - s.end + 1).max(0);
+                        let hi = (o.end - s.start).min(width);
+                        pairs += 1;
+                        if hi > lo {
+                            set_bits(row, lo as usize, hi as usize);
+                            if lo == 0 && hi == width {
+                                became_full = true;
+                                break 'rows;
+                            }
+                        }
+                    }
+                }
+            }
+            if became_full || row_is_full(row, self.width) {
+                self.row_full[yi] = true;
+                self.full_rows += 1;
+            }
+        }
+        self.stats.run_pairs += pairs;
+    }
+
+    /// Marks every cell of `region` as forbidden (e.g. constraints from other sources).
+    pub fn add_region(&mut self, region: &Region) {
+        let width = self.width as i32;
+        for y in 0..self.height.min(region.height()) as i32 {
+            let yi = y as usize;
+            if self.row_full[yi] {
+                continue;
+            }
+            let row = &mut self.bits[yi * self.words..(yi + 1) * self.words];
+            for r in region.row(y) {
+                let (lo, hi) = (r.start.max(0), r.end.min(width));
+                if hi > lo {
+                    set_bits(row, lo as usize, hi as usize);
+                }
+            }
+            if row_is_full(row, self.width) {
+                self.row_full[yi] = true;
+                self.full_rows += 1;
+            }
+        }
+    }
+
+    /// The slice as a region.
+    pub fn finish(self) -> Region {
+        self.finish_with_stats().0
+    }
+
+    /// The slice as a region, with the counters (including `output_runs`).
+    pub fn finish_with_stats(self) -> (Region, CspaceStats) {
+        let mut s = self;
+        let r = s.to_region();
+        s.stats.output_runs = r.run_count() as u64;
+        (r, s.stats)
+    }
+
+    /// The current contents as a region (the slice stays usable).
+    pub fn to_region(&self) -> Region {
+        let mut w = RowWriter::new(self.width, self.height);
+        for y in 0..self.height as usize {
+            if self.row_full[y] {
+                w.push_sorted(0, self.width as i32);
+            } else {
+                bits_to_runs(&self.bits[y * self.words..(y + 1) * self.words], &mut w);
+            }
+            w.end_row();
+        }
+        w.finish()
+    }
+}
+
+/// Sets bits `lo..hi` of a bit row.
+#[inline]
+fn set_bits(row: &mut [u64], lo: usize, hi: usize) {
+    let (wl, wh) = (lo / 64, (hi - 1) / 64);
+    let ml = !0u64 << (lo % 64);
+    let mh = !0u64 >> (63 - (hi - 1) % 64);
+    if wl == wh {
+        row[wl] |= ml & mh;
+    } else {
+        row[wl] |= ml;
+        for w in &mut row[wl + 1..wh] {
+            *w = !0;
+        }
+        row[wh] |= mh;
+    }
+}
+
+/// True when bits `0..width` are all set.
+fn row_is_full(row: &[u64], width: u32) -> bool {
+    let full_words = (width / 64) as usize;
+    if row[..full_words].iter().any(|&w| w != !0) {
+        return false;
+    }
+    let rest = width % 64;
+    rest == 0 || row[full_words] & ((1u64 << rest) - 1) == (1u64 << rest) - 1
+}
+
+/// Appends the runs of a bit row.
+fn bits_to_runs(row: &[u64], w: &mut RowWriter) {
+    let mut start: Option<usize> = None;
+    for (k, &word) in row.iter().enumerate() {
+        let base = k * 64;
+        let x = word;
+        let mut pos = 0usize; // bits of this word already consumed
+        while pos < 64 {
+            match start {
+                None => {
+                    let z = (x >> pos).trailing_zeros() as usize;
+                    if pos + z >= 64 {
+                        break;
+                    }
+                    pos += z;
+                    start = Some(base + pos);
+                }
+                Some(s) => {
+                    let o = ((!x) >> pos).trailing_zeros() as usize;
+                    if pos + o >= 64 {
+                        break;
+                    }
+                    pos += o;
+                    w.push_sorted(s as i32, (base + pos) as i32);
+                    start = None;
+                }
+            }
+        }
+    }
+    if let Some(s) = start {
+        w.push_sorted(s as i32, (row.len() * 64) as i32);
+    }
+}
+
+/// The C-space obstacle of `shape` among `obstacles`, on the obstacle region's grid: cell `p` is
+/// set iff some shape cell `q` has an obstacle at `p + q` (cells `p + q` outside the grid count
+/// as free). See [`CspaceSlice`] for the algorithm and for accumulating several pairs.
+///
+/// ```
+/// use handey_scanline::{cspace_obstacle, Region, Shape};
+/// let obstacles = Region::rect(8, 8, 3, 3, 5, 5);
+/// let (c, stats) = cspace_obstacle(&obstacles, &Shape::disk(1.0));
+/// assert_eq!(c.area(), 4 + 4 * 2); // the 2x2 block grown by a plus sign
+/// assert!(stats.run_pairs > 0 && stats.output_runs == 4);
+/// ```
+pub fn cspace_obstacle(obstacles: &Region, shape: &Shape) -> (Region, CspaceStats) {
+    let mut s = CspaceSlice::new(obstacles.width(), obstacles.height());
+    s.add_obstacle(obstacles, shape);
+    s.finish_with_stats()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bit_helpers() {
+        let mut row = vec![0u64; 3];
+        set_bits(&mut row, 3, 70);
+        set_bits(&mut row, 100, 101);
+        set_bits(&mut row, 190, 192);
+        let mut w = RowWriter::new(192, 1);
+        bits_to_runs(&row, &mut w);
+        w.end_row();
+        let r = w.finish();
+        assert_eq!(
+            r.row(0),
+            &[Run::new(3, 70), Run::new(100, 101), Run::new(190, 192)]
+        );
+        assert!(!row_is_full(&row, 192));
+        set_bits(&mut row, 0, 150);
+        set_bits(&mut row, 150, 190);
+        assert!(row_is_full(&row, 192));
+        let mut r2 = vec![0u64; 1];
+        set_bits(&mut r2, 0, 10);
+        assert!(row_is_full(&r2, 10) && !row_is_full(&r2, 11));
+    }
+
+    #[test]
+    fn full_slice_reported_and_skipped() {
+        let o = Region::full(5, 5);
+        let mut s = CspaceSlice::new(5, 5);
+        s.add_obstacle(&o, &Shape::disk(0.0));
+        assert!(s.is_full());
+        s.add_obstacle(&o, &Shape::disk(3.0));
+        assert_eq!(s.stats().adds_skipped_full, 1);
+        assert!(s.finish().is_full());
+    }
+
+    #[test]
+    fn outside_counts_free_and_big_shapes() {
+        // Shape far larger than the frame: every placement overlaps the single obstacle cell.
+        let o = Region::rect(4, 4, 1, 1, 2, 2);
+        let big = Shape::from_offsets(
+            &(-10..10)
+                .flat_map(|x| (-10..10).map(move |y| (x, y)))
+                .collect::<Vec<_>>(),
+        );
+        assert!(cspace_obstacle(&o, &big).0.is_full());
+        // Shape whose only cell is far away: lands outside the grid everywhere: free.
+        let far = Shape::from_offsets(&[(100, 0)]);
+        assert!(cspace_obstacle(&o, &far).0.is_empty());
+        assert!(cspace_obstacle(&Region::empty(4, 4), &big).0.is_empty());
+        assert!(cspace_obstacle(&o, &Shape::empty()).0.is_empty());
+    }
+}

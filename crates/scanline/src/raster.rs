@@ -1,0 +1,426 @@
+//! [`Polygon`] and its rasterisation into a [`Region`] ([`rasterize`], [`rasterize_many`]).
+
+use crate::frame::{boundary_coord, center_coord};
+use crate::{Frame, Region, RegionBuilder, ScanlineError};
+
+/// A planar polygon with one or more rings of `[x, y]` vertices (metres), each ring implicitly
+/// closed (last vertex joins the first).
+///
+/// Fill rule: **even-odd**. A point is inside when a horizontal ray from it crosses the rings an
+/// odd number of times, so holes are simply extra rings (their orientation does not matter) and
+/// several disjoint outer rings may share one polygon. Degenerate rings (fewer than three
+/// vertices, repeated vertices, zero area, self-touching) are allowed: they enclose nothing but
+/// still count as touched cells under [`Coverage::Conservative`].
+///
+/// ```
+/// use handey_scanline::Polygon;
+/// // A 2 m square with a 1 m square hole.
+/// let p = Polygon::new(vec![
+///     vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]],
+///     vec![[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]],
+/// ]);
+/// assert!(p.contains_point([0.25, 1.0]));
+/// assert!(!p.contains_point([1.0, 1.0]));
+/// ```
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Polygon {
+    /// The rings; holes are rings too (even-odd rule).
+    pub rings: Vec<Vec<[f64; 2]>>,
+}
+
+/// Which cells a rasterised polygon covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Coverage {
+    /// A cell is in when its centre is inside the polygon (even-odd rule). Boundary rule: with
+    /// the cell centre `c`, an edge from `p` to `q` counts as crossed when
+    /// `min(p.y, q.y) <= c.y < max(p.y, q.y)` and its crossing `x <= c.x`; so a centre exactly on a
+    /// left or bottom edge is in, on a right or top edge out. Zero-area polygons cover nothing.
+    CellCentre,
+    /// Every cell whose closed square meets the closed polygon (interior or boundary): all cells
+    /// the polygon touches, including those touched only by a segment or a single point (a cell
+    /// touched exactly on its border counts, so both neighbours of a grid line are taken). Use
+    /// for obstacles.
+    Conservative,
+}
+
+impl Polygon {
+    /// A polygon with the given rings.
+    pub fn new(rings: Vec<Vec<[f64; 2]>>) -> Polygon {
+        Polygon { rings }
+    }
+
+    /// A polygon with one ring.
+    pub fn from_ring(ring: Vec<[f64; 2]>) -> Polygon {
+        Polygon { rings: vec![ring] }
+    }
+
+    /// The axis-aligned rectangle `min..max` (metres).
+    pub fn rect(min: [f64; 2], max: [f64; 2]) -> Polygon {
+        Polygon::from_ring(vec![min, [max[0], min[1]], max, [min[0], max[1]]])
+    }
+
+    /// Checks that every vertex is finite.
+    pub fn validate(&self) -> Result<(), ScanlineError> {
+        for (ring, pts) in self.rings.iter().enumerate() {
+            for (vertex, p) in pts.iter().enumerate() {
+                if !(p[0].is_finite() && p[1].is_finite()) {
+                    return Err(ScanlineError::NonFiniteVertex {
+                        ring,
+                        vertex,
+                        x: p[0],
+                        y: p[1],
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The polygon rotated by `theta` radians (counter-clockwise) about the origin.
+    pub fn rotated(&self, theta: f64) -> Polygon {
+        let (s, c) = theta.sin_cos();
+        self.map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]])
+    }
+
+    /// The polygon moved by `d` (metres).
+    pub fn translated(&self, d: [f64; 2]) -> Polygon {
+        self.map(|p| [p[0] + d[0], p[1] + d[1]])
+    }
+
+    /// The polygon with every vertex mapped by `f`.
+    pub fn map(&self, mut f: impl FnMut([f64; 2]) -> [f64; 2]) -> Polygon {
+        Polygon {
+            rings: self
+                .rings
+                .iter()
+                .map(|r| r.iter().map(|&p| f(p)).collect())
+                .collect(),
+        }
+    }
+
+    /// Bounding box `(min, max)` of all vertices, or `None` without vertices.
+    pub fn bbox(&self) -> Option<([f64; 2], [f64; 2])> {
+        let mut it = self.rings.iter().flatten();
+        let first = *it.next()?;
+        Some(it.fold((first, first), |(lo, hi), p| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1])],
+                [hi[0].max(p[0]), hi[1].max(p[1])],
+            )
+        }))
+    }
+
+    /// Largest distance of a vertex from the origin (0 without vertices).
+    pub fn max_radius(&self) -> f64 {
+        self.rings
+            .iter()
+            .flatten()
+            .map(|p| p[0].hypot(p[1]))
+            .fold(0.0, f64::max)
+    }
+
+    /// Every edge `(p, q)` of every ring, closing edges included (a one-vertex ring gives the
+    /// zero-length edge `(v, v)`).
+    pub fn edges(&self) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
+        self.rings.iter().flat_map(|r| {
+            let n = r.len();
+            (0..n).map(move |k| (r[k], r[(k + 1) % n]))
+        })
+    }
+
+    /// Even-odd point test with the boundary rule of [`Coverage::CellCentre`].
+    pub fn contains_point(&self, c: [f64; 2]) -> bool {
+        let mut inside = false;
+        for (p, q) in self.edges() {
+            let (lo, hi) = if p[1] < q[1] { (p, q) } else { (q, p) };
+            if lo[1] <= c[1] && c[1] < hi[1] && edge_x_at(p, q, c[1]) <= c[0] {
+                inside = !inside;
+            }
+        }
+        inside
+    }
+}
+
+/// The x where edge `p–q` (not horizontal) crosses the line at height `y`. One formula (lower
+/// endpoint first), shared with the dense reference so both get bit-identical crossings.
+#[inline]
+pub(crate) fn edge_x_at(p: [f64; 2], q: [f64; 2], y: f64) -> f64 {
+    let (lo, hi) = if p[1] < q[1] { (p, q) } else { (q, p) };
+    lo[0] + (y - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1])
+}
+
+/// Smallest `i` in `0..=n` with `i == n || pred(i)`, for a monotone `pred` (false…true), starting
+/// the search from the estimate `approx`.
+#[inline]
+fn first_true(n: i64, approx: f64, pred: impl Fn(i64) -> bool) -> i64 {
+    let mut i = if approx.is_nan() {
+        0
+    } else {
+        approx.clamp(0.0, n as f64) as i64
+    };
+    while i > 0 && pred(i - 1) {
+        i -= 1;
+    }
+    while i < n && !pred(i) {
+        i += 1;
+    }
+    i
+}
+
+/// First cell index in `0..=n` whose centre is `>= v`.
+#[inline]
+fn first_center_ge(o: f64, h: f64, n: i64, v: f64) -> i64 {
+    first_true(n, ((v - o) / h - 0.5).ceil(), |i| {
+        center_coord(o, h, i) >= v
+    })
+}
+
+/// Rasterises one polygon (see [`Coverage`]).
+///
+/// Cells outside the frame are dropped; a polygon partly or wholly outside is clipped. Errors on
+/// NaN or infinite vertices, naming the ring and vertex.
+///
+/// ```
+/// use handey_scanline::{rasterize, Coverage, Frame, Polygon};
+/// let frame = Frame::new([0.0, 0.0], 1.0, 4, 4)?;
+/// // Triangle: centres (0.5, 0.5), (1.5, 0.5), (0.5, 1.5) are inside.
+/// let tri = Polygon::from_ring(vec![[0.0, 0.0], [2.2, 0.0], [0.0, 2.2]]);
+/// assert_eq!(rasterize(&tri, &frame, Coverage::CellCentre)?.area(), 3);
+/// // Conservative: every cell the closed triangle touches.
+/// assert_eq!(rasterize(&tri, &frame, Coverage::Conservative)?.area(), 6);
+/// // A segment covers nothing by centres, but conservatively the cells it touches.
+/// let seg = Polygon::from_ring(vec![[0.5, 0.5], [2.5, 0.5]]);
+/// assert!(rasterize(&seg, &frame, Coverage::CellCentre)?.is_empty());
+/// assert_eq!(rasterize(&seg, &frame, Coverage::Conservative)?.area(), 3);
+/// let bad = Polygon::from_ring(vec![[0.0, 0.0], [f64::NAN, 1.0], [1.0, 1.0]]);
+/// assert!(rasterize(&bad, &frame, Coverage::CellCentre).is_err());
+/// # Ok::<(), handey_scanline::ScanlineError>(())
+/// ```
+pub fn rasterize(
+    polygon: &Polygon,
+    frame: &Frame,
+    coverage: Coverage,
+) -> Result<Region, ScanlineError> {
+    rasterize_many(std::slice::from_ref(polygon), frame, coverage)
+}
+
+/// Rasterises several polygons into one region (the union of their individual rasterisations;
+/// each polygon's even-odd rule applies to its own rings only), in one pass.
+///
+/// ```
+/// use handey_scanline::{rasterize_many, Coverage, Frame, Polygon};
+/// let frame = Frame::new([0.0, 0.0], 1.0, 6, 6)?;
+/// let a = Polygon::rect([0.0, 0.0], [2.0, 2.0]);
+/// let b = Polygon::rect([1.0, 1.0], [3.0, 3.0]);
+/// assert_eq!(rasterize_many(&[a, b], &frame, Coverage::CellCentre)?.area(), 7);
+/// # Ok::<(), handey_scanline::ScanlineError>(())
+/// ```
+pub fn rasterize_many(
+    polygons: &[Polygon],
+    frame: &Frame,
+    coverage: Coverage,
+) -> Result<Region, ScanlineError> {
+    let margin = match coverage {
+        Coverage::CellCentre => None,
+        Coverage::Conservative => Some(0.0),
+    };
+    rasterize_impl(polygons, frame, margin)
+}
+
+/// Rasterisation core. `margin = None`: cell centres. `Some(m)`: every cell whose closed square,
+/// grown by `m` metres on each side, meets the closed polygon.
+pub(crate) fn rasterize_impl(
+    polygons: &[Polygon],
+    frame: &Frame,
+    margin: Option<f64>,
+) -> Result<Region, ScanlineError> {
+    for p in polygons {
+        p.validate()?;
+    }
+    let mut out = RegionBuilder::new(frame.width, frame.height);
+    let mut crossings: Vec<(u32, f64)> = Vec::new();
+    for p in polygons {
+        centre_spans(p, frame, &mut crossings, &mut out);
+        if let Some(m) = margin {
+            edge_spans(p, frame, m, &mut out);
+        }
+    }
+    Ok(out.build())
+}
+
+/// Pushes the cell-centre spans of one polygon.
+fn centre_spans(
+    poly: &Polygon,
+    frame: &Frame,
+    crossings: &mut Vec<(u32, f64)>,
+    out: &mut RegionBuilder,
+) {
+    let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
+    let (nw, nh) = (i64::from(frame.width), i64::from(frame.height));
+    crossings.clear();
+    for (p, q) in poly.edges() {
+        if p[1] == q[1] {
+            continue;
+        }
+        let (ylo, yhi) = (p[1].min(q[1]), p[1].max(q[1]));
+        let j0 = first_center_ge(oy, h, nh, ylo);
+        let j1 = first_center_ge(oy, h, nh, yhi);
+        for j in j0..j1 {
+            let yc = center_coord(oy, h, j);
+            crossings.push((j as u32, edge_x_at(p, q, yc)));
+        }
+    }
+    crossings.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    for row in crossings.chunk_by(|a, b| a.0 == b.0) {
+        let j = i64::from(row[0].0);
+        for pair in row.chunks_exact(2) {
+            let s = first_center_ge(ox, h, nw, pair[0].1);
+            let e = first_center_ge(ox, h, nw, pair[1].1);
+            out.push(j, s, e);
+        }
+    }
+}
+
+/// Pushes the cells whose closed squares, grown by `m`, meet an edge of the polygon.
+fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
+    let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
+    let (nw, nh) = (i64::from(frame.width), i64::from(frame.height));
+    for (p, q) in poly.edges() {
+        let (xlo, xhi) = (p[0].min(q[0]), p[0].max(q[0]));
+        let (ylo, yhi) = (p[1].min(q[1]), p[1].max(q[1]));
+        // Rows whose grown band [b(j) - m, b(j+1) + m] meets [ylo, yhi].
+        let j0 = first_true(nh, ((ylo - m - oy) / h - 1.0).ceil(), |j| {
+            boundary_coord(oy, h, j + 1) + m >= ylo
+        });
+        let j1 = first_true(nh, ((yhi + m - oy) / h).floor() + 1.0, |j| {
+            boundary_coord(oy, h, j) - m > yhi
+        });
+        for j in j0..j1 {
+            let (xl, xr) = if p[1] == q[1] {
+                (xlo, xhi)
+            } else {
+                let ya = (boundary_coord(oy, h, j) - m).max(ylo);
+                let yb = (boundary_coord(oy, h, j + 1) + m).min(yhi);
+                let xa = edge_x_at(p, q, ya).clamp(xlo, xhi);
+                let xb = edge_x_at(p, q, yb).clamp(xlo, xhi);
+                (xa.min(xb), xa.max(xb))
+            };
+            let i0 = first_true(nw, ((xl - m - ox) / h - 1.0).ceil(), |i| {
+                boundary_coord(ox, h, i + 1) + m >= xl
+            });
+            let i1 = first_true(nw, ((xr + m - ox) / h).floor() + 1.0, |i| {
+                boundary_coord(ox, h, i) - m > xr
+            });
+            out.push(j, i0, i1);
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    fn frame(w: u32, h: u32) -> Frame {
+        Frame::new([0.0, 0.0], 1.0, w, h).unwrap()
+    }
+
+    #[test]
+    fn square_with_hole() {
+        let p = Polygon::new(vec![
+            vec![[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]],
+            vec![[1.0, 1.0], [1.0, 3.0], [3.0, 3.0], [3.0, 1.0]],
+        ]);
+        let r = rasterize(&p, &frame(6, 6), Coverage::CellCentre).unwrap();
+        assert_eq!(r.area(), 16 - 4);
+        assert!(!r.contains(1, 1) && r.contains(0, 0) && r.contains(3, 3));
+    }
+
+    #[test]
+    fn zero_area_and_points() {
+        let f = frame(5, 5);
+        let pt = Polygon::from_ring(vec![[2.5, 2.5]]);
+        assert!(rasterize(&pt, &f, Coverage::CellCentre).unwrap().is_empty());
+        let r = rasterize(&pt, &f, Coverage::Conservative).unwrap();
+        assert_eq!(r.area(), 1);
+        assert!(r.contains(2, 2));
+        // A point on a grid corner touches four cells.
+        let corner = Polygon::from_ring(vec![[2.0, 2.0]]);
+        assert_eq!(
+            rasterize(&corner, &f, Coverage::Conservative)
+                .unwrap()
+                .area(),
+            4
+        );
+        // A degenerate (collinear) triangle.
+        let flat = Polygon::from_ring(vec![[0.5, 0.5], [2.5, 2.5], [1.5, 1.5]]);
+        assert!(
+            rasterize(&flat, &f, Coverage::CellCentre)
+                .unwrap()
+                .is_empty()
+        );
+        assert!(rasterize(&flat, &f, Coverage::Conservative).unwrap().area() >= 3);
+        assert!(
+            rasterize(&Polygon::default(), &f, Coverage::Conservative)
+                .unwrap()
+                .is_empty()
+        );
+        assert!(
+            rasterize(&Polygon::new(vec![vec![]]), &f, Coverage::Conservative)
+                .unwrap()
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn outside_and_huge() {
+        let f = frame(4, 4);
+        let far = Polygon::rect([100.0, 100.0], [101.0, 101.0]);
+        assert!(
+            rasterize(&far, &f, Coverage::Conservative)
+                .unwrap()
+                .is_empty()
+        );
+        let huge = Polygon::rect([-1e300, -1e300], [1e300, 1e300]);
+        assert!(
+            rasterize(&huge, &f, Coverage::CellCentre)
+                .unwrap()
+                .is_full()
+        );
+        assert!(
+            rasterize(&huge, &f, Coverage::Conservative)
+                .unwrap()
+                .is_full()
+        );
+    }
+
+    #[test]
+    fn non_finite_is_an_error() {
+        let f = frame(4, 4);
+        let p = Polygon::new(vec![
+            vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]],
+            vec![[0.0, 0.0], [0.0, f64::INFINITY]],
+        ]);
+        let e = rasterize(&p, &f, Coverage::CellCentre).unwrap_err();
+        assert_eq!(
+            e,
+            ScanlineError::NonFiniteVertex {
+                ring: 1,
+                vertex: 1,
+                x: 0.0,
+                y: f64::INFINITY
+            }
+        );
+        assert!(e.to_string().contains("ring 1, vertex 1"));
+    }
+
+    #[test]
+    fn boundary_rule() {
+        // Square exactly on cell centres: left/bottom edges in, right/top out.
+        let f = frame(4, 4);
+        let p = Polygon::rect([0.5, 0.5], [2.5, 2.5]);
+        let r = rasterize(&p, &f, Coverage::CellCentre).unwrap();
+        assert_eq!(r.area(), 4);
+        assert!(r.contains(0, 0) && r.contains(1, 1) && !r.contains(2, 2));
+    }
+}
