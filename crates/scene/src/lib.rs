@@ -1,3 +1,57 @@
-//! The pick-and-place problem: polyhedra, poses, gripper, robot, resolution; loaded from RON and validated.
+//! The pick-and-place problem for handey: polyhedra, poses, gripper, robot and resolution,
+//! loaded from RON and validated, plus the part's grasp features.
 //!
-//! (Under construction.)
+//! A reader meets first:
+//! - [`Scene`] ([`Scene::load`]): the part ([`Part`]) with its pickup and putdown [`Pose`]s,
+//!   the obstacles and table ([`SceneObject`]), the [`Robot`], the [`Gripper`], the
+//!   [`Resolution`] and the candidate [`FeaturePair`]s; every error is a [`SceneError`] naming
+//!   file, object and field. This crate never panics on input and does no planning.
+//! - [`Polyhedron`]: a validated closed polygonal solid, convex or not, with conversions to
+//!   parry3d-f64 ([`Polyhedron::to_trimesh`]).
+//! - [`Gripper`]: the paper's four boxes ([`GripperPart`], [`Gripper::part_box`]).
+//! - [`FeaturePair`] and [`GraspFrame`]: grasp features, the grasp frame's axes and
+//!   [`pose_grasp_gripper`] (conventions in the `features` module docs, repeated on
+//!   [`enumerate_feature_pairs`]).
+//!
+//! Poses are world ← object, translation in metres, rotation as `Quat(x, y, z, w)` or
+//! `Rpy(roll, pitch, yaw)` (radians, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`).
+//!
+//! ```
+//! use handey_scene::{Gripper, Polyhedron, enumerate_feature_pairs};
+//! use std::path::Path;
+//!
+//! let gripper = Gripper::from_str_at(
+//!     "Gripper(finger: (thickness: 0.008, width: 0.02, length: 0.04),
+//!              body: (0.10, 0.04, 0.05), flange: (0.06, 0.06, 0.015),
+//!              max_opening: 0.085, clearance: 0.008)",
+//!     Path::new("inline"),
+//! )?;
+//! // A 3 × 4 × 10 cm block: the 10 cm pair does not fit the 8.5 cm opening.
+//! let block = Polyhedron::cuboid([0.03, 0.04, 0.10], Path::new("inline"), "block")?;
+//! let pairs = enumerate_feature_pairs(&block, &gripper);
+//! assert_eq!(pairs.len(), 2);
+//! assert!((pairs[0].overlap_area - 0.04 * 0.10).abs() < 1e-12);
+//! # Ok::<(), handey_scene::SceneError>(())
+//! ```
+
+mod error;
+mod features;
+mod geom2;
+mod gripper;
+mod mesh;
+mod polyhedron;
+mod pose;
+mod scene;
+
+pub use error::SceneError;
+pub use features::{
+    FeaturePair, GraspFrame, MIN_OVERLAP_AREA, NORMAL_TOLERANCE_RAD, enumerate_feature_pairs,
+    opposite_face_pairs, pose_grasp_gripper,
+};
+pub use gripper::{Finger, Gripper, GripperPart, PartBox};
+pub use polyhedron::Polyhedron;
+pub use pose::{Pose, Rotation, affine_to_parry, quat_from_rpy, rpy_from_quat};
+pub use scene::{
+    GripperSource, MAX_CELL, MAX_THETA_SLICES, MIN_CELL, Part, Resolution, Robot, Role, Scene,
+    SceneObject, Shape,
+};

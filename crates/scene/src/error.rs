@@ -1,0 +1,261 @@
+//! The crate's single error type, [`SceneError`], naming the file, the object and the field.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while loading or validating a scene, a gripper or a mesh.
+///
+/// Every variant carries the file it came from (`path`), and where it applies the object
+/// (`object`: the part's or obstacle's name, or `"gripper"`) and the field, so that the message
+/// alone tells the user where to look and what to fix.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// A file could not be read.
+    #[error("{path}: cannot read file: {message}")]
+    Io {
+        /// The file that could not be read.
+        path: PathBuf,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The RON text is malformed, has an unknown field or lacks a required one.
+    #[error("{path}:{line}:{col}: {message}")]
+    Parse {
+        /// The RON file.
+        path: PathBuf,
+        /// 1-based line of the error (0 when unknown).
+        line: usize,
+        /// 1-based column of the error (0 when unknown).
+        col: usize,
+        /// ron's description (e.g. "Unexpected field named `foo`").
+        message: String,
+    },
+    /// A number is NaN or infinite.
+    #[error(
+        "{path}: object `{object}`, field `{field}`: value {value} is not finite; give a finite number"
+    )]
+    NonFinite {
+        /// The file.
+        path: PathBuf,
+        /// The object the number belongs to.
+        object: String,
+        /// The field.
+        field: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A quaternion of (near) zero length, which is no rotation at all.
+    #[error(
+        "{path}: object `{object}`, field `{field}`: quaternion has zero length; use Quat(0, 0, 0, 1) for no rotation"
+    )]
+    ZeroQuaternion {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The field (e.g. `pickup.rotation`).
+        field: String,
+    },
+    /// A convenience shape (box, wedge, prism) or mesh has an invalid parameter.
+    #[error("{path}: object `{object}`, field `{field}`: {message}")]
+    InvalidShape {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The field.
+        field: String,
+        /// What is wrong and what to do.
+        message: String,
+    },
+    /// A face refers to a vertex index that does not exist.
+    #[error(
+        "{path}: object `{object}`: face {face} refers to vertex {index}, but there are only {vertex_count} vertices"
+    )]
+    BadVertexIndex {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The face index.
+        face: usize,
+        /// The bad vertex index.
+        index: usize,
+        /// The number of vertices.
+        vertex_count: usize,
+    },
+    /// A face has zero area (fewer than three distinct vertices, or collinear vertices).
+    #[error(
+        "{path}: object `{object}`: face {face} is degenerate (area {area:e} m²); remove it or fix its vertices"
+    )]
+    DegenerateFace {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The face index.
+        face: usize,
+        /// Its area.
+        area: f64,
+    },
+    /// A face's vertices do not lie in one plane, or the face polygon could not be triangulated.
+    #[error("{path}: object `{object}`: face {face} {message}")]
+    BadFace {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The face index.
+        face: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The mesh is not closed: an edge belongs to only one face.
+    #[error(
+        "{path}: object `{object}`: mesh is not closed: edge {from}→{to} of face {face} has no neighbouring face; every edge must be shared by exactly two faces"
+    )]
+    OpenMesh {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The face whose edge is unmatched.
+        face: usize,
+        /// The edge's first vertex.
+        from: usize,
+        /// The edge's second vertex.
+        to: usize,
+    },
+    /// Two faces traverse a shared edge in the same direction: their orientations disagree.
+    #[error(
+        "{path}: object `{object}`: mesh is not consistently oriented: edge {from}→{to} is used in the same direction by faces {face_a} and {face_b}; list every face counter-clockwise seen from outside"
+    )]
+    InconsistentOrientation {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The first face.
+        face_a: usize,
+        /// The second face.
+        face_b: usize,
+        /// The edge's first vertex.
+        from: usize,
+        /// The edge's second vertex.
+        to: usize,
+    },
+    /// More than two faces share one edge.
+    #[error(
+        "{path}: object `{object}`: mesh is not a manifold: edge {from}–{to} is shared by {count} faces (must be exactly two)"
+    )]
+    NonManifold {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The edge's first vertex.
+        from: usize,
+        /// The edge's second vertex.
+        to: usize,
+        /// How many faces use it.
+        count: usize,
+    },
+    /// The enclosed volume is not positive: the faces are oriented inwards (inside out) or flat.
+    #[error(
+        "{path}: object `{object}`: enclosed volume is {volume:e} m³ (must be positive); faces must be counter-clockwise seen from outside"
+    )]
+    InsideOut {
+        /// The file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The signed volume.
+        volume: f64,
+    },
+    /// A mesh file (OBJ or STL) could not be read or has an unsupported extension.
+    #[error("{path}: object `{object}`: mesh file {mesh}: {message}")]
+    MeshFile {
+        /// The scene file.
+        path: PathBuf,
+        /// The object.
+        object: String,
+        /// The mesh file (resolved).
+        mesh: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// A gripper dimension is invalid.
+    #[error("{path}: gripper, field `{field}`: value {value}: {message}")]
+    InvalidGripper {
+        /// The file holding the gripper.
+        path: PathBuf,
+        /// The field.
+        field: String,
+        /// The value.
+        value: f64,
+        /// What is wrong and what to do.
+        message: String,
+    },
+    /// No feature pair of the part fits between the gripper's fingers.
+    #[error(
+        "{path}: part `{object}`: no pair of opposite faces fits the gripper: the narrowest opposite-face distance is {narrowest} m, but the gripper opens at most {max_opening} m and needs {clearance} m clearance on each side; use a wider gripper or a smaller part"
+    )]
+    PartTooWide {
+        /// The scene file.
+        path: PathBuf,
+        /// The part's name.
+        object: String,
+        /// The smallest distance between overlapping opposite faces (infinite when there is none).
+        narrowest: f64,
+        /// The gripper's maximum opening.
+        max_opening: f64,
+        /// The gripper's clearance.
+        clearance: f64,
+    },
+    /// The scene's explicit `features: Some((a, b))` does not name a valid feature pair.
+    #[error(
+        "{path}: part `{object}`, field `features`: faces ({face_a}, {face_b}) are not a feature pair: {message}"
+    )]
+    InvalidFeatures {
+        /// The scene file.
+        path: PathBuf,
+        /// The part's name.
+        object: String,
+        /// The first face.
+        face_a: usize,
+        /// The second face.
+        face_b: usize,
+        /// Why not.
+        message: String,
+    },
+    /// The robot's URDF file does not exist.
+    #[error(
+        "{path}: robot, field `urdf`: file {urdf} does not exist (paths are relative to the scene file)"
+    )]
+    MissingUrdf {
+        /// The scene file.
+        path: PathBuf,
+        /// The resolved URDF path.
+        urdf: PathBuf,
+    },
+    /// The resolution is outside the accepted range.
+    #[error("{path}: resolution, field `{field}`: value {value}: {message}")]
+    InvalidResolution {
+        /// The scene file.
+        path: PathBuf,
+        /// The field (`cell` or `theta_slices`).
+        field: String,
+        /// The value.
+        value: f64,
+        /// The accepted range.
+        message: String,
+    },
+    /// Two objects of the scene share a name.
+    #[error("{path}: object name `{object}` is used twice; give every object a unique name")]
+    DuplicateName {
+        /// The scene file.
+        path: PathBuf,
+        /// The repeated name.
+        object: String,
+    },
+}

@@ -1,0 +1,350 @@
+//! Grasp features: pairs of opposite faces of the part, their grasp frames, and their ranking.
+//!
+//! # Conventions
+//!
+//! A [`FeaturePair`] is two faces `face_a < face_b` whose outward normals are opposite within
+//! [`NORMAL_TOLERANCE_RAD`], that face away from each other (the part lies between them,
+//! `distance > 0`), and whose projections along the normal overlap by at least
+//! [`MIN_OVERLAP_AREA`]. For a gripper, a pair fits when `distance + 2 · clearance ≤
+//! max_opening` ([`Gripper::fits`]).
+//!
+//! Its [`GraspFrame`] (object ← grasp):
+//! - `n` (grasp z) is the outward unit normal of `face_a`;
+//! - `u` (grasp x) is the object-frame axis (x, y, z, in that order of preference on ties within
+//!   `1e-9`) most perpendicular to `n` (smallest `|n · e|`), projected onto the plane and
+//!   normalised;
+//! - `v` (grasp y) `= n × u`;
+//! - the origin is the part's centre of mass projected onto the mid-plane between the faces,
+//!   so the projected centre of mass is `p_grasp = (0, 0)`.
+//!
+//! A grasp-plane configuration `(x, y, θ)` puts the gripper's reference point at `x·u + y·v`,
+//! its x axis along `n` (finger `+x` on `face_a`'s side, outside the part) and its `-z` axis
+//! (towards the flange) along `cos θ·u + sin θ·v` ([`pose_grasp_gripper`]).
+//!
+//! # Stability (the paper's constraint 2)
+//!
+//! Pairs are ranked best first by overlap area (larger resists twisting better; compared in
+//! units of `1e-12 m²`), then by the distance from the projected centre of mass to the overlap
+//! region (smaller means less gravity torque about the grasp axis; `1e-9 m` units), then by
+//! face indices. Within a pair, [`FeaturePair::stability`] of a grasp point is minus its
+//! distance to the projected centre of mass: 0 is best, more negative is worse.
+
+use glam::{DAffine3, DVec2, DVec3};
+
+use crate::geom2;
+use crate::gripper::Gripper;
+use crate::polyhedron::Polyhedron;
+
+/// Largest angle (radians) between one face's normal and the reversed normal of the other
+/// for the two to count as opposite: 1 mrad.
+pub const NORMAL_TOLERANCE_RAD: f64 = 1e-3;
+
+/// Smallest overlap area (m²) for a feature pair: (10 µm)².
+pub const MIN_OVERLAP_AREA: f64 = 1e-10;
+
+/// The grasp frame of a feature pair: object ← grasp. See the [module docs](self) for axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GraspFrame {
+    /// object ← grasp.
+    pub pose_object_grasp: DAffine3,
+}
+
+/// The gripper's pose in the grasp frame for the grasp-plane configuration `(x, y, θ)`:
+/// reference point at `(x, y, 0)`, gripper x = grasp z (`n`), gripper -z =
+/// `(cos θ, sin θ, 0)`, gripper y = z × x = `(-sin θ, cos θ, 0)`.
+pub fn pose_grasp_gripper(x: f64, y: f64, theta: f64) -> DAffine3 {
+    let (s, c) = theta.sin_cos();
+    DAffine3::from_cols(
+        DVec3::Z,
+        DVec3::new(-s, c, 0.0),
+        DVec3::new(-c, -s, 0.0),
+        DVec3::new(x, y, 0.0),
+    )
+}
+
+impl GraspFrame {
+    /// `u` (grasp x axis) in the object frame.
+    pub fn u(&self) -> DVec3 {
+        self.pose_object_grasp.matrix3.x_axis
+    }
+
+    /// `v` (grasp y axis) in the object frame.
+    pub fn v(&self) -> DVec3 {
+        self.pose_object_grasp.matrix3.y_axis
+    }
+
+    /// `n` (grasp z axis, outward normal of `face_a`) in the object frame.
+    pub fn n(&self) -> DVec3 {
+        self.pose_object_grasp.matrix3.z_axis
+    }
+
+    /// The origin (projected centre of mass on the mid-plane) in the object frame.
+    pub fn origin(&self) -> DVec3 {
+        self.pose_object_grasp.translation
+    }
+
+    /// A point of the object frame in grasp coordinates `(u, v, n)`.
+    pub fn to_grasp(&self, p_object: DVec3) -> DVec3 {
+        self.pose_object_grasp.inverse().transform_point3(p_object)
+    }
+
+    /// object ← gripper for the grasp-plane configuration `(x, y, θ)`.
+    pub fn pose_object_gripper(&self, x: f64, y: f64, theta: f64) -> DAffine3 {
+        self.pose_object_grasp * pose_grasp_gripper(x, y, theta)
+    }
+
+    /// world ← gripper for `(x, y, θ)` when the part is at `pose_world_object`.
+    pub fn pose_world_gripper(
+        &self,
+        pose_world_object: &DAffine3,
+        x: f64,
+        y: f64,
+        theta: f64,
+    ) -> DAffine3 {
+        *pose_world_object * self.pose_object_gripper(x, y, theta)
+    }
+}
+
+/// Two opposite faces of the part that a parallel-jaw gripper can close on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeaturePair {
+    /// First face (lower index); its outward normal is `normal`.
+    pub face_a: usize,
+    /// Second face; its outward normal is (within tolerance) `-normal`.
+    pub face_b: usize,
+    /// Outward unit normal of `face_a`, object frame (= grasp z axis).
+    pub normal: DVec3,
+    /// Distance between the two face planes (m, positive).
+    pub distance: f64,
+    /// The grasp frame.
+    pub frame: GraspFrame,
+    /// `face_a` projected into grasp-plane coordinates, counter-clockwise.
+    pub polygon_a: Vec<DVec2>,
+    /// `face_b` projected into grasp-plane coordinates, counter-clockwise.
+    pub polygon_b: Vec<DVec2>,
+    /// The overlap of the two projections as disjoint convex counter-clockwise pieces
+    /// (grasp-plane coordinates); their union is the intersection of the faces.
+    pub overlap: Vec<Vec<DVec2>>,
+    /// Total overlap area (m²).
+    pub overlap_area: f64,
+    /// The projected centre of mass in grasp-plane coordinates (always `(0, 0)` by the frame's
+    /// construction; kept explicit).
+    pub p_grasp_com: DVec2,
+    /// Distance from `p_grasp_com` to the overlap region (0 when inside).
+    pub com_offset: f64,
+}
+
+impl FeaturePair {
+    /// Builds the pair of faces `a` and `b` (in either order; stored with `face_a < face_b`).
+    ///
+    /// # Errors
+    /// A sentence saying why the faces are not a feature pair.
+    pub fn from_faces(poly: &Polyhedron, a: usize, b: usize) -> Result<FeaturePair, String> {
+        let (a, b) = (a.min(b), a.max(b));
+        let count = poly.face_count();
+        if a == b || b >= count {
+            return Err(format!(
+                "need two different faces with indices below {count}"
+            ));
+        }
+        let (Some(na), Some(nb)) = (poly.face_normal(a), poly.face_normal(b)) else {
+            return Err(format!(
+                "face index out of range (the part has {count} faces)"
+            ));
+        };
+        if na.dot(nb) > -NORMAL_TOLERANCE_RAD.cos() {
+            return Err(format!(
+                "their normals are not opposite (angle {:.4} rad from antiparallel, tolerance {NORMAL_TOLERANCE_RAD} rad)",
+                (-na.dot(nb)).clamp(-1.0, 1.0).acos()
+            ));
+        }
+        let (Some(pa), Some(pb)) = (poly.face_polygon(a), poly.face_polygon(b)) else {
+            return Err("face index out of range".into());
+        };
+        let n = na;
+        let off_a = pa.iter().map(|p| n.dot(*p)).sum::<f64>() / pa.len() as f64;
+        let off_b = pb.iter().map(|p| n.dot(*p)).sum::<f64>() / pb.len() as f64;
+        let distance = off_a - off_b;
+        if distance <= 0.0 {
+            return Err(format!(
+                "they face each other across a gap (distance {distance:e} m); fingers must close from outside the part"
+            ));
+        }
+        let u = in_plane_u(n);
+        let v = n.cross(u);
+        let com = poly.centre_of_mass();
+        let mid = 0.5 * (off_a + off_b);
+        let origin = com - (n.dot(com) - mid) * n;
+        let frame = GraspFrame {
+            pose_object_grasp: DAffine3::from_cols(u, v, n, origin),
+        };
+        let to2 = |p: &DVec3| {
+            let d = *p - origin;
+            DVec2::new(u.dot(d), v.dot(d))
+        };
+        let polygon_a: Vec<DVec2> = pa.iter().map(to2).collect();
+        let mut polygon_b: Vec<DVec2> = pb.iter().map(to2).collect();
+        polygon_b.reverse();
+        let tris = |face: usize, flip: bool| -> Vec<[DVec2; 3]> {
+            poly.face_triangles(face)
+                .unwrap_or(&[])
+                .iter()
+                .map(|t| {
+                    // Vertex indices were validated when the polyhedron was built.
+                    let q = t.map(|i| to2(&poly.vertices()[i]));
+                    if flip { [q[0], q[2], q[1]] } else { q }
+                })
+                .collect()
+        };
+        let ta = tris(a, false);
+        let tb = tris(b, true);
+        let mut overlap = Vec::new();
+        let mut overlap_area = 0.0;
+        for x in &ta {
+            for y in &tb {
+                let piece = geom2::clip_convex(x, y);
+                if piece.len() >= 3 {
+                    let area = geom2::signed_area(&piece);
+                    if area > 0.0 {
+                        overlap_area += area;
+                        overlap.push(piece);
+                    }
+                }
+            }
+        }
+        if overlap_area < MIN_OVERLAP_AREA {
+            return Err(format!(
+                "their projections onto each other do not overlap (overlap {overlap_area:e} m², minimum {MIN_OVERLAP_AREA:e} m²)"
+            ));
+        }
+        let p_grasp_com = DVec2::ZERO;
+        let com_offset = overlap
+            .iter()
+            .map(|piece| geom2::convex_distance(piece, p_grasp_com))
+            .fold(f64::INFINITY, f64::min);
+        Ok(FeaturePair {
+            face_a: a,
+            face_b: b,
+            normal: n,
+            distance,
+            frame,
+            polygon_a,
+            polygon_b,
+            overlap,
+            overlap_area,
+            p_grasp_com,
+            com_offset,
+        })
+    }
+
+    /// Stability of a grasp at `p_grasp` (grasp-plane coordinates): minus the distance to the
+    /// projected centre of mass (m). 0 is the best; larger distances mean larger gravity
+    /// torque about the grasp axis, so a less stable grasp.
+    pub fn stability(&self, p_grasp: DVec2) -> f64 {
+        -(p_grasp - self.p_grasp_com).length()
+    }
+
+    /// Whether `p_grasp` lies in the overlap of the two faces (boundary included, `1e-12`
+    /// tolerance on twice the triangle areas).
+    pub fn overlap_contains(&self, p_grasp: DVec2) -> bool {
+        self.overlap
+            .iter()
+            .any(|piece| geom2::convex_contains(piece, p_grasp, 1e-12))
+    }
+
+    /// Distance from `p_grasp` to the overlap region (0 inside).
+    pub fn overlap_distance(&self, p_grasp: DVec2) -> f64 {
+        self.overlap
+            .iter()
+            .map(|piece| geom2::convex_distance(piece, p_grasp))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The ranking key: larger overlap first, then smaller centre-of-mass offset, then faces.
+    fn rank_key(&self) -> (i64, i64, usize, usize) {
+        // `as` saturates; values are finite and small.
+        (
+            -((self.overlap_area / 1e-12).round() as i64),
+            (self.com_offset / 1e-9).round() as i64,
+            self.face_a,
+            self.face_b,
+        )
+    }
+}
+
+/// `u` for normal `n`: the object axis most perpendicular to `n` (ties within 1e-9 go to the
+/// first of x, y, z), projected onto the plane and normalised.
+fn in_plane_u(n: DVec3) -> DVec3 {
+    let axes = [DVec3::X, DVec3::Y, DVec3::Z];
+    let dots = axes.map(|e| n.dot(e).abs());
+    let min = dots.iter().copied().fold(f64::INFINITY, f64::min);
+    let k = dots.iter().position(|d| *d <= min + 1e-9).unwrap_or(0);
+    let e = axes.get(k).copied().unwrap_or(DVec3::X);
+    (e - n * n.dot(e)).normalize()
+}
+
+/// Every pair of opposite, overlapping, outward-facing faces of `poly`, ranked best first
+/// (see the [module docs](self)), regardless of any gripper.
+pub fn opposite_face_pairs(poly: &Polyhedron) -> Vec<FeaturePair> {
+    let count = poly.face_count();
+    let mut pairs = Vec::new();
+    for a in 0..count {
+        for b in (a + 1)..count {
+            if let Ok(p) = FeaturePair::from_faces(poly, a, b) {
+                pairs.push(p);
+            }
+        }
+    }
+    pairs.sort_by_key(FeaturePair::rank_key);
+    pairs
+}
+
+/// The candidate feature pairs of `poly` that fit `gripper` ([`Gripper::fits`]), ranked best
+/// first.
+pub fn enumerate_feature_pairs(poly: &Polyhedron, gripper: &Gripper) -> Vec<FeaturePair> {
+    opposite_face_pairs(poly)
+        .into_iter()
+        .filter(|p| gripper.fits(p.distance))
+        .collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+    use std::path::Path;
+
+    #[test]
+    fn gripper_pose_axes() {
+        let t = pose_grasp_gripper(0.01, 0.02, FRAC_PI_2);
+        // -z of the gripper along v (θ = 90°).
+        assert!((t.transform_vector3(DVec3::NEG_Z) - DVec3::Y).length() < 1e-12);
+        assert!((t.transform_vector3(DVec3::X) - DVec3::Z).length() < 1e-12);
+        assert!((t.transform_point3(DVec3::ZERO) - DVec3::new(0.01, 0.02, 0.0)).length() < 1e-12);
+        // Right-handed rotation.
+        assert!((t.matrix3.determinant() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cube_pairs_and_frame() {
+        let c = Polyhedron::cuboid([0.03, 0.04, 0.05], Path::new("t"), "c").unwrap();
+        let pairs = opposite_face_pairs(&c);
+        assert_eq!(pairs.len(), 3);
+        // Largest overlap: the ±z pair (0.03 × 0.04), then ±y (0.03 × 0.05)... ranked by area.
+        let areas: Vec<f64> = pairs.iter().map(|p| p.overlap_area).collect();
+        assert!((areas[0] - 0.04 * 0.05).abs() < 1e-15);
+        assert!((areas[1] - 0.03 * 0.05).abs() < 1e-15);
+        assert!((areas[2] - 0.03 * 0.04).abs() < 1e-15);
+        let p = &pairs[0];
+        assert_eq!((p.face_a, p.face_b), (0, 1));
+        assert_eq!(p.normal, DVec3::NEG_X);
+        assert!((p.distance - 0.03).abs() < 1e-15);
+        // n = -x: y and z tie; y wins.
+        assert!((p.frame.u() - DVec3::Y).length() < 1e-15);
+        assert!((p.frame.v() - DVec3::NEG_X.cross(DVec3::Y)).length() < 1e-15);
+        assert_eq!(p.com_offset, 0.0);
+        assert!(p.overlap_contains(DVec2::new(0.019, 0.024)));
+        assert!(!p.overlap_contains(DVec2::new(0.021, 0.0)));
+    }
+}

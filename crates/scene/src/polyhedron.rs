@@ -1,0 +1,607 @@
+//! [`Polyhedron`]: a closed, consistently oriented polygonal solid (convex or not), validated.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use glam::{DAffine3, DVec2, DVec3};
+use parry3d_f64::shape::{ConvexPolyhedron, TriMesh};
+
+use crate::error::SceneError;
+use crate::geom2;
+
+/// A closed polyhedron in its own object frame (metres).
+///
+/// Faces are planar simple polygons listed counter-clockwise seen from outside, so their
+/// normals (right-hand rule) point outwards. Invariants established by [`Polyhedron::new`]:
+/// all coordinates finite; every face has at least three vertices, a positive area and is
+/// planar (within `1e-7 ×` the object's diameter); every edge is used by exactly two faces, once
+/// in each direction (closed and consistently oriented); the enclosed volume is positive.
+/// Non-convex solids (T, L, V shapes) are fine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polyhedron {
+    vertices: Vec<DVec3>,
+    faces: Vec<Vec<usize>>,
+    normals: Vec<DVec3>,
+    areas: Vec<f64>,
+    /// Triangles of each face, as global vertex indices, counter-clockwise from outside.
+    face_triangles: Vec<Vec<[usize; 3]>>,
+    volume: f64,
+    centre_of_mass: DVec3,
+}
+
+/// Newell's method: the (unnormalised) normal of a polygon, with length twice its area.
+fn newell(points: &[DVec3]) -> DVec3 {
+    let n = points.len();
+    let Some(&p0) = points.first() else {
+        return DVec3::ZERO;
+    };
+    let mut s = DVec3::ZERO;
+    for i in 0..n {
+        let a = points[i] - p0;
+        let b = points[(i + 1) % n] - p0;
+        s += a.cross(b);
+    }
+    s
+}
+
+/// An orthonormal pair `(e1, e2)` with `e1 × e2 = n` (n unit).
+pub(crate) fn plane_basis(n: DVec3) -> (DVec3, DVec3) {
+    let helper = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let e1 = (helper - n * n.dot(helper)).normalize();
+    let e2 = n.cross(e1);
+    (e1, e2)
+}
+
+impl Polyhedron {
+    /// Builds and validates a polyhedron. `path` and `object` only label error messages.
+    ///
+    /// # Errors
+    /// [`SceneError::NonFinite`], [`SceneError::BadVertexIndex`], [`SceneError::DegenerateFace`],
+    /// [`SceneError::BadFace`] (non-planar or non-simple face), [`SceneError::OpenMesh`],
+    /// [`SceneError::InconsistentOrientation`], [`SceneError::NonManifold`],
+    /// [`SceneError::InsideOut`].
+    pub fn new(
+        vertices: Vec<DVec3>,
+        faces: Vec<Vec<usize>>,
+        path: &Path,
+        object: &str,
+    ) -> Result<Polyhedron, SceneError> {
+        let p = || path.to_path_buf();
+        let o = || object.to_string();
+        for (i, v) in vertices.iter().enumerate() {
+            for (c, axis) in v.to_array().iter().zip(["x", "y", "z"]) {
+                if !c.is_finite() {
+                    return Err(SceneError::NonFinite {
+                        path: p(),
+                        object: o(),
+                        field: format!("vertices[{i}].{axis}"),
+                        value: *c,
+                    });
+                }
+            }
+        }
+        if faces.len() < 4 {
+            return Err(SceneError::InvalidShape {
+                path: p(),
+                object: o(),
+                field: "faces".into(),
+                message: format!(
+                    "a closed polyhedron needs at least 4 faces, got {}",
+                    faces.len()
+                ),
+            });
+        }
+        let (lo, hi) = vertices.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        );
+        let diameter = (hi - lo).length().max(f64::MIN_POSITIVE);
+        let area_eps = 1e-12 * diameter * diameter;
+        let plane_eps = 1e-7 * diameter;
+
+        let mut normals = Vec::with_capacity(faces.len());
+        let mut areas = Vec::with_capacity(faces.len());
+        let mut face_triangles = Vec::with_capacity(faces.len());
+        for (fi, face) in faces.iter().enumerate() {
+            for &vi in face {
+                if vi >= vertices.len() {
+                    return Err(SceneError::BadVertexIndex {
+                        path: p(),
+                        object: o(),
+                        face: fi,
+                        index: vi,
+                        vertex_count: vertices.len(),
+                    });
+                }
+            }
+            // Every index was just checked to be < vertices.len().
+            let pts: Vec<DVec3> = face.iter().map(|&i| vertices[i]).collect();
+            let nn = newell(&pts);
+            let area = 0.5 * nn.length();
+            let distinct = {
+                let mut s = face.clone();
+                s.sort_unstable();
+                s.dedup();
+                s.len()
+            };
+            if face.len() < 3 || distinct != face.len() || area <= area_eps {
+                return Err(SceneError::DegenerateFace {
+                    path: p(),
+                    object: o(),
+                    face: fi,
+                    area,
+                });
+            }
+            let n = nn / (2.0 * area);
+            let offset = n.dot(pts.iter().copied().sum::<DVec3>() / pts.len() as f64);
+            if let Some(worst) = pts
+                .iter()
+                .map(|q| (n.dot(*q) - offset).abs())
+                .find(|d| *d > plane_eps)
+            {
+                return Err(SceneError::BadFace {
+                    path: p(),
+                    object: o(),
+                    face: fi,
+                    message: format!(
+                        "is not planar: a vertex lies {worst:e} m off the face's plane; split it into planar faces"
+                    ),
+                });
+            }
+            let (e1, e2) = plane_basis(n);
+            let flat: Vec<DVec2> = pts
+                .iter()
+                .map(|q| DVec2::new(e1.dot(*q), e2.dot(*q)))
+                .collect();
+            let tris = if geom2::is_simple(&flat) {
+                geom2::triangulate(&flat)
+            } else {
+                None
+            };
+            let Some(tris) = tris else {
+                return Err(SceneError::BadFace {
+                    path: p(),
+                    object: o(),
+                    face: fi,
+                    message: "is not a simple polygon (its edges cross or touch); list its vertices in order around the face".into(),
+                });
+            };
+            face_triangles.push(
+                tris.iter()
+                    .map(|t| [face[t[0]], face[t[1]], face[t[2]]])
+                    .collect::<Vec<_>>(),
+            );
+            normals.push(n);
+            areas.push(area);
+        }
+
+        check_closed(&faces, path, object)?;
+
+        // Volume and centre of mass by signed tetrahedra from the vertex-box centre.
+        let origin = 0.5 * (lo + hi);
+        let mut volume6 = 0.0;
+        let mut moment = DVec3::ZERO;
+        for tris in &face_triangles {
+            for &[a, b, c] in tris {
+                let (pa, pb, pc) = (
+                    vertices[a] - origin,
+                    vertices[b] - origin,
+                    vertices[c] - origin,
+                );
+                let d = pa.dot(pb.cross(pc));
+                volume6 += d;
+                moment += d * (pa + pb + pc) / 4.0;
+            }
+        }
+        let volume = volume6 / 6.0;
+        if volume <= 1e-12 * diameter * diameter * diameter {
+            return Err(SceneError::InsideOut {
+                path: p(),
+                object: o(),
+                volume,
+            });
+        }
+        let centre_of_mass = origin + moment / volume6;
+        Ok(Polyhedron {
+            vertices,
+            faces,
+            normals,
+            areas,
+            face_triangles,
+            volume,
+            centre_of_mass,
+        })
+    }
+
+    /// An axis-aligned box of the given full sizes, centred on the origin.
+    ///
+    /// # Errors
+    /// [`SceneError::InvalidShape`] when a size is not positive and finite.
+    pub fn cuboid(size: [f64; 3], path: &Path, object: &str) -> Result<Polyhedron, SceneError> {
+        check_sizes(&size, "size", path, object)?;
+        let h = DVec3::from_array(size) * 0.5;
+        let vertices: Vec<DVec3> = (0..8)
+            .map(|i| {
+                DVec3::new(
+                    if i & 1 == 0 { -h.x } else { h.x },
+                    if i & 2 == 0 { -h.y } else { h.y },
+                    if i & 4 == 0 { -h.z } else { h.z },
+                )
+            })
+            .collect();
+        let faces = vec![
+            vec![0, 4, 6, 2], // -x
+            vec![1, 3, 7, 5], // +x
+            vec![0, 1, 5, 4], // -y
+            vec![2, 6, 7, 3], // +y
+            vec![0, 2, 3, 1], // -z
+            vec![4, 5, 7, 6], // +z
+        ];
+        Polyhedron::new(vertices, faces, path, object)
+    }
+
+    /// A prism: the simple polygon `profile` given as `(x, z)` points in the object's x-z plane
+    /// (either orientation), extruded along y over `y ∈ [-depth/2, depth/2]`.
+    ///
+    /// Faces: 0 is the cap at `y = -depth/2` (normal -y), 1 the cap at `y = +depth/2`
+    /// (normal +y), then one side face per profile edge `i → i+1` (after the profile is made
+    /// counter-clockwise in `(x, z)`).
+    ///
+    /// # Errors
+    /// [`SceneError::InvalidShape`] for fewer than 3 points, a self-intersecting or zero-area
+    /// profile, or a non-positive depth; [`SceneError::NonFinite`] for NaN or infinite values.
+    pub fn prism(
+        profile: &[[f64; 2]],
+        depth: f64,
+        path: &Path,
+        object: &str,
+    ) -> Result<Polyhedron, SceneError> {
+        let bad = |m: String| SceneError::InvalidShape {
+            path: path.to_path_buf(),
+            object: object.to_string(),
+            field: "profile".into(),
+            message: m,
+        };
+        for (i, q) in profile.iter().enumerate() {
+            for (c, axis) in q.iter().zip(["x", "z"]) {
+                if !c.is_finite() {
+                    return Err(SceneError::NonFinite {
+                        path: path.to_path_buf(),
+                        object: object.to_string(),
+                        field: format!("profile[{i}].{axis}"),
+                        value: *c,
+                    });
+                }
+            }
+        }
+        check_sizes(&[depth], "depth", path, object)?;
+        if profile.len() < 3 {
+            return Err(bad(format!(
+                "needs at least 3 points, got {}",
+                profile.len()
+            )));
+        }
+        let mut pts: Vec<DVec2> = profile.iter().map(|q| DVec2::new(q[0], q[1])).collect();
+        if !geom2::is_simple(&pts) {
+            return Err(bad(
+                "is not a simple polygon (edges cross or a point repeats)".into(),
+            ));
+        }
+        let area = geom2::signed_area(&pts);
+        if area.abs() <= 1e-14 {
+            return Err(bad(format!("has zero area ({area:e} m²)")));
+        }
+        if area < 0.0 {
+            pts.reverse();
+        }
+        let n = pts.len();
+        let hy = 0.5 * depth;
+        let mut vertices = Vec::with_capacity(2 * n);
+        for q in &pts {
+            vertices.push(DVec3::new(q.x, -hy, q.y));
+        }
+        for q in &pts {
+            vertices.push(DVec3::new(q.x, hy, q.y));
+        }
+        // Counter-clockwise in (x, z) means the normal x × z = -y: the -y cap keeps the order.
+        let mut faces = vec![(0..n).collect::<Vec<_>>(), (n..2 * n).rev().collect()];
+        for i in 0..n {
+            let j = (i + 1) % n;
+            faces.push(vec![i, n + i, n + j, j]);
+        }
+        Polyhedron::new(vertices, faces, path, object)
+    }
+
+    /// A right-angled wedge of bounding box `size = (x, y, z)`, centred on the origin: the
+    /// prism (along y) of the triangle `(-x/2, -z/2), (x/2, -z/2), (-x/2, z/2)` in the x-z plane.
+    /// Its bottom (-z) and back (-x) faces are rectangles meeting at a right angle; the slope
+    /// descends towards +x. Faces: 0 (-y cap), 1 (+y cap), 2 bottom, 3 slope, 4 back.
+    ///
+    /// # Errors
+    /// As [`Polyhedron::prism`].
+    pub fn wedge(size: [f64; 3], path: &Path, object: &str) -> Result<Polyhedron, SceneError> {
+        check_sizes(&size, "size", path, object)?;
+        let (hx, hz) = (0.5 * size[0], 0.5 * size[2]);
+        Polyhedron::prism(&[[-hx, -hz], [hx, -hz], [-hx, hz]], size[1], path, object)
+    }
+
+    /// The vertices in the object frame.
+    pub fn vertices(&self) -> &[DVec3] {
+        &self.vertices
+    }
+
+    /// The faces: vertex indices, counter-clockwise seen from outside.
+    pub fn faces(&self) -> &[Vec<usize>] {
+        &self.faces
+    }
+
+    /// Number of faces.
+    pub fn face_count(&self) -> usize {
+        self.faces.len()
+    }
+
+    /// Outward unit normal of face `i` (object frame); `None` if `i` is out of range.
+    pub fn face_normal(&self, i: usize) -> Option<DVec3> {
+        self.normals.get(i).copied()
+    }
+
+    /// Area of face `i`; `None` if out of range.
+    pub fn face_area(&self, i: usize) -> Option<f64> {
+        self.areas.get(i).copied()
+    }
+
+    /// The polygon of face `i` (object frame, counter-clockwise from outside).
+    pub fn face_polygon(&self, i: usize) -> Option<Vec<DVec3>> {
+        self.faces
+            .get(i)
+            // Indices were validated in `new`.
+            .map(|f| f.iter().map(|&v| self.vertices[v]).collect())
+    }
+
+    /// The triangles of face `i` as vertex-index triples (counter-clockwise from outside).
+    pub fn face_triangles(&self, i: usize) -> Option<&[[usize; 3]]> {
+        self.face_triangles.get(i).map(Vec::as_slice)
+    }
+
+    /// All triangles (every face triangulated), as vertex-index triples, counter-clockwise
+    /// from outside, in face order.
+    pub fn triangles(&self) -> Vec<[usize; 3]> {
+        self.face_triangles.iter().flatten().copied().collect()
+    }
+
+    /// Enclosed volume (m³, positive).
+    pub fn volume(&self) -> f64 {
+        self.volume
+    }
+
+    /// Centre of mass of the solid of uniform density (object frame).
+    pub fn centre_of_mass(&self) -> DVec3 {
+        self.centre_of_mass
+    }
+
+    /// Whether the solid is convex: every vertex lies on or behind every face plane
+    /// (tolerance `1e-9 ×` diameter).
+    pub fn is_convex(&self) -> bool {
+        let d = self.diameter();
+        self.faces.iter().zip(&self.normals).all(|(f, n)| {
+            // Faces have ≥ 3 validated indices.
+            let off = n.dot(self.vertices[f[0]]);
+            self.vertices.iter().all(|v| n.dot(*v) - off <= 1e-9 * d)
+        })
+    }
+
+    /// Length of the diagonal of the vertices' bounding box.
+    pub fn diameter(&self) -> f64 {
+        let (lo, hi) = self.aabb();
+        (hi - lo).length()
+    }
+
+    /// Axis-aligned bounding box `(min, max)` in the object frame.
+    pub fn aabb(&self) -> (DVec3, DVec3) {
+        self.vertices.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        )
+    }
+
+    /// The vertices transformed into the world: `pose_world_object · v`.
+    pub fn vertices_world(&self, pose_world_object: &DAffine3) -> Vec<DVec3> {
+        self.vertices
+            .iter()
+            .map(|v| pose_world_object.transform_point3(*v))
+            .collect()
+    }
+
+    /// The triangulated surface as a parry3d-f64 [`TriMesh`] (object frame).
+    ///
+    /// # Errors
+    /// Never for a validated polyhedron; a parry builder error is reported as
+    /// [`SceneError::InvalidShape`] for robustness.
+    pub fn to_trimesh(&self) -> Result<TriMesh, SceneError> {
+        let indices: Vec<[u32; 3]> = self
+            .triangles()
+            .iter()
+            .map(|t| t.map(|i| u32::try_from(i).unwrap_or(u32::MAX)))
+            .collect();
+        TriMesh::new(self.vertices.clone(), indices).map_err(|e| SceneError::InvalidShape {
+            path: Default::default(),
+            object: String::new(),
+            field: "mesh".into(),
+            message: format!("parry refused the triangle mesh: {e:?}"),
+        })
+    }
+
+    /// The convex hull of the vertices as a parry3d-f64 [`ConvexPolyhedron`]; for a convex
+    /// solid ([`Polyhedron::is_convex`]) this is the solid itself. `None` if parry fails.
+    pub fn to_convex_hull(&self) -> Option<ConvexPolyhedron> {
+        ConvexPolyhedron::from_convex_hull(&self.vertices)
+    }
+}
+
+fn check_sizes(sizes: &[f64], field: &str, path: &Path, object: &str) -> Result<(), SceneError> {
+    for (i, s) in sizes.iter().enumerate() {
+        let f = if sizes.len() == 1 {
+            field.to_string()
+        } else {
+            format!("{field}.{}", ["x", "y", "z"].get(i).copied().unwrap_or("?"))
+        };
+        if !s.is_finite() {
+            return Err(SceneError::NonFinite {
+                path: path.to_path_buf(),
+                object: object.to_string(),
+                field: f,
+                value: *s,
+            });
+        }
+        if *s <= 0.0 {
+            return Err(SceneError::InvalidShape {
+                path: path.to_path_buf(),
+                object: object.to_string(),
+                field: f,
+                message: format!("size {s} must be positive"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Every directed edge must occur once, and its reverse once.
+fn check_closed(faces: &[Vec<usize>], path: &Path, object: &str) -> Result<(), SceneError> {
+    // Directed edge -> faces using it (BTreeMap: deterministic reports).
+    let mut directed: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for (fi, f) in faces.iter().enumerate() {
+        let n = f.len();
+        for k in 0..n {
+            directed.entry((f[k], f[(k + 1) % n])).or_default().push(fi);
+        }
+    }
+    for (&(a, b), users) in &directed {
+        let reverse = directed.get(&(b, a)).map_or(0, Vec::len);
+        let total = users.len() + reverse;
+        if total > 2 {
+            return Err(SceneError::NonManifold {
+                path: path.to_path_buf(),
+                object: object.to_string(),
+                from: a.min(b),
+                to: a.max(b),
+                count: total,
+            });
+        }
+        if users.len() == 2 {
+            return Err(SceneError::InconsistentOrientation {
+                path: path.to_path_buf(),
+                object: object.to_string(),
+                face_a: users[0],
+                face_b: users[1],
+                from: a,
+                to: b,
+            });
+        }
+    }
+    for (&(a, b), users) in &directed {
+        if !directed.contains_key(&(b, a)) {
+            return Err(SceneError::OpenMesh {
+                path: path.to_path_buf(),
+                object: object.to_string(),
+                face: users.first().copied().unwrap_or(0),
+                from: a,
+                to: b,
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    fn p() -> &'static Path {
+        Path::new("t.ron")
+    }
+
+    #[test]
+    fn box_volume_com_normals() {
+        let b = Polyhedron::cuboid([0.02, 0.03, 0.04], p(), "b").unwrap();
+        assert!((b.volume() - 0.02 * 0.03 * 0.04).abs() < 1e-15);
+        assert!(b.centre_of_mass().length() < 1e-15);
+        assert_eq!(b.face_normal(0), Some(DVec3::NEG_X));
+        assert_eq!(b.face_normal(5), Some(DVec3::Z));
+        assert!(b.is_convex());
+        assert_eq!(b.triangles().len(), 12);
+        assert!(b.to_trimesh().is_ok());
+    }
+
+    #[test]
+    fn t_prism_is_valid_non_convex() {
+        let t = Polyhedron::prism(
+            &[
+                [-0.01, 0.0],
+                [0.01, 0.0],
+                [0.01, 0.04],
+                [0.03, 0.04],
+                [0.03, 0.055],
+                [-0.03, 0.055],
+                [-0.03, 0.04],
+                [-0.01, 0.04],
+            ],
+            0.03,
+            p(),
+            "t",
+        )
+        .unwrap();
+        let area = 0.02 * 0.04 + 0.06 * 0.015;
+        assert!((t.volume() - area * 0.03).abs() < 1e-15);
+        let zc = (0.02 * 0.04 * 0.02 + 0.06 * 0.015 * 0.0475) / area;
+        assert!((t.centre_of_mass() - DVec3::new(0.0, 0.0, zc)).length() < 1e-12);
+        assert!(!t.is_convex());
+        assert!((t.face_normal(0).unwrap() - DVec3::NEG_Y).length() < 1e-15);
+        assert!((t.face_normal(1).unwrap() - DVec3::Y).length() < 1e-15);
+    }
+
+    #[test]
+    fn wedge_faces() {
+        let w = Polyhedron::wedge([0.06, 0.04, 0.03], p(), "w").unwrap();
+        assert_eq!(w.face_count(), 5);
+        assert_eq!(w.face_normal(2), Some(DVec3::NEG_Z));
+        assert_eq!(w.face_normal(4), Some(DVec3::NEG_X));
+        let s = w.face_normal(3).unwrap();
+        assert!((s - DVec3::new(0.03, 0.0, 0.06).normalize()).length() < 1e-12);
+        assert!((w.volume() - 0.5 * 0.06 * 0.03 * 0.04).abs() < 1e-15);
+    }
+
+    #[test]
+    fn validation_errors() {
+        let v = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+        // Tetrahedron, correct orientation.
+        let good = vec![vec![0, 2, 1], vec![0, 1, 3], vec![0, 3, 2], vec![1, 2, 3]];
+        assert!(Polyhedron::new(v.clone(), good.clone(), p(), "tet").is_ok());
+        // Inside out.
+        let inv: Vec<Vec<usize>> = good
+            .iter()
+            .map(|f| f.iter().rev().copied().collect())
+            .collect();
+        let e = Polyhedron::new(v.clone(), inv, p(), "tet").unwrap_err();
+        assert!(matches!(e, SceneError::InsideOut { .. }), "{e}");
+        // One face flipped.
+        let mut flip = good.clone();
+        flip[3] = vec![1, 3, 2];
+        let e = Polyhedron::new(v.clone(), flip, p(), "tet").unwrap_err();
+        assert!(
+            matches!(e, SceneError::InconsistentOrientation { .. }),
+            "{e}"
+        );
+        // Open: replace a face by a different one, leaving a hole.
+        let mut open = good.clone();
+        open[3] = vec![1, 2, 0];
+        let e = Polyhedron::new(v, open, p(), "tet").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SceneError::NonManifold { .. } | SceneError::OpenMesh { .. }
+            ),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,238 @@
+//! Rigid poses (translation + rotation) as written in RON, and their conversions.
+
+use std::path::Path;
+
+use glam::{DAffine3, DMat3, DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::error::SceneError;
+
+/// Squared quaternion norms below this are refused as "zero".
+const MIN_QUAT_NORM_SQUARED: f64 = 1e-12;
+
+/// A rotation as written in a scene file.
+///
+/// - `Quat(x, y, z, w)`: a quaternion, normalised on load; a zero or non-finite one is refused.
+/// - `Rpy(roll, pitch, yaw)`: radians, fixed axes X, Y, Z as in URDF:
+///   `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Rotation {
+    /// Quaternion `(x, y, z, w)`.
+    Quat(f64, f64, f64, f64),
+    /// Roll, pitch, yaw in radians, `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+    Rpy(f64, f64, f64),
+}
+
+impl Default for Rotation {
+    fn default() -> Self {
+        Rotation::Quat(0.0, 0.0, 0.0, 1.0)
+    }
+}
+
+impl Rotation {
+    /// The identity rotation.
+    pub const IDENTITY: Rotation = Rotation::Quat(0.0, 0.0, 0.0, 1.0);
+
+    /// The rotation as a unit quaternion. A zero quaternion (refused by validation) gives the
+    /// identity here so that this never panics.
+    pub fn to_quat(&self) -> DQuat {
+        match *self {
+            Rotation::Quat(x, y, z, w) => {
+                let q = DQuat::from_xyzw(x, y, z, w);
+                let n2 = q.length_squared();
+                if n2.is_finite() && n2 > MIN_QUAT_NORM_SQUARED {
+                    q / n2.sqrt()
+                } else {
+                    DQuat::IDENTITY
+                }
+            }
+            Rotation::Rpy(roll, pitch, yaw) => quat_from_rpy(roll, pitch, yaw),
+        }
+    }
+
+    /// Checks finiteness and non-zero length; normalises a quaternion in place.
+    pub(crate) fn validate(
+        &mut self,
+        path: &Path,
+        object: &str,
+        field: &str,
+    ) -> Result<(), SceneError> {
+        let (values, names): ([f64; 4], [&str; 4]) = match *self {
+            Rotation::Quat(x, y, z, w) => ([x, y, z, w], ["x", "y", "z", "w"]),
+            Rotation::Rpy(r, p, y) => ([r, p, y, 0.0], ["roll", "pitch", "yaw", "-"]),
+        };
+        for (v, n) in values.iter().zip(names) {
+            if !v.is_finite() {
+                return Err(SceneError::NonFinite {
+                    path: path.to_path_buf(),
+                    object: object.to_string(),
+                    field: format!("{field}.{n}"),
+                    value: *v,
+                });
+            }
+        }
+        if let Rotation::Quat(x, y, z, w) = *self {
+            let n2 = x * x + y * y + z * z + w * w;
+            if n2 <= MIN_QUAT_NORM_SQUARED {
+                return Err(SceneError::ZeroQuaternion {
+                    path: path.to_path_buf(),
+                    object: object.to_string(),
+                    field: field.to_string(),
+                });
+            }
+            let n = n2.sqrt();
+            *self = Rotation::Quat(x / n, y / n, z / n, w / n);
+        }
+        Ok(())
+    }
+}
+
+/// `R = Rz(yaw) · Ry(pitch) · Rx(roll)` (URDF's fixed-axis roll-pitch-yaw) as a quaternion.
+pub fn quat_from_rpy(roll: f64, pitch: f64, yaw: f64) -> DQuat {
+    DQuat::from_rotation_z(yaw) * DQuat::from_rotation_y(pitch) * DQuat::from_rotation_x(roll)
+}
+
+/// The inverse of [`quat_from_rpy`]: `(roll, pitch, yaw)` with pitch in `[-π/2, π/2]`.
+pub fn rpy_from_quat(q: DQuat) -> [f64; 3] {
+    let m = DMat3::from_quat(q.normalize());
+    // m = Rz(y)·Ry(p)·Rx(r): m[col][row]; m20 = -sin p, m21 = cos p sin r, m22 = cos p cos r,
+    // m10 = cos p sin y, m00 = cos p cos y (row-major names).
+    let m00 = m.x_axis.x;
+    let m10 = m.x_axis.y;
+    let m20 = m.x_axis.z;
+    let m21 = m.y_axis.z;
+    let m22 = m.z_axis.z;
+    let pitch = (-m20).clamp(-1.0, 1.0).asin();
+    if m20.abs() < 1.0 - 1e-12 {
+        [m21.atan2(m22), pitch, m10.atan2(m00)]
+    } else {
+        // Gimbal lock: only roll - yaw (or roll + yaw) is defined; put it all in yaw.
+        let m01 = m.y_axis.x;
+        let m11 = m.y_axis.y;
+        [0.0, pitch, (-m01).atan2(m11)]
+    }
+}
+
+/// A rigid pose: translation (metres) and rotation. Object poses in a scene are world ← object.
+///
+/// RON: `(translation: (x, y, z), rotation: Rpy(roll, pitch, yaw))` or
+/// `rotation: Quat(x, y, z, w)`; `rotation` may be omitted (identity).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    /// Translation in metres.
+    pub translation: [f64; 3],
+    /// Rotation.
+    #[serde(default)]
+    pub rotation: Rotation,
+}
+
+impl Pose {
+    /// The identity pose.
+    pub const IDENTITY: Pose = Pose {
+        translation: [0.0; 3],
+        rotation: Rotation::IDENTITY,
+    };
+
+    /// A pose from a translation and a quaternion (stored as `Quat`).
+    pub fn from_parts(translation: DVec3, rotation: DQuat) -> Pose {
+        Pose {
+            translation: translation.to_array(),
+            rotation: Rotation::Quat(rotation.x, rotation.y, rotation.z, rotation.w),
+        }
+    }
+
+    /// A pose from a rigid affine transform (its linear part must be a rotation).
+    pub fn from_affine(affine: &DAffine3) -> Pose {
+        let q = DQuat::from_mat3(&affine.matrix3).normalize();
+        Pose::from_parts(affine.translation, q)
+    }
+
+    /// The translation as a vector.
+    pub fn translation(&self) -> DVec3 {
+        DVec3::from_array(self.translation)
+    }
+
+    /// The rotation as a unit quaternion.
+    pub fn quat(&self) -> DQuat {
+        self.rotation.to_quat()
+    }
+
+    /// As a glam affine transform (maps points of the child frame into the parent frame).
+    pub fn to_affine(&self) -> DAffine3 {
+        DAffine3::from_rotation_translation(self.quat(), self.translation())
+    }
+
+    /// As a parry3d-f64 pose.
+    pub fn to_parry(&self) -> parry3d_f64::math::Pose {
+        parry3d_f64::math::Pose::from_parts(self.translation(), self.quat())
+    }
+
+    /// Checks finiteness and normalises the rotation.
+    pub(crate) fn validate(
+        &mut self,
+        path: &Path,
+        object: &str,
+        field: &str,
+    ) -> Result<(), SceneError> {
+        for (v, axis) in self.translation.iter().zip(["x", "y", "z"]) {
+            if !v.is_finite() {
+                return Err(SceneError::NonFinite {
+                    path: path.to_path_buf(),
+                    object: object.to_string(),
+                    field: format!("{field}.translation.{axis}"),
+                    value: *v,
+                });
+            }
+        }
+        self.rotation
+            .validate(path, object, &format!("{field}.rotation"))
+    }
+}
+
+/// A glam affine transform as a parry3d-f64 pose (the linear part must be a rotation).
+pub fn affine_to_parry(affine: &DAffine3) -> parry3d_f64::math::Pose {
+    Pose::from_affine(affine).to_parry()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn rpy_is_fixed_axis_xyz() {
+        // Yaw 90°: x axis goes to y.
+        let q = quat_from_rpy(0.0, 0.0, FRAC_PI_2);
+        assert!((q * DVec3::X - DVec3::Y).length() < 1e-12);
+        // Roll then yaw: R = Rz(90)·Rx(90): y -> z (roll) -> z (yaw keeps z).
+        let q = quat_from_rpy(FRAC_PI_2, 0.0, FRAC_PI_2);
+        assert!((q * DVec3::Y - DVec3::Z).length() < 1e-12);
+        // z -> -y (roll) -> x (yaw).
+        assert!((q * DVec3::Z - DVec3::X).length() < 1e-12);
+    }
+
+    #[test]
+    fn zero_quaternion_refused_and_quat_normalised() {
+        let p = Path::new("s.ron");
+        let mut r = Rotation::Quat(0.0, 0.0, 0.0, 0.0);
+        let e = r.validate(p, "cube", "pickup.rotation").unwrap_err();
+        assert!(e.to_string().contains("zero length"), "{e}");
+        let mut r = Rotation::Quat(0.0, 0.0, 0.0, 2.0);
+        r.validate(p, "cube", "pickup.rotation").unwrap();
+        assert_eq!(r, Rotation::Quat(0.0, 0.0, 0.0, 1.0));
+    }
+
+    #[test]
+    fn parry_pose_matches_affine() {
+        let pose = Pose {
+            translation: [0.1, -0.2, 0.3],
+            rotation: Rotation::Rpy(0.3, -0.4, 1.2),
+        };
+        let p = DVec3::new(0.01, 0.02, -0.03);
+        let a = pose.to_affine().transform_point3(p);
+        let b = pose.to_parry().transform_point(p);
+        assert!((a - b).length() < 1e-12);
+    }
+}
