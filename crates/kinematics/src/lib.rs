@@ -1,3 +1,38 @@
-//! URDF kinematic chains, analytic IK and the offline orientation-range tables.
+//! URDF kinematic chains, analytic inverse kinematics over all branches, and the offline
+//! orientation-range tables of the HANDEY grasp planner.
 //!
-//! (Under construction.)
+//! - [`Chain`]: a serial chain of six revolute joints loaded from a URDF (urdf-rs): joint
+//!   limits ([`JointLimits`]), forward kinematics of every link ([`Chain::link_poses`]) and
+//!   the links' collision shapes as parry3d-f64 shapes ([`LinkShape`]).
+//! - [`Robot`]: a chain plus its OPW parameters ([`OpwParameters`], a `.opw.ron` fixture beside
+//!   the URDF), verified to reproduce the URDF's forward kinematics; analytic IK over the eight
+//!   [`Branch`]es with rs-opw-kinematics ([`Robot::ik`], [`Robot::ik_tool`]).
+//!
+//! Frames: `pose_a_b` maps b-frame coordinates to a-frame (a ← b). The flange is the URDF's
+//! last link (z out of the flange); the tool transform is flange ← gripper.
+//!
+//! ```
+//! use handey_kinematics::Robot;
+//! let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/puma560.urdf");
+//! let robot = Robot::from_urdf_file(urdf)?;
+//! let q = [0.1, 0.5, -0.4, 0.3, 0.6, -0.2];
+//! let pose_base_flange = robot.fk(&q);
+//! let solutions = robot.ik(&pose_base_flange);
+//! assert!(solutions.iter().any(|s| s.branch == robot.branch_of(&q)));
+//! for s in &solutions {
+//!     let (dp, da) = handey_kinematics::pose_difference(&robot.fk(&s.q), &pose_base_flange);
+//!     assert!(dp < 1e-9 && da < 1e-9);
+//! }
+//! # Ok::<(), handey_kinematics::KinematicsError>(())
+//! ```
+
+mod chain;
+mod error;
+mod robot;
+
+pub use chain::{Chain, JointLimits, LinkShape, ShapeGeometry, affine_to_parry, fnv1a};
+pub use error::{KinematicsError, Result};
+pub use robot::{
+    Branch, Elbow, IkSolution, OPW_MATCH_TOLERANCE, OpwParameters, Robot, Shoulder, Wrist,
+    pose_difference,
+};

@@ -1,0 +1,152 @@
+//! The crate's error type: what went wrong loading a robot or a table, and how to fix it.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in `handey-kinematics`.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum KinematicsError {
+    /// A file could not be read or written.
+    #[error("{path}: cannot {action}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What was attempted ("read", "write", "rename to").
+        action: &'static str,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The URDF text is not valid URDF XML.
+    #[error("{urdf}: not a valid URDF: {message}")]
+    UrdfParse {
+        /// Name of the URDF (file path or name given for messages).
+        urdf: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// The URDF describes something other than a serial chain of six revolute joints.
+    #[error("{urdf}: {problem}; handey needs a serial chain of exactly 6 revolute joints")]
+    UnsupportedChain {
+        /// Name of the URDF.
+        urdf: String,
+        /// What is wrong, naming the joint or link.
+        problem: String,
+    },
+    /// A joint or link refers to a link that does not exist.
+    #[error(
+        "{urdf}: joint '{joint}' refers to link '{link}', which is not defined; add the <link>"
+    )]
+    MissingLink {
+        /// Name of the URDF.
+        urdf: String,
+        /// The joint.
+        joint: String,
+        /// The missing link.
+        link: String,
+    },
+    /// A number in the URDF is not finite or out of range.
+    #[error("{urdf}: {element} '{name}': {field} = {value} is invalid ({expected})")]
+    BadNumber {
+        /// Name of the URDF.
+        urdf: String,
+        /// Element kind ("joint", "link").
+        element: &'static str,
+        /// Element name.
+        name: String,
+        /// The field ("origin xyz", "axis", "limit lower", ...).
+        field: &'static str,
+        /// The offending value, formatted.
+        value: String,
+        /// What would be valid.
+        expected: &'static str,
+    },
+    /// A collision geometry kind handey does not model.
+    #[error(
+        "{urdf}: link '{link}' has a <{kind}> collision geometry; use <box>, <cylinder>, <sphere> or <capsule>"
+    )]
+    UnsupportedGeometry {
+        /// Name of the URDF.
+        urdf: String,
+        /// The link.
+        link: String,
+        /// The geometry kind.
+        kind: &'static str,
+    },
+    /// Joints 4, 5 and 6 do not meet in one point.
+    #[error(
+        "{urdf}: joints 4, 5 and 6 do not intersect in one point (gap {gap_m:.3e} m): no spherical wrist, so the analytic IK cannot be used"
+    )]
+    NoSphericalWrist {
+        /// Name of the URDF.
+        urdf: String,
+        /// Largest distance between the wrist axes.
+        gap_m: f64,
+    },
+    /// The OPW parameter file could not be parsed or has invalid values.
+    #[error("{opw}: invalid OPW parameters: {message}")]
+    OpwParse {
+        /// Name of the OPW parameter file.
+        opw: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The OPW parameters do not reproduce the URDF's forward kinematics.
+    #[error(
+        "{opw} does not match {urdf}: at q = {q:?} the OPW flange pose differs from the URDF chain's by {position_error_m:.3e} m / {angle_error_rad:.3e} rad (allowed 1e-9); fix the OPW parameters (offsets, sign corrections, lengths) or the URDF frames"
+    )]
+    OpwMismatch {
+        /// Name of the OPW parameter file.
+        opw: String,
+        /// Name of the URDF.
+        urdf: String,
+        /// The sample configuration that showed the mismatch.
+        q: [f64; 6],
+        /// Flange position difference.
+        position_error_m: f64,
+        /// Flange orientation difference.
+        angle_error_rad: f64,
+    },
+    /// A table file could not be decoded.
+    #[error(
+        "{path}: corrupt or unreadable orientation-range table ({message}); rebuild it with `{rebuild}`"
+    )]
+    TableCorrupt {
+        /// The table file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+        /// Command that rebuilds it.
+        rebuild: String,
+    },
+    /// A table file was built for another robot, gripper, settings or format version.
+    #[error(
+        "{path}: orientation-range table was built for {found}, but {expected} is needed; rebuild it with `{rebuild}`"
+    )]
+    TableMismatch {
+        /// The table file.
+        path: PathBuf,
+        /// What the table was built for.
+        found: String,
+        /// What the caller needs.
+        expected: String,
+        /// Command that rebuilds it.
+        rebuild: String,
+    },
+    /// Table settings are out of range.
+    #[error("invalid table settings: {field} = {value} ({expected})")]
+    BadSettings {
+        /// The settings field.
+        field: &'static str,
+        /// The value.
+        value: String,
+        /// What would be valid.
+        expected: &'static str,
+    },
+    /// A table build was cancelled by its caller.
+    #[error("table build cancelled")]
+    Cancelled,
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = KinematicsError> = std::result::Result<T, E>;

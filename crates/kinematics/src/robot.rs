@@ -1,0 +1,528 @@
+//! A [`Chain`] with its verified OPW model: analytic inverse kinematics over all branches.
+//!
+//! rs-opw-kinematics uses glam 0.32 while this crate (and parry3d-f64) use glam 0.33: poses
+//! cross that boundary as plain arrays in `to_opw_pose` / `from_opw_pose`.
+
+use std::path::Path;
+
+use glam::{DAffine3, DQuat, DVec3};
+use rs_opw_kinematics::kinematic_traits::Kinematics;
+use rs_opw_kinematics::kinematics_impl::OPWKinematics;
+use rs_opw_kinematics::parameters::opw_kinematics::Parameters;
+use serde::{Deserialize, Serialize};
+
+use crate::chain::{Chain, JointLimits, LinkShape, fnv1a};
+use crate::error::{KinematicsError, Result};
+
+/// OPW parameters of a 6-axis arm with a parallel base and a spherical wrist, as read from a
+/// `<robot>.opw.ron` fixture beside the URDF (lengths in metres, offsets in radians).
+///
+/// The OPW model angle of joint `i` is `sign_corrections[i] * q[i] - offsets[i]`, `q` the URDF
+/// joint value (the rs-opw-kinematics convention).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OpwParameters {
+    /// Shoulder offset along the joint-1 frame's x (joint 1 to joint 2).
+    pub a1: f64,
+    /// Elbow offset (joint 3 to the forearm axis), along x of the joint-3 frame.
+    pub a2: f64,
+    /// Lateral offset along y between the joint-1 axis and the arm plane.
+    pub b: f64,
+    /// Height of joint 2 above the base.
+    pub c1: f64,
+    /// Upper arm length (joint 2 to joint 3).
+    pub c2: f64,
+    /// Forearm length (joint 3 to the wrist centre).
+    pub c3: f64,
+    /// Wrist centre to flange.
+    pub c4: f64,
+    /// Joint zero offsets, radians, each within ±2π.
+    pub offsets: [f64; 6],
+    /// Joint directions, each +1 or -1.
+    pub sign_corrections: [i8; 6],
+}
+
+impl OpwParameters {
+    /// Parses the RON fixture; `source` names it in messages.
+    ///
+    /// # Errors
+    /// [`KinematicsError::OpwParse`] for RON syntax errors, non-finite lengths, offsets outside
+    /// ±2π or sign corrections other than ±1.
+    pub fn from_ron_str(text: &str, source: &str) -> Result<Self> {
+        let params: Self = ron::from_str(text).map_err(|e| KinematicsError::OpwParse {
+            opw: source.to_string(),
+            message: e.to_string(),
+        })?;
+        params.validate(source)?;
+        Ok(params)
+    }
+
+    fn validate(&self, source: &str) -> Result<()> {
+        let bad = |message: String| KinematicsError::OpwParse {
+            opw: source.to_string(),
+            message,
+        };
+        let lengths = [self.a1, self.a2, self.b, self.c1, self.c2, self.c3, self.c4];
+        if lengths.iter().any(|v| !v.is_finite()) {
+            return Err(bad(format!("lengths must be finite, got {lengths:?}")));
+        }
+        let tau = std::f64::consts::TAU;
+        if self.offsets.iter().any(|o| !(-tau..=tau).contains(o)) {
+            return Err(bad(format!(
+                "offsets must be finite radians within ±2π, got {:?}",
+                self.offsets
+            )));
+        }
+        if self.sign_corrections.iter().any(|s| *s != 1 && *s != -1) {
+            return Err(bad(format!(
+                "sign_corrections must be 1 or -1, got {:?}",
+                self.sign_corrections
+            )));
+        }
+        Ok(())
+    }
+
+    fn to_opw(self) -> Parameters {
+        Parameters {
+            a1: self.a1,
+            a2: self.a2,
+            b: self.b,
+            c1: self.c1,
+            c2: self.c2,
+            c3: self.c3,
+            c4: self.c4,
+            offsets: self.offsets,
+            sign_corrections: self.sign_corrections,
+            dof: 6,
+        }
+    }
+
+    /// The OPW model angles of URDF joint values `q`.
+    pub fn model_angles(&self, q: &[f64; 6]) -> [f64; 6] {
+        std::array::from_fn(|i| f64::from(self.sign_corrections[i]) * q[i] - self.offsets[i])
+    }
+}
+
+/// The shoulder part of an IK branch: is the wrist centre in front of or behind the joint-1
+/// axis, in the arm's own vertical plane? (For the PUMA 560, whose shoulder offset points to
+/// the robot's right at the zero pose, `Front` is the PUMA's "righty" arm and `Back` "lefty".)
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Shoulder {
+    /// Wrist centre on the +x side of the joint-1 frame.
+    Front,
+    /// Wrist centre on the −x side (joint 1 turned by about π, the arm reaching back over).
+    Back,
+}
+
+/// The elbow part of an IK branch: is the elbow above or below the shoulder–wrist line?
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Elbow {
+    /// Elbow above the line from the shoulder to the wrist centre.
+    Up,
+    /// Elbow below it.
+    Down,
+}
+
+/// The wrist part of an IK branch, by the sign of joint 5.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Wrist {
+    /// Joint 5 (wrapped to (−π, π]) ≥ 0.
+    NoFlip,
+    /// Joint 5 < 0 (joints 4 and 6 turned by π relative to `NoFlip`).
+    Flip,
+}
+
+/// One of the eight IK configuration branches, encoded as `0..8`:
+/// `4·shoulder + 2·elbow + wrist` with `Front/Up/NoFlip = 0` and `Back/Down/Flip = 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Branch(u8);
+
+impl Branch {
+    /// All eight branches, by index.
+    pub const ALL: [Branch; 8] = [
+        Branch(0),
+        Branch(1),
+        Branch(2),
+        Branch(3),
+        Branch(4),
+        Branch(5),
+        Branch(6),
+        Branch(7),
+    ];
+
+    /// The branch with these parts.
+    pub fn new(shoulder: Shoulder, elbow: Elbow, wrist: Wrist) -> Self {
+        Branch(
+            4 * u8::from(shoulder == Shoulder::Back)
+                + 2 * u8::from(elbow == Elbow::Down)
+                + u8::from(wrist == Wrist::Flip),
+        )
+    }
+
+    /// The branch with index `i`, if `i < 8`.
+    pub fn from_index(i: u8) -> Option<Self> {
+        (i < 8).then_some(Branch(i))
+    }
+
+    /// Index `0..8`.
+    pub fn index(self) -> u8 {
+        self.0
+    }
+
+    /// The shoulder part.
+    pub fn shoulder(self) -> Shoulder {
+        if self.0 & 4 == 0 {
+            Shoulder::Front
+        } else {
+            Shoulder::Back
+        }
+    }
+
+    /// The elbow part.
+    pub fn elbow(self) -> Elbow {
+        if self.0 & 2 == 0 {
+            Elbow::Up
+        } else {
+            Elbow::Down
+        }
+    }
+
+    /// The wrist part.
+    pub fn wrist(self) -> Wrist {
+        if self.0 & 1 == 0 {
+            Wrist::NoFlip
+        } else {
+            Wrist::Flip
+        }
+    }
+
+    /// A readable name such as `"front-up-noflip"`.
+    pub fn name(self) -> &'static str {
+        const NAMES: [&str; 8] = [
+            "front-up-noflip",
+            "front-up-flip",
+            "front-down-noflip",
+            "front-down-flip",
+            "back-up-noflip",
+            "back-up-flip",
+            "back-down-noflip",
+            "back-down-flip",
+        ];
+        NAMES[usize::from(self.0 & 7)]
+    }
+}
+
+impl std::fmt::Display for Branch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One inverse-kinematics solution within the joint limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkSolution {
+    /// URDF joint values, radians, within the joint limits.
+    pub q: [f64; 6],
+    /// The configuration branch of `q`.
+    pub branch: Branch,
+}
+
+/// A 6-revolute-joint arm with a spherical wrist: the URDF [`Chain`] and its OPW model,
+/// verified to agree. Immutable once built.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    chain: Chain,
+    opw: OpwParameters,
+    opw_source: String,
+    solver: OPWKinematics,
+    hash: u64,
+}
+
+/// Tolerance of the URDF-vs-OPW forward kinematics check, metres and radians.
+pub const OPW_MATCH_TOLERANCE: f64 = 1e-9;
+
+impl Robot {
+    /// Loads a robot from a URDF file and the OPW fixture beside it (`name.urdf` →
+    /// `name.opw.ron`).
+    ///
+    /// # Errors
+    /// As [`Chain::from_urdf_str`] and [`Robot::new`], plus IO errors.
+    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let chain = Chain::from_urdf_file(path)?;
+        let opw_path = path.with_extension("opw.ron");
+        let opw_text =
+            std::fs::read_to_string(&opw_path).map_err(|source| KinematicsError::Io {
+                path: opw_path.clone(),
+                action: "read (OPW parameters expected beside the URDF)",
+                source,
+            })?;
+        let opw_name = opw_path.display().to_string();
+        let opw = OpwParameters::from_ron_str(&opw_text, &opw_name)?;
+        Self::new(chain, opw, &opw_name)
+    }
+
+    /// Builds a robot from URDF text and OPW fixture text (names are for messages).
+    ///
+    /// # Errors
+    /// As [`Chain::from_urdf_str`], [`OpwParameters::from_ron_str`] and [`Robot::new`].
+    pub fn from_urdf_str(
+        urdf_text: &str,
+        urdf_name: &str,
+        opw_text: &str,
+        opw_name: &str,
+    ) -> Result<Self> {
+        let chain = Chain::from_urdf_str(urdf_text, urdf_name)?;
+        let opw = OpwParameters::from_ron_str(opw_text, opw_name)?;
+        Self::new(chain, opw, opw_name)
+    }
+
+    /// Combines a chain with its OPW parameters, checking that the chain has a spherical wrist
+    /// and that the OPW forward kinematics equals the chain's at a set of sample
+    /// configurations to [`OPW_MATCH_TOLERANCE`].
+    ///
+    /// # Errors
+    /// [`KinematicsError::NoSphericalWrist`], [`KinematicsError::OpwMismatch`],
+    /// [`KinematicsError::OpwParse`].
+    pub fn new(chain: Chain, opw: OpwParameters, opw_source: &str) -> Result<Self> {
+        opw.validate(opw_source)?;
+        let samples = sample_configurations();
+        for q in &samples {
+            let (_, gap) = chain.wrist_axes_meeting_point(q);
+            if gap.is_nan() || gap > OPW_MATCH_TOLERANCE {
+                return Err(KinematicsError::NoSphericalWrist {
+                    urdf: chain.source().to_string(),
+                    gap_m: gap,
+                });
+            }
+        }
+        let solver = OPWKinematics::new(opw.to_opw());
+        for q in &samples {
+            let urdf = chain.fk(q);
+            let model = solver
+                .try_forward(q)
+                .map(|p| from_opw_pose(&p))
+                .unwrap_or(DAffine3::from_translation(DVec3::splat(f64::INFINITY)));
+            let (position_error_m, angle_error_rad) = pose_difference(&urdf, &model);
+            if position_error_m.is_nan()
+                || angle_error_rad.is_nan()
+                || position_error_m > OPW_MATCH_TOLERANCE
+                || angle_error_rad > OPW_MATCH_TOLERANCE
+            {
+                return Err(KinematicsError::OpwMismatch {
+                    opw: opw_source.to_string(),
+                    urdf: chain.source().to_string(),
+                    q: *q,
+                    position_error_m,
+                    angle_error_rad,
+                });
+            }
+        }
+        let mut identity = chain.urdf_hash().to_le_bytes().to_vec();
+        identity.extend_from_slice(format!("{opw:?}").as_bytes());
+        let hash = fnv1a(&identity);
+        Ok(Self {
+            chain,
+            opw,
+            opw_source: opw_source.to_string(),
+            solver,
+            hash,
+        })
+    }
+
+    /// The URDF chain.
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// The robot's name from the URDF.
+    pub fn name(&self) -> &str {
+        self.chain.robot_name()
+    }
+
+    /// The OPW parameters.
+    pub fn opw_parameters(&self) -> &OpwParameters {
+        &self.opw
+    }
+
+    /// Name of the OPW fixture (for messages).
+    pub fn opw_source(&self) -> &str {
+        &self.opw_source
+    }
+
+    /// A stable hash of the URDF text and the OPW parameters: identifies the robot in tables.
+    pub fn fingerprint(&self) -> u64 {
+        self.hash
+    }
+
+    /// The joint limits.
+    pub fn joint_limits(&self) -> &JointLimits {
+        self.chain.joint_limits()
+    }
+
+    /// Base ← flange at `q` (URDF chain).
+    pub fn fk(&self, q: &[f64; 6]) -> DAffine3 {
+        self.chain.fk(q)
+    }
+
+    /// Base ← flange at `q` computed by the OPW model (equal to [`Robot::fk`] to 1e-9).
+    pub fn fk_opw(&self, q: &[f64; 6]) -> Option<DAffine3> {
+        self.solver.try_forward(q).ok().map(|p| from_opw_pose(&p))
+    }
+
+    /// Base ← each link frame at `q` (see [`Chain::link_poses`]).
+    pub fn link_poses(&self, q: &[f64; 6]) -> [DAffine3; 7] {
+        self.chain.link_poses(q)
+    }
+
+    /// World ← each link frame at `q`, given world ← base.
+    pub fn link_poses_world(&self, pose_world_base: &DAffine3, q: &[f64; 6]) -> [DAffine3; 7] {
+        self.chain.link_poses_world(pose_world_base, q)
+    }
+
+    /// Collision shapes per link (see [`Chain::link_collision_shapes`]).
+    pub fn link_collision_shapes(&self) -> &[Vec<LinkShape>; 7] {
+        self.chain.link_collision_shapes()
+    }
+
+    /// The wrist centre (where the axes of joints 4, 5, 6 meet) in the base frame at `q`.
+    pub fn wrist_centre(&self, q: &[f64; 6]) -> DVec3 {
+        let flange = self.chain.fk(q);
+        flange.translation - self.opw.c4 * flange.matrix3.z_axis
+    }
+
+    /// Distance from the wrist centre to the flange origin along the flange's z axis (OPW c4).
+    pub fn wrist_to_flange(&self) -> f64 {
+        self.opw.c4
+    }
+
+    /// The configuration branch of joint values `q`.
+    pub fn branch_of(&self, q: &[f64; 6]) -> Branch {
+        let p = &self.opw;
+        let t = p.model_angles(q);
+        let psi3 = p.a2.atan2(p.c3);
+        let kappa = p.a2.hypot(p.c3);
+        let x_arm = p.c2 * t[1].sin() + kappa * (t[1] + t[2] + psi3).sin() + p.a1;
+        let shoulder = if x_arm >= 0.0 {
+            Shoulder::Front
+        } else {
+            Shoulder::Back
+        };
+        let bend = wrap_pi(t[2] + psi3) >= 0.0;
+        let elbow = if bend == (shoulder == Shoulder::Front) {
+            Elbow::Up
+        } else {
+            Elbow::Down
+        };
+        let wrist = if wrap_pi(q[4]) >= 0.0 {
+            Wrist::NoFlip
+        } else {
+            Wrist::Flip
+        };
+        Branch::new(shoulder, elbow, wrist)
+    }
+
+    /// All IK solutions for base ← flange within the joint limits, sorted by branch. Joint
+    /// values are moved by multiples of 2π into the limits (nearest the middle of a joint's
+    /// range when it spans more than 2π). Empty when the pose is unreachable or not finite.
+    pub fn ik(&self, pose_base_flange: &DAffine3) -> Vec<IkSolution> {
+        let mut out: Vec<IkSolution> = Vec::with_capacity(8);
+        if !pose_base_flange.is_finite() {
+            return out;
+        }
+        let pose = to_opw_pose(pose_base_flange);
+        for q in self.solver.inverse(&pose) {
+            let Some(q) = self.chain.joint_limits().wrap_into(&q) else {
+                continue;
+            };
+            let duplicate = out
+                .iter()
+                .any(|s| s.q.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9));
+            if !duplicate {
+                out.push(IkSolution {
+                    q,
+                    branch: self.branch_of(&q),
+                });
+            }
+        }
+        out.sort_by_key(|s| s.branch);
+        out
+    }
+
+    /// All IK solutions placing the gripper at base ← gripper, given the tool transform
+    /// flange ← gripper.
+    pub fn ik_tool(
+        &self,
+        pose_base_gripper: &DAffine3,
+        pose_flange_gripper: &DAffine3,
+    ) -> Vec<IkSolution> {
+        self.ik(&(*pose_base_gripper * pose_flange_gripper.inverse()))
+    }
+
+    /// Bit mask of the branches (bit `i` = [`Branch`] index `i`) with an IK solution within the
+    /// joint limits for base ← flange.
+    pub fn feasible_branches(&self, pose_base_flange: &DAffine3) -> u8 {
+        self.ik(pose_base_flange)
+            .iter()
+            .fold(0u8, |mask, s| mask | (1 << s.branch.index()))
+    }
+}
+
+/// Wraps an angle to (−π, π].
+pub(crate) fn wrap_pi(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut w = a.rem_euclid(TAU);
+    if w > PI {
+        w -= TAU;
+    }
+    w
+}
+
+/// Position and rotation-angle difference of two rigid poses (stable for small angles).
+pub fn pose_difference(a: &DAffine3, b: &DAffine3) -> (f64, f64) {
+    let dp = (a.translation - b.translation).length();
+    let ra = a.matrix3;
+    let rb = b.matrix3;
+    let frob = ((ra.x_axis - rb.x_axis).length_squared()
+        + (ra.y_axis - rb.y_axis).length_squared()
+        + (ra.z_axis - rb.z_axis).length_squared())
+    .sqrt();
+    // ‖Ra − Rb‖_F = 2√2 sin(θ/2).
+    let angle = 2.0 * (frob / (2.0 * std::f64::consts::SQRT_2)).min(1.0).asin();
+    (dp, angle)
+}
+
+/// Deterministic sample configurations for checks: zero, then pseudo-random in [−π, π]⁶.
+fn sample_configurations() -> Vec<[f64; 6]> {
+    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut out = vec![[0.0; 6]];
+    for _ in 0..24 {
+        out.push(std::array::from_fn(|_| {
+            (next() * 2.0 - 1.0) * std::f64::consts::PI
+        }));
+    }
+    out
+}
+
+fn to_opw_pose(pose: &DAffine3) -> rs_opw_kinematics::pose::Pose {
+    use rs_opw_kinematics::glam as g32;
+    let rotation = DQuat::from_mat3(&pose.matrix3).normalize();
+    rs_opw_kinematics::pose::Pose::from_parts(
+        g32::DVec3::from_array(pose.translation.to_array()),
+        g32::DQuat::from_array(rotation.to_array()),
+    )
+}
+
+fn from_opw_pose(pose: &rs_opw_kinematics::pose::Pose) -> DAffine3 {
+    DAffine3::from_rotation_translation(
+        DQuat::from_array(pose.rotation.to_array()).normalize(),
+        DVec3::from_array(pose.translation.to_array()),
+    )
+}
