@@ -1,6 +1,7 @@
 //! A fixed cell grid and a bit-per-cell mask with touched-cell (conservative) and cell-centre fills.
 
 use glam::DVec2;
+use handey_scanline::{Frame, Region, RegionBuilder};
 
 /// Slack, in cells, added on every side of a conservative fill so that rounding in the last bit can
 /// only ever mark one more cell, never one fewer.
@@ -23,9 +24,20 @@ pub(crate) struct Grid {
 }
 
 impl Grid {
+    /// The grid of a scan-line frame.
+    pub fn from_frame(frame: &Frame) -> Self {
+        Self {
+            x0: frame.origin[0],
+            y0: frame.origin[1],
+            cell: frame.cell,
+            nx: frame.width as usize,
+            ny: frame.height as usize,
+        }
+    }
+
     /// Converts a grasp-plane point (metres) into grid units (cells, from the lower-left corner).
     #[inline]
-    pub fn to_grid(&self, p_grasp: DVec2) -> DVec2 {
+    pub fn to_grid(self, p_grasp: DVec2) -> DVec2 {
         DVec2::new(
             (p_grasp.x - self.x0) / self.cell,
             (p_grasp.y - self.y0) / self.cell,
@@ -54,16 +66,19 @@ impl CellMask {
         }
     }
 
+    #[cfg(test)]
     /// Number of columns.
     pub fn nx(&self) -> usize {
         self.nx
     }
 
+    #[cfg(test)]
     /// Number of rows.
     pub fn ny(&self) -> usize {
         self.ny
     }
 
+    #[cfg(test)]
     /// Whether cell `(i, j)` is set (false outside the grid).
     pub fn get(&self, i: usize, j: usize) -> bool {
         if i >= self.nx || j >= self.ny {
@@ -74,6 +89,7 @@ impl CellMask {
             .is_some_and(|w| (w >> (i % 64)) & 1 == 1)
     }
 
+    #[cfg(test)]
     /// Number of set cells.
     pub fn count(&self) -> usize {
         self.bits.iter().map(|w| w.count_ones() as usize).sum()
@@ -114,6 +130,7 @@ impl CellMask {
         }
     }
 
+    #[cfg(test)]
     /// Sets cell `(i, j)` (ignored outside the grid).
     pub fn set_cell(&mut self, i: usize, j: usize) {
         if i < self.nx && j < self.ny {
@@ -121,12 +138,18 @@ impl CellMask {
         }
     }
 
-    /// Unions `other` (same shape) into `self`.
-    pub fn union_with(&mut self, other: &CellMask) {
-        debug_assert_eq!((self.nx, self.ny), (other.nx, other.ny));
-        for (a, b) in self.bits.iter_mut().zip(&other.bits) {
-            *a |= b;
+    /// The mask as a scan-line region of the same size.
+    pub fn to_region(&self) -> Region {
+        // Frame sides are at most 2^20, so the sizes fit in u32.
+        let mut b = RegionBuilder::new(self.nx as u32, self.ny as u32);
+        let mut runs = Vec::new();
+        for j in 0..self.ny {
+            self.row_runs(j, &mut runs);
+            for &(s, e) in &runs {
+                b.push(j as i64, i64::from(s), i64::from(e));
+            }
         }
+        b.build()
     }
 
     /// The set cells of row `j` as half-open runs `[start, end)`, left to right.
@@ -242,7 +265,7 @@ pub(crate) fn fill_even_odd_centres(
         // Half-open rule: the segment crosses centre line y = j + 0.5 iff p.y <= j + 0.5 < q.y.
         let j_lo = (p.y - 0.5).ceil().max(0.0);
         let j_hi = ((q.y - 0.5).ceil() - 1.0).min(ny - 1.0);
-        if !(j_lo <= j_hi) {
+        if j_lo > j_hi || j_lo.is_nan() || j_hi.is_nan() {
             continue;
         }
         let slope = (q.x - p.x) / (q.y - p.y);
@@ -319,7 +342,7 @@ mod tests {
                 state = state
                     .wrapping_mul(6364136223846793005)
                     .wrapping_add(1442695040888963407);
-                if (state >> 33) % 3 == 0 {
+                if (state >> 33).is_multiple_of(3) {
                     m.set_span(0, i, i);
                 }
             }

@@ -137,9 +137,9 @@ fn reference_boxes(mesh: &TriMesh, grid: Grid, slab: Slab) -> CellMask {
 }
 
 fn project(v: &[DVec3], t: &[[u32; 3]], grid: Grid, slab: Slab) -> CellMask {
-    let mut p = SlabProjector::new(grid, slab);
-    p.add_solid(v, t, z_range(v)).unwrap();
-    p.finish().0
+    let mut p = SlabProjector::on_grid(grid, slab);
+    p.add_solid(v, t).unwrap();
+    p.finish_mask().0
 }
 
 fn subset(a: &CellMask, b: &CellMask) -> Option<(usize, usize)> {

@@ -10,6 +10,8 @@
 
 use glam::{DVec2, DVec3};
 
+use handey_scanline::{Frame, Region};
+
 use crate::error::ProjectionError;
 use crate::grid::{CellMask, Grid, fill_convex_touched, fill_even_odd_centres};
 
@@ -66,9 +68,26 @@ impl ProjectionStats {
     }
 }
 
-/// Accumulates the conservative projections of several solids ∩ one slab into one cell mask.
+/// Accumulates the conservative projections of several solids ∩ one slab into one region.
+///
+/// ```
+/// use glam::DVec3;
+/// use handey_projection::{Slab, SlabProjector};
+/// use handey_scanline::Frame;
+/// // A tetrahedron whose apex pokes through the slab z ∈ [0, 0.1].
+/// let v = [DVec3::new(0.0, 0.0, -0.2), DVec3::new(0.4, 0.0, -0.2), DVec3::new(0.0, 0.4, -0.2),
+///          DVec3::new(0.1, 0.1, 0.2)];
+/// let t = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+/// let frame = Frame::new([-0.5, -0.5], 0.05, 20, 20)?;
+/// let mut projector = SlabProjector::new(&frame, Slab::new(0.0, 0.1));
+/// projector.add_solid(&v, &t)?;
+/// let (region, stats) = projector.finish();
+/// assert!(region.contains(12, 12) && !region.contains(2, 2));
+/// assert_eq!(stats.solids_projected, 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug)]
-pub(crate) struct SlabProjector {
+pub struct SlabProjector {
     grid: Grid,
     slab: Slab,
     mask: CellMask,
@@ -134,8 +153,13 @@ fn ordered(a: DVec3, b: DVec3) -> (DVec3, DVec3) {
 }
 
 impl SlabProjector {
-    /// A projector for `slab` on `grid`, with an empty mask.
-    pub fn new(grid: Grid, slab: Slab) -> Self {
+    /// A projector for `slab` onto the grasp-plane grid `frame`, with nothing projected yet.
+    pub fn new(frame: &Frame, slab: Slab) -> Self {
+        Self::on_grid(Grid::from_frame(frame), slab)
+    }
+
+    /// A projector on an internal grid.
+    pub(crate) fn on_grid(grid: Grid, slab: Slab) -> Self {
         Self {
             grid,
             slab,
@@ -156,20 +180,35 @@ impl SlabProjector {
         self.stats
     }
 
-    /// The accumulated mask.
-    pub fn mask(&self) -> &CellMask {
-        &self.mask
-    }
-
     /// Consumes the projector, returning the mask and the counters.
-    pub fn finish(self) -> (CellMask, ProjectionStats) {
+    #[cfg(test)]
+    pub(crate) fn finish_mask(self) -> (CellMask, ProjectionStats) {
         (self.mask, self.stats)
     }
 
-    /// Adds the projection of (closed solid ∩ slab). `vertices_grasp` are in grasp coordinates with
-    /// `z_range` their precomputed `(min z, max z)`; the mesh must be closed (every edge shared by
-    /// an even number of triangles) for the caps to be right.
+    /// Consumes the projector, returning the obstacle region (in the frame given to
+    /// [`SlabProjector::new`]) and the work counters.
+    pub fn finish(self) -> (Region, ProjectionStats) {
+        (self.mask.to_region(), self.stats)
+    }
+
+    /// Adds the projection of (closed solid ∩ slab): every cell that the projection touches.
+    /// `vertices_grasp` are the solid's vertices in grasp coordinates, `triangles` index them;
+    /// the mesh must be closed (every edge shared by an even number of triangles) for the caps
+    /// to be right; orientation does not matter.
+    ///
+    /// # Errors
+    /// [`ProjectionError::VertexIndex`] if a triangle indexes past `vertices_grasp`.
     pub fn add_solid(
+        &mut self,
+        vertices_grasp: &[DVec3],
+        triangles: &[[u32; 3]],
+    ) -> Result<(), ProjectionError> {
+        self.add_solid_with_range(vertices_grasp, triangles, z_range(vertices_grasp))
+    }
+
+    /// [`SlabProjector::add_solid`] with the vertices' precomputed `(min z, max z)`.
+    pub(crate) fn add_solid_with_range(
         &mut self,
         vertices_grasp: &[DVec3],
         triangles: &[[u32; 3]],
@@ -282,6 +321,23 @@ fn cap_segment(
     out.push(ends);
 }
 
+/// The conservative projection of (closed solid ∩ `slab`) onto the grasp plane as a region of
+/// `frame`: every cell the projection touches. `vertices_grasp` are in grasp coordinates (the slab
+/// is along their z axis, the grasp-plane normal `n`).
+///
+/// # Errors
+/// [`ProjectionError::VertexIndex`] if a triangle indexes past `vertices_grasp`.
+pub fn project_solid(
+    vertices_grasp: &[DVec3],
+    triangles: &[[u32; 3]],
+    slab: Slab,
+    frame: &Frame,
+) -> Result<Region, ProjectionError> {
+    let mut projector = SlabProjector::new(frame, slab);
+    projector.add_solid(vertices_grasp, triangles)?;
+    Ok(projector.finish().0)
+}
+
 /// The `(min z, max z)` of `vertices`, `(inf, -inf)` if empty.
 pub(crate) fn z_range(vertices: &[DVec3]) -> (f64, f64) {
     vertices
@@ -335,9 +391,9 @@ mod tests {
     }
 
     fn project(v: &[DVec3], t: &[[u32; 3]], slab: Slab) -> CellMask {
-        let mut p = SlabProjector::new(grid10(), slab);
-        p.add_solid(v, t, z_range(v)).unwrap();
-        p.finish().0
+        let mut p = SlabProjector::on_grid(grid10(), slab);
+        p.add_solid(v, t).unwrap();
+        p.finish_mask().0
     }
 
     fn expect_rect(m: &CellMask, i0: usize, i1: usize, j0: usize, j1: usize) {
@@ -360,10 +416,10 @@ mod tests {
     #[test]
     fn slab_missing_the_solid_is_empty() {
         let (v, t) = cuboid(DVec3::new(0.23, 0.31, -1.0), DVec3::new(0.67, 0.55, 1.0));
-        let mut p = SlabProjector::new(grid10(), Slab::new(1.01, 1.5));
-        p.add_solid(&v, &t, z_range(&v)).unwrap();
+        let mut p = SlabProjector::on_grid(grid10(), Slab::new(1.01, 1.5));
+        p.add_solid(&v, &t).unwrap();
         assert_eq!(p.stats().solids_rejected, 1);
-        assert_eq!(p.finish().0.count(), 0);
+        assert_eq!(p.finish_mask().0.count(), 0);
         assert_eq!(project(&v, &t, Slab::new(-3.0, -1.0001)).count(), 0);
     }
 
@@ -391,8 +447,8 @@ mod tests {
     fn bad_vertex_index_is_an_error() {
         let (v, mut t) = cuboid(DVec3::ZERO, DVec3::ONE);
         t[3][1] = 99;
-        let mut p = SlabProjector::new(grid10(), Slab::new(0.0, 0.5));
-        let e = p.add_solid(&v, &t, z_range(&v)).unwrap_err();
+        let mut p = SlabProjector::on_grid(grid10(), Slab::new(0.0, 0.5));
+        let e = p.add_solid(&v, &t).unwrap_err();
         assert!(matches!(
             e,
             ProjectionError::VertexIndex {

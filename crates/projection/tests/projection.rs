@@ -1,0 +1,294 @@
+//! Integration tests of handey-projection on a Figure-6-like scene (tests/data/fig6-equivalent.ron).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use glam::{DAffine3, DVec3};
+use handey_projection::{
+    GraspPlaneProjection, PlacedSolid, Slab, part_polygon, part_slab, project, project_phase,
+};
+use handey_scanline::{Frame, Region};
+use handey_scene::{GripperPart, Scene, affine_to_parry, pose_grasp_gripper};
+use parry3d_f64::math::Vector;
+use parry3d_f64::query::{PointQuery, Ray, RayCast, intersection_test};
+use parry3d_f64::shape::{Cuboid, TriMesh, TriMeshFlags};
+
+fn scene(cell: f64) -> Scene {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/fig6-equivalent.ron"
+    );
+    let mut scene = Scene::load(path).expect("fixture loads");
+    scene.resolution.cell = cell;
+    scene
+}
+
+/// An oriented parry trimesh (pseudo-normals, so point-inside tests work) of a polyhedron.
+fn oriented(solid: &handey_scene::Polyhedron) -> TriMesh {
+    let v = solid.vertices().iter().map(|p| vec(*p)).collect();
+    let t = solid
+        .triangles()
+        .iter()
+        .map(|t| t.map(|i| i as u32))
+        .collect();
+    TriMesh::with_flags(v, t, TriMeshFlags::ORIENTED).unwrap()
+}
+
+/// The scene's solids at one phase: (trimesh in its own frame, world ← solid).
+fn solids_at(scene: &Scene, pose_world_part: DAffine3) -> Vec<(TriMesh, DAffine3)> {
+    let mut v: Vec<(TriMesh, DAffine3)> = scene
+        .obstacles
+        .iter()
+        .map(|o| (oriented(&o.solid), o.pose_world_object.to_affine()))
+        .collect();
+    v.push((oriented(&scene.part.solid), pose_world_part));
+    v
+}
+
+fn vec(p: DVec3) -> Vector {
+    Vector::new(p.x, p.y, p.z)
+}
+
+/// Lower reference: cells whose centre segment along `n` through the slab hits a solid.
+/// Upper reference: cells whose box `cell × slab` (in the grasp frame), grown by 0.1 µm so that
+/// solids touching a slab plane exactly (the fixture's `block_left` touches the flange's slab) count
+/// whichever way rounding goes, meets a solid.
+fn references(
+    solids: &[(TriMesh, DAffine3)],
+    pose_world_grasp: DAffine3,
+    frame: &Frame,
+    slab: Slab,
+) -> (Region, Region) {
+    let (w, h) = (frame.width, frame.height);
+    let mut lower = handey_scanline::RegionBuilder::new(w, h);
+    let mut upper = handey_scanline::RegionBuilder::new(w, h);
+    let n_world = pose_world_grasp.transform_vector3(DVec3::Z);
+    let grow = 1e-7;
+    let half = Vector::new(
+        frame.cell / 2.0,
+        frame.cell / 2.0,
+        (slab.z1 - slab.z0) / 2.0,
+    ) + Vector::splat(grow);
+    let cuboid = Cuboid::new(half);
+    for j in 0..i64::from(h) {
+        for i in 0..i64::from(w) {
+            let [x, y] = frame.cell_center(i, j);
+            let start = pose_world_grasp.transform_point3(DVec3::new(x, y, slab.z0));
+            let mid = DVec3::new(x, y, 0.5 * (slab.z0 + slab.z1));
+            let box_pose = affine_to_parry(&(pose_world_grasp * DAffine3::from_translation(mid)));
+            let mut hit_lower = false;
+            let mut hit_upper = false;
+            for (mesh, pose) in solids {
+                let iso = affine_to_parry(pose);
+                let ray = Ray::new(vec(start), vec(n_world));
+                hit_lower |= mesh.contains_point(&iso, vec(start))
+                    || mesh
+                        .cast_ray(&iso, &ray, slab.z1 - slab.z0, false)
+                        .is_some();
+                hit_upper |= mesh.contains_point(&iso, vec(pose_world_grasp.transform_point3(mid)))
+                    || intersection_test(&box_pose, &cuboid, &iso, mesh)
+                        .unwrap()
+                        .intersecting;
+            }
+            if hit_lower {
+                lower.push_cell(i, j);
+            }
+            if hit_upper {
+                upper.push_cell(i, j);
+            }
+        }
+    }
+    (lower.build(), upper.build())
+}
+
+// Every part's obstacles at both phases lie between the two parry references.
+#[test]
+fn obstacles_lie_between_independent_references() {
+    let scene = scene(0.005);
+    let pair = scene.best_feature_pair().unwrap();
+    let p = project(&scene, pair).unwrap();
+    for (name, pose_world_part, obstacles) in [
+        ("pickup", scene.part.pickup.to_affine(), &p.pickup),
+        ("putdown", scene.part.putdown.to_affine(), &p.putdown),
+    ] {
+        let solids = solids_at(&scene, pose_world_part);
+        let pose_world_grasp = pose_world_part * p.pose_object_grasp;
+        for (k, part) in GripperPart::ALL.into_iter().enumerate() {
+            let (z0, z1) = p.slabs[k];
+            let (lower, upper) = references(&solids, pose_world_grasp, &p.frame, Slab::new(z0, z1));
+            let got = obstacles.part(part);
+            assert!(
+                !lower.is_empty(),
+                "{name} {part:?}: the fixture puts obstacles in every slab"
+            );
+            assert!(
+                lower.difference(got).is_empty(),
+                "{name} {part:?}: centre reference ⊄ projection"
+            );
+            let extra = got.difference(&upper);
+            assert!(
+                extra.is_empty(),
+                "{name} {part:?}: projection ⊄ box reference at {:?}",
+                extra.cells().take(10).collect::<Vec<_>>()
+            );
+        }
+    }
+}
+
+// The fingers may touch the grasp faces: the part alone is no finger obstacle (the L faces are its
+// extreme planes), but it is a body obstacle covering both features.
+#[test]
+fn part_alone_blocks_the_body_but_not_the_fingers() {
+    let scene = scene(0.002);
+    let pair = scene.best_feature_pair().unwrap();
+    let p = project(&scene, pair).unwrap();
+    let triangles: Vec<[u32; 3]> = scene
+        .part
+        .solid
+        .triangles()
+        .iter()
+        .map(|t| t.map(|i| i as u32))
+        .collect();
+    let solid = PlacedSolid {
+        name: "part",
+        vertices: scene.part.solid.vertices(),
+        triangles: &triangles,
+        pose_world_solid: DAffine3::IDENTITY,
+    };
+    let slabs = p.slabs.map(|(a, b)| Slab::new(a, b));
+    let (regions, _) =
+        project_phase(&[solid], &p.pose_object_grasp.inverse(), &slabs, &p.frame).unwrap();
+    assert!(regions[0].is_empty() && regions[1].is_empty());
+    assert!(p.features.union.difference(&regions[2]).is_empty());
+    assert!(p.features.union.difference(&regions[3]).is_empty());
+    // Without the contact tolerance the faces themselves would be finger obstacles.
+    let (z0, z1) = part_slab(&scene.gripper, GripperPart::FingerPos, pair.distance);
+    let touching = [Slab::new(z0, z1); 4];
+    let (regions, _) = project_phase(
+        &[solid],
+        &p.pose_object_grasp.inverse(),
+        &touching,
+        &p.frame,
+    )
+    .unwrap();
+    assert!(p.features.face_a.difference(&regions[0]).is_empty());
+}
+
+// Pickup and putdown are projected separately in one shared window, and differ.
+#[test]
+fn phases_are_not_merged() {
+    let scene = scene(0.002);
+    let p = project(&scene, scene.best_feature_pair().unwrap()).unwrap();
+    for k in 0..4 {
+        assert!(p.pickup.per_part[k].width() == p.frame.width);
+        assert!(p.putdown.per_part[k].height() == p.frame.height);
+    }
+    assert_ne!(p.pickup, p.putdown);
+    assert_ne!(p.approach_candidates, p.departure_candidates);
+}
+
+fn disk_hits(r: &Region, i: i64, j: i64, radius_cells: f64) -> bool {
+    let k = radius_cells.floor() as i64;
+    (-k..=k).any(|dj| {
+        (-k..=k).any(|di| {
+            ((di * di + dj * dj) as f64).sqrt() <= radius_cells && r.contains(i + di, j + dj)
+        })
+    })
+}
+
+// Candidate regions against brute-force disk tests.
+#[test]
+fn candidates_match_brute_force() {
+    let scene = scene(0.004);
+    let pair = scene.best_feature_pair().unwrap();
+    let p: GraspPlaneProjection = project(&scene, pair).unwrap();
+    let cell = p.frame.cell;
+    let r_in = scene.gripper.inscribed_radius() / cell;
+    let r_circ = scene.gripper.circumscribed_radius() / cell;
+    assert!(!p.grasp_candidates.is_empty());
+    assert!(!p.approach_candidates.is_empty());
+    let outside_overlap = p.features.overlap.complement();
+    let pickup_blocked = p.features.union.union(&p.pickup.fingers());
+    let putdown_blocked = p.features.union.union(&p.putdown.fingers());
+    for j in 0..i64::from(p.frame.height) {
+        for i in 0..i64::from(p.frame.width) {
+            let k = r_in.floor() as i64;
+            let near_border = i < k
+                || j < k
+                || i >= i64::from(p.frame.width) - k
+                || j >= i64::from(p.frame.height) - k;
+            let grasp = !near_border && !disk_hits(&outside_overlap, i, j, r_in);
+            assert_eq!(
+                p.grasp_candidates.contains(i, j),
+                grasp,
+                "grasp cell {i},{j}"
+            );
+            let approach = !disk_hits(&pickup_blocked, i, j, r_circ);
+            assert_eq!(
+                p.approach_candidates.contains(i, j),
+                approach,
+                "approach cell {i},{j}"
+            );
+            let departure = !disk_hits(&putdown_blocked, i, j, r_circ);
+            assert_eq!(
+                p.departure_candidates.contains(i, j),
+                departure,
+                "departure {i},{j}"
+            );
+        }
+    }
+}
+
+// part_polygon and part_slab agree with the scene's gripper boxes placed by pose_grasp_gripper.
+#[test]
+fn footprints_and_slabs_match_the_gripper_boxes() {
+    let scene = scene(0.002);
+    let g = &scene.gripper;
+    let d = 0.04;
+    let pose = pose_grasp_gripper(0.0, 0.0, 0.0);
+    for part in GripperPart::ALL {
+        let b = g.part_box(part, g.approach_opening(d));
+        let (lo, hi) = (b.min(), b.max());
+        let corners: Vec<DVec3> = (0..8)
+            .map(|k| {
+                let c = DVec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                );
+                pose.transform_point3(c)
+            })
+            .collect();
+        let min = corners.iter().fold(DVec3::INFINITY, |a, c| a.min(*c));
+        let max = corners.iter().fold(DVec3::NEG_INFINITY, |a, c| a.max(*c));
+        let (plo, phi) = part_polygon(g, part).bbox().unwrap();
+        assert!(
+            (min.x - plo[0]).abs() < 1e-12 && (max.x - phi[0]).abs() < 1e-12,
+            "{part:?} x"
+        );
+        assert!(
+            (min.y - plo[1]).abs() < 1e-12 && (max.y - phi[1]).abs() < 1e-12,
+            "{part:?} y"
+        );
+        let (z0, z1) = part_slab(g, part, d);
+        assert!(
+            z0 <= min.z + 1e-12 && max.z <= z1 + 1e-12,
+            "{part:?} box inside its slab"
+        );
+        assert!(
+            (max.z - z1).abs() < 1e-12 || (min.z - z0).abs() < 1e-12,
+            "{part:?} slab tight"
+        );
+        if matches!(part, GripperPart::FingerPos | GripperPart::FingerNeg) {
+            // The closed finger (opening d) is inside the slab too.
+            let closed = g.part_box(part, d);
+            let zs = [
+                pose.transform_point3(closed.min()).z,
+                pose.transform_point3(closed.max()).z,
+            ];
+            assert!(
+                zs.iter().all(|z| *z >= z0 - 1e-12 && *z <= z1 + 1e-12),
+                "{part:?} closed"
+            );
+        }
+    }
+}
