@@ -187,9 +187,104 @@ fn next_bit(row: &[u64], from: usize, zero: bool) -> Option<usize> {
     Some(k * 64 + w.trailing_zeros() as usize)
 }
 
+/// `floor(x)` for `x` clamped to `[lo, hi]` (a range well inside `i64`), without a libm call.
+#[inline]
+fn floor_in(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = x.clamp(lo, hi);
+    // |x| is far below 2^63, so the truncating cast is exact up to the fractional part.
+    let t = x as i64 as f64;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// `ceil(x)` for `x` clamped to `[lo, hi]`.
+#[inline]
+fn ceil_in(x: f64, lo: f64, hi: f64) -> f64 {
+    -floor_in(-x, -hi, -lo)
+}
+
 /// Marks every cell that the closed convex polygon `pts` (grid units, in order, 1 to 5 points;
-/// points and segments included) touches, boundary contact included.
-pub(crate) fn fill_convex_touched(mask: &mut CellMask, pts: &[DVec2]) {
+/// points and segments included) touches, boundary contact included. `rows` is reused storage.
+///
+/// Each edge updates the x-extent of the rows it crosses (for a convex polygon the extent of
+/// polygon ∩ row band is that of its boundary ∩ band), then each row's touched cells are set.
+pub(crate) fn fill_convex_touched(mask: &mut CellMask, pts: &[DVec2], rows: &mut Vec<(f64, f64)>) {
+    let Some(first) = pts.first() else { return };
+    let (mut ymin, mut ymax) = (first.y, first.y);
+    for p in pts {
+        ymin = ymin.min(p.y);
+        ymax = ymax.max(p.y);
+    }
+    let ny = mask.ny as f64;
+    if ymax < -TOUCH_SLACK || ymin > ny + TOUCH_SLACK || !(ymin.is_finite() && ymax.is_finite()) {
+        return;
+    }
+    // Row j spans [j, j+1] (closed): touched iff j + 1 >= ymin and j <= ymax.
+    let row_of = |y: f64, up: bool| -> f64 {
+        if up {
+            floor_in(y + TOUCH_SLACK, -1.0, ny)
+        } else {
+            ceil_in(y - TOUCH_SLACK, 0.0, ny + 1.0) - 1.0
+        }
+    };
+    // Both are clamped into [0, ny - 1], so the casts are exact.
+    let j0 = row_of(ymin, false).max(0.0) as usize;
+    let j1 = row_of(ymax, true).min(ny - 1.0) as usize;
+    rows.clear();
+    rows.resize(j1 + 1 - j0, (f64::INFINITY, f64::NEG_INFINITY));
+    let n = pts.len();
+    // A segment's two directed edges are the same; a point is one degenerate edge.
+    let edges = if n <= 2 { 1 } else { n };
+    for k in 0..edges {
+        let a = pts[k];
+        let b = pts[(k + 1) % n];
+        let (p, q) = if a.y <= b.y { (a, b) } else { (b, a) };
+        let (ja, jb) = (
+            row_of(p.y, false).max(j0 as f64),
+            row_of(q.y, true).min(j1 as f64),
+        );
+        if ja > jb {
+            continue; // the edge misses the polygon's clamped rows (it lies outside the grid)
+        }
+        // j0 <= ja <= jb <= j1 < ny, so the casts are exact.
+        let (ja, jb) = (ja as usize, jb as usize);
+        let dy = q.y - p.y;
+        for j in ja..=jb {
+            let Some(slot) = rows.get_mut(j - j0) else {
+                continue;
+            };
+            let (lo, hi) = (j as f64 - TOUCH_SLACK, j as f64 + 1.0 + TOUCH_SLACK);
+            let (x1, x2) = if dy == 0.0 {
+                (p.x, q.x)
+            } else {
+                let x_at = |y: f64| -> f64 {
+                    if y <= p.y {
+                        p.x
+                    } else if y >= q.y {
+                        q.x
+                    } else {
+                        p.x + (y - p.y) * (q.x - p.x) / dy
+                    }
+                };
+                (x_at(lo), x_at(hi))
+            };
+            slot.0 = slot.0.min(x1.min(x2));
+            slot.1 = slot.1.max(x1.max(x2));
+        }
+    }
+    let nx = mask.nx as f64;
+    for (r, &(xmin, xmax)) in rows.iter().enumerate() {
+        if xmin <= xmax {
+            // Cell i spans [i, i+1]: touched iff i + 1 >= xmin and i <= xmax.
+            let i_lo = ceil_in(xmin - TOUCH_SLACK, -1.0, nx + 1.0) - 1.0;
+            let i_hi = floor_in(xmax + TOUCH_SLACK, -2.0, nx + 1.0);
+            mask.set_clamped(j0 + r, i_lo, i_hi);
+        }
+    }
+}
+
+/// Reference for [`fill_convex_touched`]: every row against every edge.
+#[cfg(test)]
+pub(crate) fn fill_convex_touched_reference(mask: &mut CellMask, pts: &[DVec2]) {
     let Some(first) = pts.first() else { return };
     let (mut ymin, mut ymax) = (first.y, first.y);
     for p in pts {
@@ -225,7 +320,7 @@ pub(crate) fn fill_convex_touched(mask: &mut CellMask, pts: &[DVec2]) {
 }
 
 /// The x-range of segment `ab` restricted to `lo <= y <= hi`, or `None` if it misses the band.
-#[inline]
+#[cfg(test)]
 fn edge_x_range_in_band(a: DVec2, b: DVec2, lo: f64, hi: f64) -> Option<(f64, f64)> {
     if a.y == b.y {
         return (a.y >= lo && a.y <= hi).then(|| (a.x.min(b.x), a.x.max(b.x)));
@@ -366,11 +461,11 @@ mod tests {
     #[test]
     fn point_touches_one_cell_and_corner_touches_four() {
         let mut m = CellMask::new(10, 10);
-        fill_convex_touched(&mut m, &[DVec2::new(3.5, 4.5)]);
+        fill_convex_touched(&mut m, &[DVec2::new(3.5, 4.5)], &mut Vec::new());
         assert_eq!(m.count(), 1);
         assert!(m.get(3, 4));
         let mut m = CellMask::new(10, 10);
-        fill_convex_touched(&mut m, &[DVec2::new(3.0, 4.0)]);
+        fill_convex_touched(&mut m, &[DVec2::new(3.0, 4.0)], &mut Vec::new());
         assert_eq!(m.count(), 4);
         assert!(m.get(2, 3) && m.get(3, 3) && m.get(2, 4) && m.get(3, 4));
     }
@@ -378,11 +473,63 @@ mod tests {
     #[test]
     fn thin_diagonal_segment_touches_its_cells() {
         let mut m = CellMask::new(10, 10);
-        fill_convex_touched(&mut m, &[DVec2::new(0.2, 0.1), DVec2::new(2.7, 1.3)]);
+        fill_convex_touched(
+            &mut m,
+            &[DVec2::new(0.2, 0.1), DVec2::new(2.7, 1.3)],
+            &mut Vec::new(),
+        );
         // y in [0.1, 1.3]: row 0 covers x from 0.2 to x(y=1)=0.2+0.9*2.5/1.2=2.075, row 1 from 2.075 to 2.7.
         assert_eq!(runs(&m, 0), vec![(0, 3)]);
         assert_eq!(runs(&m, 1), vec![(2, 3)]);
         assert_eq!(m.count(), 4);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(512))]
+
+        /// The edge-walking fill equals the row-by-edge reference on random small convex pieces
+        /// (points, segments, triangles, and triangles cut by two horizontal lines), partly
+        /// outside the grid.
+        #[test]
+        fn fast_fill_matches_reference(
+            coords in proptest::collection::vec(-3.0..15.0f64, 6),
+            cut in (-3.0..15.0f64, 0.0..8.0f64),
+            kind in 0usize..4,
+        ) {
+            let p = [DVec2::new(coords[0], coords[1]), DVec2::new(coords[2], coords[3]),
+                     DVec2::new(coords[4], coords[5])];
+            let pts: Vec<DVec2> = match kind {
+                0 => vec![p[0]],
+                1 => vec![p[0], p[1]],
+                2 => p.to_vec(),
+                _ => clip_band(&p, cut.0, cut.0 + cut.1),
+            };
+            let mut fast = CellMask::new(12, 10);
+            let mut slow = CellMask::new(12, 10);
+            fill_convex_touched(&mut fast, &pts, &mut Vec::new());
+            fill_convex_touched_reference(&mut slow, &pts);
+            proptest::prop_assert_eq!(fast, slow);
+        }
+    }
+
+    /// Clips a polygon to `lo <= y <= hi` (Sutherland–Hodgman, test helper).
+    fn clip_band(p: &[DVec2], lo: f64, hi: f64) -> Vec<DVec2> {
+        let clip = |input: Vec<DVec2>, keep: &dyn Fn(DVec2) -> bool, y: f64| -> Vec<DVec2> {
+            let mut out = Vec::new();
+            for k in 0..input.len() {
+                let (a, b) = (input[k], input[(k + 1) % input.len()]);
+                if keep(a) {
+                    out.push(a);
+                }
+                if keep(a) != keep(b) {
+                    let t = (y - a.y) / (b.y - a.y);
+                    out.push(DVec2::new(a.x + t * (b.x - a.x), y));
+                }
+            }
+            out
+        };
+        let v = clip(p.to_vec(), &|q| q.y >= lo, lo);
+        clip(v, &|q| q.y <= hi, hi)
     }
 
     #[test]

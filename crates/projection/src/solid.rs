@@ -95,6 +95,8 @@ pub struct SlabProjector {
     /// even-odd region).
     segments: [Vec<[DVec2; 2]>; 2],
     crossings: Vec<(u32, f64)>,
+    /// Per-row x-extents scratch of the convex fill.
+    rows: Vec<(f64, f64)>,
     stats: ProjectionStats,
 }
 
@@ -166,6 +168,7 @@ impl SlabProjector {
             mask: CellMask::new(grid.nx, grid.ny),
             segments: [Vec::new(), Vec::new()],
             crossings: Vec::new(),
+            rows: Vec::new(),
             stats: ProjectionStats::default(),
         }
     }
@@ -275,7 +278,7 @@ impl SlabProjector {
                 }
                 both.n
             };
-            fill_convex_touched(&mut self.mask, &pts2[..n]);
+            fill_convex_touched(&mut self.mask, &pts2[..n], &mut self.rows);
         }
         for segments in &self.segments {
             if !segments.is_empty() {
