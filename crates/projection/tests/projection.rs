@@ -292,3 +292,83 @@ fn footprints_and_slabs_match_the_gripper_boxes() {
         }
     }
 }
+
+/// A closed prism over the counter-clockwise polygon `profile` (star-shaped from `kernel`),
+/// extruded over `w ∈ [-depth/2, depth/2]`, with the profile's `(a, b)` and the extrusion `w` mapped
+/// to grasp coordinates `(u, v, n) = (w, a, b)`.
+fn prism_grasp(profile: &[[f64; 2]], kernel: [f64; 2], depth: f64) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let n = profile.len() as u32;
+    let at = |p: [f64; 2], w: f64| DVec3::new(w, p[0], p[1]);
+    let mut v: Vec<DVec3> = profile.iter().map(|p| at(*p, -depth / 2.0)).collect();
+    v.extend(profile.iter().map(|p| at(*p, depth / 2.0)));
+    v.push(at(kernel, -depth / 2.0));
+    v.push(at(kernel, depth / 2.0));
+    let mut t = Vec::new();
+    for k in 0..n {
+        let l = (k + 1) % n;
+        t.extend([
+            [k, l, n + l],
+            [k, n + l, n + k],
+            [2 * n, l, k],
+            [2 * n + 1, n + k, n + l],
+        ]);
+    }
+    (v, t)
+}
+
+// A T-shaped part grasped on its stem: the fingers' obstacle is exactly the bar's protrusion
+// beyond the faces, the body's the whole T (compared with scanline's own conservative rasteriser).
+#[test]
+fn t_part_protrusions_block_the_fingers() {
+    let (v, t) = prism_grasp(
+        &[
+            [-0.03, -0.01],
+            [0.0, -0.01],
+            [0.0, -0.03],
+            [0.01, -0.03],
+            [0.01, 0.03],
+            [0.0, 0.03],
+            [0.0, 0.01],
+            [-0.03, 0.01],
+        ],
+        [0.005, 0.0],
+        0.04,
+    );
+    let scene = scene(0.002);
+    let g = &scene.gripper;
+    let d = 0.02;
+    let frame = handey_projection::window_frame(
+        glam::DVec2::new(-0.02, -0.03),
+        glam::DVec2::new(0.02, 0.01),
+        handey_projection::WindowSpec {
+            cell: 0.0023,
+            reach: 0.01,
+            margin: 0.0,
+        },
+    )
+    .unwrap();
+    let slab = |part| {
+        let (z0, z1) = part_slab(g, part, d);
+        match part {
+            GripperPart::FingerPos => Slab::new(z0 + 1e-6, z1),
+            GripperPart::FingerNeg => Slab::new(z0, z1 - 1e-6),
+            _ => Slab::new(z0, z1),
+        }
+    };
+    let conservative = |lo: [f64; 2], hi: [f64; 2]| {
+        handey_scanline::rasterize(
+            &handey_scanline::Polygon::rect(lo, hi),
+            &frame,
+            handey_scanline::Coverage::Conservative,
+        )
+        .unwrap()
+    };
+    let bar = conservative([-0.02, 0.0], [0.02, 0.01]);
+    let whole = conservative([-0.02, -0.03], [0.02, 0.01]);
+    for part in [GripperPart::FingerPos, GripperPart::FingerNeg] {
+        let got = handey_projection::project_solid(&v, &t, slab(part), &frame).unwrap();
+        assert_eq!(got, bar, "{part:?}");
+    }
+    let got = handey_projection::project_solid(&v, &t, slab(GripperPart::Body), &frame).unwrap();
+    assert_eq!(got, whole);
+}
