@@ -209,13 +209,19 @@ fn ceil_in(x: f64, lo: f64, hi: f64) -> f64 {
 /// polygon ∩ row band is that of its boundary ∩ band), then each row's touched cells are set.
 pub(crate) fn fill_convex_touched(mask: &mut CellMask, pts: &[DVec2], rows: &mut Vec<(f64, f64)>) {
     let Some(first) = pts.first() else { return };
-    let (mut ymin, mut ymax) = (first.y, first.y);
+    let (mut lo, mut hi) = (*first, *first);
     for p in pts {
-        ymin = ymin.min(p.y);
-        ymax = ymax.max(p.y);
+        lo = lo.min(*p);
+        hi = hi.max(*p);
     }
-    let ny = mask.ny as f64;
-    if ymax < -TOUCH_SLACK || ymin > ny + TOUCH_SLACK || !(ymin.is_finite() && ymax.is_finite()) {
+    let (ymin, ymax) = (lo.y, hi.y);
+    let (nx, ny) = (mask.nx as f64, mask.ny as f64);
+    // Quick rejection of pieces outside the window (and of non-finite input).
+    let outside = hi.x < -TOUCH_SLACK
+        || lo.x > nx + TOUCH_SLACK
+        || ymax < -TOUCH_SLACK
+        || ymin > ny + TOUCH_SLACK;
+    if outside || !(lo.is_finite() && hi.is_finite()) {
         return;
     }
     // Row j spans [j, j+1] (closed): touched iff j + 1 >= ymin and j <= ymax.
@@ -271,7 +277,6 @@ pub(crate) fn fill_convex_touched(mask: &mut CellMask, pts: &[DVec2], rows: &mut
             slot.1 = slot.1.max(x1.max(x2));
         }
     }
-    let nx = mask.nx as f64;
     for (r, &(xmin, xmax)) in rows.iter().enumerate() {
         if xmin <= xmax {
             // Cell i spans [i, i+1]: touched iff i + 1 >= xmin and i <= xmax.
