@@ -1,7 +1,8 @@
 //! Property tests of the slab projection against an independent parry3d reference.
 //!
 //! Lower bound: a cell is an obstacle if the closed segment along `n` through the slab at its centre
-//! hits the solid (parry: point-inside test at the segment's start, plus a ray cast along `n`).
+//! hits the solid (parry: point-inside test at the segment's start, plus a ray cast along `n`;
+//! cross-checked against a second, parry-free reference counting triangle crossings).
 //! Upper bound: a cell may only be an obstacle if the box `cell × slab` meets the solid (parry:
 //! triangle/box intersection test, plus a point-inside test for a box wholly inside the solid).
 //! The "projection ⊆ reference dilated by one cell" is not a valid upper bound: a slab that
@@ -111,6 +112,44 @@ fn reference_centres(mesh: &TriMesh, grid: Grid, slab: Slab) -> CellMask {
     m
 }
 
+/// Second lower reference, independent of parry: the centre segment hits the solid iff some
+/// triangle crosses the vertical line at the centre within `[z0, z1]`, or the start lies inside
+/// (an odd number of triangles cross the line above `z0`). Random poses make the line miss edges.
+fn reference_crossings(v: &[DVec3], t: &[[u32; 3]], grid: Grid, slab: Slab) -> CellMask {
+    let mut m = CellMask::new(grid.nx, grid.ny);
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let c = DVec2::new(
+                grid.x0 + (i as f64 + 0.5) * grid.cell,
+                grid.y0 + (j as f64 + 0.5) * grid.cell,
+            );
+            let (mut above, mut within) = (0usize, false);
+            for tri in t {
+                let [a, b, d] = tri.map(|k| v[k as usize]);
+                let cross =
+                    |p: DVec3, q: DVec3| (q.x - p.x) * (c.y - p.y) - (q.y - p.y) * (c.x - p.x);
+                let (s0, s1, s2) = (cross(a, b), cross(b, d), cross(d, a));
+                let inside_2d =
+                    (s0 > 0.0 && s1 > 0.0 && s2 > 0.0) || (s0 < 0.0 && s1 < 0.0 && s2 < 0.0);
+                if !inside_2d {
+                    continue;
+                }
+                // Barycentric interpolation of z at c.
+                let area = s0 + s1 + s2;
+                let z = (s1 * a.z + s2 * b.z + s0 * d.z) / area;
+                if z >= slab.z0 {
+                    above += 1;
+                }
+                within |= z >= slab.z0 && z <= slab.z1;
+            }
+            if within || above % 2 == 1 {
+                m.set_cell(i, j);
+            }
+        }
+    }
+    m
+}
+
 /// Cells whose box `cell × slab` meets the solid.
 fn reference_boxes(mesh: &TriMesh, grid: Grid, slab: Slab) -> CellMask {
     let mut m = CellMask::new(grid.nx, grid.ny);
@@ -167,7 +206,7 @@ const GRID: Grid = Grid {
 };
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(96))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
 
     #[test]
     fn projection_lies_between_the_references(
@@ -187,6 +226,8 @@ proptest! {
         let got = project(&v, &t, GRID, slab);
         let lower = reference_centres(&mesh, GRID, slab);
         let upper = reference_boxes(&mesh, GRID, slab);
+        let crossings = reference_crossings(&v, &t, GRID, slab);
+        prop_assert_eq!(&crossings, &lower, "the two centre references disagree");
         prop_assert_eq!(subset(&lower, &got), None, "centre reference ⊄ projection");
         prop_assert_eq!(subset(&got, &upper), None, "projection ⊄ box reference");
     }
