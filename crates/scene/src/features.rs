@@ -198,14 +198,20 @@ impl FeaturePair {
         };
         let ta = tris(a, false);
         let tb = tris(b, true);
+        // Slivers below this area (round-off of edge-on clips) are dropped.
+        let sliver = 1e-12
+            * poly
+                .face_area(a)
+                .unwrap_or(0.0)
+                .max(poly.face_area(b).unwrap_or(0.0));
         let mut overlap = Vec::new();
         let mut overlap_area = 0.0;
         for x in &ta {
             for y in &tb {
-                let piece = geom2::clip_convex(x, y);
+                let piece = geom2::dedup_ring(geom2::clip_convex(x, y), 1e-12);
                 if piece.len() >= 3 {
                     let area = geom2::signed_area(&piece);
-                    if area > 0.0 {
+                    if area > sliver {
                         overlap_area += area;
                         overlap.push(piece);
                     }

@@ -26,7 +26,8 @@ fn in_triangle(p: DVec2, a: DVec2, b: DVec2, c: DVec2, eps: f64) -> bool {
 }
 
 /// Ear-clipping triangulation of a simple counter-clockwise polygon; returns index triples into
-/// `poly`, each counter-clockwise. Collinear vertices are dropped without emitting a triangle.
+/// `poly`, each counter-clockwise. Real ears are clipped first (so straight angles do not leave
+/// T-junctions); a flat vertex is dropped without a triangle only when no ear is left.
 /// Returns `None` when no ear can be found (self-intersecting or wrongly oriented polygon).
 pub(crate) fn triangulate(poly: &[DVec2]) -> Option<Vec<[usize; 3]>> {
     let n = poly.len();
@@ -44,20 +45,6 @@ pub(crate) fn triangulate(poly: &[DVec2]) -> Option<Vec<[usize; 3]>> {
     while idx.len() > 3 {
         let m = idx.len();
         let mut clipped = false;
-        // First pass: drop a collinear vertex if any (no triangle emitted).
-        for k in 0..m {
-            let a = poly[idx[(k + m - 1) % m]];
-            let b = poly[idx[k]];
-            let c = poly[idx[(k + 1) % m]];
-            if cross3(a, b, c).abs() <= eps && (b - a).dot(c - b) >= 0.0 {
-                idx.remove(k);
-                clipped = true;
-                break;
-            }
-        }
-        if clipped {
-            continue;
-        }
         for k in 0..m {
             let ia = idx[(k + m - 1) % m];
             let ib = idx[k];
@@ -66,6 +53,7 @@ pub(crate) fn triangulate(poly: &[DVec2]) -> Option<Vec<[usize; 3]>> {
             if cross3(a, b, c) <= eps {
                 continue; // reflex or flat
             }
+            // Inclusive test: a vertex on the ear's edge blocks it (no T-junctions).
             let blocked = idx.iter().any(|&j| {
                 j != ia
                     && j != ib
@@ -82,8 +70,21 @@ pub(crate) fn triangulate(poly: &[DVec2]) -> Option<Vec<[usize; 3]>> {
                 break;
             }
         }
-        if !clipped {
-            return None;
+        if clipped {
+            continue;
+        }
+        // Last resort: drop a flat vertex (no triangle emitted).
+        let flat = (0..m).find(|&k| {
+            let a = poly[idx[(k + m - 1) % m]];
+            let b = poly[idx[k]];
+            let c = poly[idx[(k + 1) % m]];
+            cross3(a, b, c).abs() <= eps && (b - a).dot(c - b) >= 0.0
+        });
+        match flat {
+            Some(k) => {
+                idx.remove(k);
+            }
+            None => return None,
         }
     }
     if idx.len() == 3 {
@@ -126,6 +127,20 @@ pub(crate) fn clip_convex(subject: &[DVec2], clip: &[DVec2]) -> Vec<DVec2> {
         }
     }
     out
+}
+
+/// Removes consecutive points closer than `tol` (also the last against the first).
+pub(crate) fn dedup_ring(mut ring: Vec<DVec2>, tol: f64) -> Vec<DVec2> {
+    ring.dedup_by(|a, b| (*a - *b).length() < tol);
+    while ring.len() > 1 {
+        match (ring.first(), ring.last()) {
+            (Some(f), Some(l)) if (*f - *l).length() < tol => {
+                ring.pop();
+            }
+            _ => break,
+        }
+    }
+    ring
 }
 
 /// Whether segments `p1 p2` and `q1 q2` intersect (including touching).
@@ -229,6 +244,31 @@ mod tests {
             .sum();
         assert!((area - signed_area(&t)).abs() < 1e-15);
         assert!(tris.iter().all(|&[a, b, c]| cross3(t[a], t[b], t[c]) > 0.0));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+        /// Random star-shaped polygons: the ear-clipping triangles are counter-clockwise, stay
+        /// inside, and their areas add up to the shoelace area.
+        #[test]
+        fn triangulation_area_matches_shoelace(
+            radii in proptest::collection::vec(0.2f64..1.0, 3..24),
+        ) {
+            let n = radii.len();
+            let poly: Vec<DVec2> = radii
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let a = std::f64::consts::TAU * i as f64 / n as f64;
+                    DVec2::new(r * a.cos(), r * a.sin())
+                })
+                .collect();
+            let tris = triangulate(&poly).unwrap();
+            let sum: f64 = tris.iter().map(|&[a, b, c]| 0.5 * cross3(poly[a], poly[b], poly[c])).sum();
+            proptest::prop_assert!((sum - signed_area(&poly)).abs() < 1e-12);
+            proptest::prop_assert!(tris.iter().all(|&[a, b, c]| cross3(poly[a], poly[b], poly[c]) > 0.0));
+        }
     }
 
     #[test]

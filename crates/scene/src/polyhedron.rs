@@ -556,6 +556,11 @@ mod tests {
         let zc = (0.02 * 0.04 * 0.02 + 0.06 * 0.015 * 0.0475) / area;
         assert!((t.centre_of_mass() - DVec3::new(0.0, 0.0, zc)).length() < 1e-12);
         assert!(!t.is_convex());
+        // The triangulation is a closed manifold too (no T-junctions): 2·(8 − 2) + 8·2.
+        let tris = t.triangles();
+        assert_eq!(tris.len(), 28);
+        let tri_faces: Vec<Vec<usize>> = tris.iter().map(|x| x.to_vec()).collect();
+        check_closed(&tri_faces, p(), "t").unwrap();
         assert!((t.face_normal(0).unwrap() - DVec3::NEG_Y).length() < 1e-15);
         assert!((t.face_normal(1).unwrap() - DVec3::Y).length() < 1e-15);
     }
