@@ -143,9 +143,6 @@ pub enum KinematicsError {
         /// What would be valid.
         expected: &'static str,
     },
-    /// A table build was cancelled by its caller.
-    #[error("table build cancelled")]
-    Cancelled,
 }
 
 /// Result alias of this crate.

@@ -28,11 +28,19 @@
 
 mod chain;
 mod error;
+mod fast_ik;
 mod robot;
+mod sphere;
+mod table;
 
 pub use chain::{Chain, JointLimits, LinkShape, ShapeGeometry, affine_to_parry, fnv1a};
 pub use error::{KinematicsError, Result};
 pub use robot::{
     Branch, Elbow, IkSolution, OPW_MATCH_TOLERANCE, OpwParameters, Robot, Shoulder, Wrist,
     pose_difference,
+};
+pub use sphere::{NormalIndex, fibonacci_normals, nearest_brute, reference_axis};
+pub use table::{
+    PlacedTable, TABLE_FORMAT_VERSION, Table, TableHeader, TableSettings, ThetaRanges, ToolSpec,
+    default_table_path, rebuild_command,
 };

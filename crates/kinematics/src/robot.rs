@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::chain::{Chain, JointLimits, LinkShape, fnv1a};
 use crate::error::{KinematicsError, Result};
+use crate::fast_ik::FastOpw;
 
 /// OPW parameters of a 6-axis arm with a parallel base and a spherical wrist, as read from a
 /// `<robot>.opw.ron` fixture beside the URDF (lengths in metres, offsets in radians).
@@ -234,6 +235,7 @@ pub struct Robot {
     opw: OpwParameters,
     opw_source: String,
     solver: OPWKinematics,
+    fast: FastOpw,
     hash: u64,
 }
 
@@ -325,6 +327,7 @@ impl Robot {
             opw,
             opw_source: opw_source.to_string(),
             solver,
+            fast: FastOpw::new(opw),
             hash,
         })
     }
@@ -460,10 +463,19 @@ impl Robot {
 
     /// Bit mask of the branches (bit `i` = [`Branch`] index `i`) with an IK solution within the
     /// joint limits for base ← flange.
+    ///
+    /// This is the fast path used to build the orientation-range tables: the same closed-form
+    /// OPW equations as [`Robot::ik`] without rs-opw-kinematics' singularity search and
+    /// forward-kinematics cross-check (exactly singular poses may be misjudged).
     pub fn feasible_branches(&self, pose_base_flange: &DAffine3) -> u8 {
-        self.ik(pose_base_flange)
-            .iter()
-            .fold(0u8, |mask, s| mask | (1 << s.branch.index()))
+        let mut mask = 0u8;
+        let limits = self.chain.joint_limits();
+        self.fast.solve(pose_base_flange, |q| {
+            if let Some(q) = limits.wrap_into(&q) {
+                mask |= 1 << self.branch_of(&q).index();
+            }
+        });
+        mask
     }
 }
 

@@ -278,3 +278,297 @@ mod bad_input {
         );
     }
 }
+
+// The fast feasibility path used by the tables agrees with the full IK.
+mod fast_path {
+    use super::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+        #[test]
+        fn feasible_branches_equals_ik_branches(u in prop::array::uniform6(0.0f64..1.0), v in prop::array::uniform6(-1.0f64..1.0)) {
+            for robot in robots() {
+                // A reachable pose, and a perturbed one that may be out of reach or limits.
+                let q = within_limits(&robot, &u);
+                for pose in [robot.fk(&q), robot.fk(&q) * DAffine3::from_rotation_translation(
+                    DQuat::from_scaled_axis(DVec3::new(v[0], v[1], v[2])),
+                    DVec3::new(v[3], v[4], v[5]) * 0.3,
+                )] {
+                    let from_ik = robot.ik(&pose).iter().fold(0u8, |m, s| m | (1 << s.branch.index()));
+                    prop_assert_eq!(robot.feasible_branches(&pose), from_ik, "{} at {:?}", robot.name(), pose);
+                }
+            }
+        }
+    }
+}
+
+// Orientation-range tables: conservative at samples, grasp-frame θ, files.
+mod tables {
+    use super::*;
+    use handey_kinematics::{Branch, Table, TableSettings, ThetaRanges, ToolSpec};
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    use std::f64::consts::TAU;
+
+    fn tool() -> ToolSpec {
+        ToolSpec {
+            name: "test-gripper".into(),
+            fingerprint: "0123456789abcdef".into(),
+            source: "fixtures/grippers/parallel-jaw.ron".into(),
+            pose_flange_gripper: DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.085)),
+        }
+    }
+
+    fn small_settings() -> TableSettings {
+        TableSettings {
+            region_min: [0.3, -0.25, 0.2],
+            region_max: [0.5, -0.05, 0.4],
+            region_cell: 0.1,
+            normals: 50,
+            theta_samples: 64,
+            min_width: 2.0 * TAU / 64.0,
+        }
+    }
+
+    fn small_table(robot: &Robot) -> Table {
+        Table::build(robot, &tool(), &small_settings(), |_| {}).unwrap()
+    }
+
+    /// Base ← gripper for reference point `p`, normal `n`, in-plane axis `u`, grasp θ.
+    fn pose_base_gripper(p: DVec3, n: DVec3, u: DVec3, theta: f64) -> DAffine3 {
+        let v = n.cross(u);
+        let towards_flange = theta.cos() * u + theta.sin() * v;
+        let z = -towards_flange;
+        let y = z.cross(n);
+        DAffine3::from_mat3_translation(glam::DMat3::from_cols(n, y, z), p)
+    }
+
+    /// An in-plane unit axis of `n` rotated by `alpha` from the table's reference axis.
+    fn some_u(n: DVec3, alpha: f64) -> DVec3 {
+        let r = handey_kinematics::reference_axis(n);
+        DQuat::from_axis_angle(n, alpha) * r
+    }
+
+    #[test]
+    fn every_theta_in_a_stored_range_has_exact_ik_in_its_branch() {
+        let robot = puma();
+        let table = small_table(&robot);
+        assert!(
+            table.range_count() > 100,
+            "the test box should be reachable"
+        );
+        let tool = tool();
+        // Deterministic proptest run over (region, normal, sample point, range pick, θ pick, u).
+        let mut runner = TestRunner::new_with_rng(
+            Config::with_cases(256),
+            TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]),
+        );
+        let strategy = (
+            0..table.region_count(),
+            0..table.normals().len(),
+            0usize..9,
+            0usize..1000,
+            0.0f64..=1.0,
+            0.0f64..TAU,
+        );
+        runner
+            .run(&strategy, |(r, k, s, pick, t, alpha)| {
+                let n = table.normals()[k];
+                let p = table.region_sample_points(r)[s];
+                let u = some_u(n, alpha);
+                let ranges = table.query_base_point(p, n, u).unwrap();
+                let all: Vec<(usize, (f64, f64))> = ranges
+                    .per_branch
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(b, v)| v.iter().map(move |x| (b, *x)))
+                    .collect();
+                if all.is_empty() {
+                    return Ok(());
+                }
+                let (b, (lo, hi)) = all[pick % all.len()];
+                let theta = lo + t * (hi - lo);
+                let branch = Branch::from_index(b as u8).unwrap();
+                let pose = pose_base_gripper(p, n, u, theta);
+                let solutions = robot.ik_tool(&pose, &tool.pose_flange_gripper);
+                prop_assert!(
+                    solutions.iter().any(|sol| sol.branch == branch),
+                    "region {r} normal {k} point {s}: θ = {theta} in [{lo}, {hi}] of {branch} has no IK in that branch: {solutions:?}"
+                );
+                Ok(())
+            })
+            .unwrap();
+    }
+
+    #[test]
+    fn share_of_feasible_theta_missed_is_reported() {
+        // At the sample points and tabulated normals, on a θ grid 4x finer than the table's,
+        // count exact-IK-feasible (θ, branch) pairs that the table does not contain.
+        let robot = puma();
+        let table = small_table(&robot);
+        let tool = tool();
+        let (mut feasible, mut missed) = (0u64, 0u64);
+        let fine = 4 * table.settings().theta_samples as usize;
+        for r in 0..table.region_count() {
+            for (k, &n) in table.normals().iter().enumerate() {
+                let u = handey_kinematics::reference_axis(n);
+                let stored = table.stored_ranges(r, k);
+                for p in table.region_sample_points(r) {
+                    for j in 0..fine {
+                        let theta = j as f64 * TAU / fine as f64;
+                        let pose =
+                            pose_base_gripper(p, n, u, theta) * tool.pose_flange_gripper.inverse();
+                        let mask = robot.feasible_branches(&pose);
+                        for b in Branch::ALL {
+                            if mask & (1 << b.index()) != 0 {
+                                feasible += 1;
+                                if !stored.contains(b, theta) {
+                                    missed += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let share = missed as f64 / feasible.max(1) as f64;
+        eprintln!(
+            "tables: {missed} of {feasible} feasible (θ, branch) samples missed: {:.1} %",
+            100.0 * share
+        );
+        assert!(feasible > 0);
+        // The table intersects nine points per cell, so it must miss something, but not all.
+        assert!(share > 0.0 && share < 1.0, "share {share}");
+    }
+
+    #[test]
+    fn query_theta_is_in_the_grasp_frames_own_theta() {
+        let robot = puma();
+        let table = small_table(&robot);
+        let k = 17;
+        let n = table.normals()[k];
+        let p = table.region_sample_points(3)[8];
+        let stored = table.stored_ranges(3, k);
+        let alpha = 0.9;
+        // u rotated by α from the reference axis: grasp θ = table θ − α.
+        let shifted = table.query_base_point(p, n, some_u(n, alpha)).unwrap();
+        for b in 0..8 {
+            assert_eq!(stored.per_branch[b].len(), shifted.per_branch[b].len());
+            for (a, s) in stored.per_branch[b].iter().zip(&shifted.per_branch[b]) {
+                let d = (a.0 - alpha - s.0).rem_euclid(TAU);
+                assert!(d < 1e-9 || TAU - d < 1e-9, "{a:?} {s:?}");
+                assert!(((a.1 - a.0) - (s.1 - s.0)).abs() < 1e-9);
+            }
+        }
+        // Outside the box: no answer.
+        assert!(
+            table
+                .query_base_point(DVec3::new(5.0, 0.0, 0.0), n, some_u(n, 0.0))
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn placed_table_maps_world_to_base() {
+        let robot = puma();
+        let table = small_table(&robot);
+        let pose_world_base = DAffine3::from_rotation_translation(
+            DQuat::from_rotation_z(0.7),
+            DVec3::new(1.0, -2.0, 0.3),
+        );
+        let placed = table.with_base(pose_world_base);
+        let n = DVec3::new(0.2, 0.5, -0.3).normalize();
+        let u = some_u(n, 0.4);
+        let p = DVec3::new(0.41, -0.12, 0.33);
+        let in_base = table.query_base_point(p, n, u).unwrap();
+        let in_world = placed
+            .query_point(
+                pose_world_base.transform_point3(p),
+                pose_world_base.transform_vector3(n),
+                pose_world_base.transform_vector3(u),
+            )
+            .unwrap();
+        for b in 0..8 {
+            for (x, y) in in_base.per_branch[b].iter().zip(&in_world.per_branch[b]) {
+                assert!((x.0 - y.0).abs() < 1e-9 && (x.1 - y.1).abs() < 1e-9);
+            }
+        }
+        // query(): reference point at (x, y) in the grasp plane.
+        let pose_world_grasp = pose_world_base
+            * DAffine3::from_mat3_translation(
+                glam::DMat3::from_cols(u, n.cross(u), n),
+                p - 0.01 * u,
+            );
+        let via_grasp = placed.query(&pose_world_grasp, 0.01, 0.0).unwrap();
+        assert_eq!(
+            via_grasp.per_branch.iter().map(Vec::len).sum::<usize>(),
+            in_base.per_branch.iter().map(Vec::len).sum::<usize>()
+        );
+    }
+
+    #[test]
+    fn save_load_round_trip_and_refusals() {
+        let robot = puma();
+        let table = small_table(&robot);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.table");
+        table.save(&path).unwrap();
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "no temporary files left: {names:?}");
+        let loaded = Table::load(&path, &robot, &tool(), Some(&small_settings())).unwrap();
+        assert_eq!(loaded.range_count(), table.range_count());
+        let n = DVec3::new(0.1, 0.9, 0.2).normalize();
+        let q: Option<ThetaRanges> =
+            loaded.query_base_point(DVec3::new(0.35, -0.2, 0.25), n, some_u(n, 1.0));
+        assert_eq!(
+            q,
+            table.query_base_point(DVec3::new(0.35, -0.2, 0.25), n, some_u(n, 1.0))
+        );
+
+        // Another robot.
+        let err = Table::load(&path, &irb120(), &tool(), None).unwrap_err();
+        assert!(
+            matches!(err, KinematicsError::TableMismatch { .. }),
+            "{err}"
+        );
+        assert!(err.to_string().contains("cargo xtask tables"), "{err}");
+        // Another gripper.
+        let mut other = tool();
+        other.fingerprint = "ffffffffffffffff".into();
+        let err = Table::load(&path, &robot, &other, None).unwrap_err();
+        assert!(err.to_string().contains("gripper"), "{err}");
+        assert!(err.to_string().contains("cargo xtask tables"), "{err}");
+        // Other settings.
+        let mut s = small_settings();
+        s.normals = 60;
+        assert!(Table::load(&path, &robot, &tool(), Some(&s)).is_err());
+        // Truncated body.
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() - 10]).unwrap();
+        let err = Table::load(&path, &robot, &tool(), None).unwrap_err();
+        assert!(matches!(err, KinematicsError::TableCorrupt { .. }), "{err}");
+        // load_or_build repairs it.
+        let rebuilt =
+            Table::load_or_build(&path, &robot, &tool(), &small_settings(), |_| {}).unwrap();
+        assert_eq!(rebuilt.range_count(), table.range_count());
+        assert!(Table::load(&path, &robot, &tool(), None).is_ok());
+    }
+
+    #[test]
+    fn build_is_deterministic() {
+        let robot = irb120();
+        let mut s = small_settings();
+        s.region_min = [0.25, -0.1, 0.2];
+        s.region_max = [0.35, 0.0, 0.3];
+        let a = Table::build(&robot, &tool(), &s, |_| {}).unwrap();
+        let b = Table::build(&robot, &tool(), &s, |_| {}).unwrap();
+        assert!(a.range_count() > 0);
+        for r in 0..a.region_count() {
+            for k in 0..a.normals().len() {
+                assert_eq!(a.stored_ranges(r, k), b.stored_ranges(r, k));
+            }
+        }
+    }
+}
