@@ -1,2 +1,81 @@
-//! Benchmark placeholder.
-fn main() {}
+//! Divan benchmarks: run-length C-space slice vs dense reference vs FFT baseline, rasterisation.
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+mod common;
+
+use handey_scanline::dense::Bitmap;
+use handey_scanline::{Coverage, CspaceSlice, cspace_obstacle, rasterize_many};
+
+fn main() {
+    divan::main();
+}
+
+/// One C-space slice per iteration, cycling through the orientations.
+#[divan::bench(args = [128, 256, 512, 1024, 2048])]
+fn cspace_run_length(bencher: divan::Bencher, n: u32) {
+    let s = common::scene(n);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % s.shapes.len();
+        cspace_obstacle(&s.obstacles, &s.shapes[k].1)
+    });
+}
+
+/// The same, into a reused slice with the three gripper parts added separately.
+#[divan::bench(args = [256, 1024])]
+fn cspace_slice_parts(bencher: divan::Bencher, n: u32) {
+    let s = common::scene(n);
+    let cell = s.frame.cell;
+    let parts: Vec<_> = common::gripper(0.6)
+        .iter()
+        .map(|p| handey_scanline::Shape::from_polygon(p, cell, Coverage::Conservative).unwrap())
+        .collect();
+    let mut slice = CspaceSlice::new(n, n);
+    bencher.bench_local(|| {
+        slice.clear();
+        for p in &parts {
+            slice.add_obstacle(&s.obstacles, p);
+        }
+        slice.to_region()
+    });
+}
+
+#[divan::bench(args = [128, 256], sample_count = 5, sample_size = 1)]
+fn cspace_dense(bencher: divan::Bencher, n: u32) {
+    let s = common::scene(n);
+    let o = Bitmap::from_region(&s.obstacles);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % s.shapes.len();
+        o.cspace(&s.shapes[k].1)
+    });
+}
+
+#[divan::bench(args = [128, 256, 512, 1024], sample_count = 10, sample_size = 1)]
+fn cspace_fft(bencher: divan::Bencher, n: u32) {
+    let s = common::scene(n);
+    let reach = s
+        .shapes
+        .iter()
+        .map(|x| common::reach(&x.1))
+        .max()
+        .unwrap_or(0);
+    let mut fft = common::FftBaseline::new(&s.obstacles, reach);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % s.shapes.len();
+        fft.slice(&s.shapes[k].1)
+    });
+}
+
+/// 300 small triangles on a 250² grid in one pass (projection's use).
+#[divan::bench(args = ["centre", "conservative"])]
+fn rasterize_300_triangles(bencher: divan::Bencher, coverage: &str) {
+    let coverage = if coverage == "centre" {
+        Coverage::CellCentre
+    } else {
+        Coverage::Conservative
+    };
+    let (frame, tris) = common::triangles(300);
+    bencher.bench_local(|| rasterize_many(&tris, &frame, coverage).unwrap());
+}

@@ -1,2 +1,134 @@
-//! placeholder
-fn main() {}
+//! Side-by-side report: run-length C-space slice vs dense reference vs FFT baseline, as a
+//! markdown table (times by repeated runs with `std::time::Instant`, same slices, same run).
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+mod common;
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use handey_scanline::dense::Bitmap;
+use handey_scanline::{Coverage, cspace_obstacle, rasterize_many};
+
+/// Mean time of `f` over repeated runs lasting at least `budget` (at least `min_reps` runs).
+fn time<T>(budget: Duration, min_reps: u32, mut f: impl FnMut() -> T) -> Duration {
+    black_box(f()); // warm-up
+    let start = Instant::now();
+    let mut reps = 0u32;
+    while reps < min_reps || start.elapsed() < budget {
+        black_box(f());
+        reps += 1;
+    }
+    start.elapsed() / reps
+}
+
+fn fmt(d: Duration) -> String {
+    let us = d.as_secs_f64() * 1e6;
+    if us < 1000.0 {
+        format!("{us:.1} µs")
+    } else {
+        format!("{:.2} ms", us / 1000.0)
+    }
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; an optional number caps the largest grid.
+    let max_n: u32 = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(2048);
+    println!(
+        "| grid | θ (rad) | shape cells | obstacle runs | run pairs | output runs | run-length | ns / pair | dense | FFT (M²) | dense / RL | FFT / RL | agree |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut summary = Vec::new();
+    for n in [128u32, 256, 512, 1024, 2048] {
+        if n > max_n {
+            continue;
+        }
+        let s = common::scene(n);
+        let reach = s
+            .shapes
+            .iter()
+            .map(|x| common::reach(&x.1))
+            .max()
+            .unwrap_or(0);
+        let mut fft = common::FftBaseline::new(&s.obstacles, reach);
+        let dense_o = Bitmap::from_region(&s.obstacles);
+        let (mut sum_rl, mut sum_fft, mut sum_dense, mut dense_count) = (0.0, 0.0, 0.0, 0);
+        for (theta, shape) in &s.shapes {
+            let (region, stats) = cspace_obstacle(&s.obstacles, shape);
+            let t_rl = time(Duration::from_millis(200), 20, || {
+                cspace_obstacle(&s.obstacles, shape)
+            });
+            let fft_region = fft.slice(shape);
+            let t_fft = time(Duration::from_millis(300), 3, || fft.slice(shape));
+            // The dense quadruple loop is only run where it takes seconds at most.
+            let dense = (n <= 512).then(|| {
+                let d = dense_o.cspace(shape);
+                let t = time(Duration::ZERO, 1, || dense_o.cspace(shape));
+                (d, t)
+            });
+            let agree = fft_region == region
+                && dense
+                    .as_ref()
+                    .is_none_or(|(d, _)| *d == Bitmap::from_region(&region));
+            let ns_pair = t_rl.as_secs_f64() * 1e9 / stats.run_pairs.max(1) as f64;
+            let (dense_s, ratio_d) = match &dense {
+                Some((_, t)) => {
+                    sum_dense += t.as_secs_f64();
+                    dense_count += 1;
+                    (
+                        fmt(*t),
+                        format!("{:.0}×", t.as_secs_f64() / t_rl.as_secs_f64()),
+                    )
+                }
+                None => ("—".to_string(), "—".to_string()),
+            };
+            sum_rl += t_rl.as_secs_f64();
+            sum_fft += t_fft.as_secs_f64();
+            println!(
+                "| {n}² | {theta:.1} | {} | {} | {} | {} | {} | {ns_pair:.2} | {dense_s} | {} ({}²) | {ratio_d} | {:.0}× | {} |",
+                shape.area(),
+                s.obstacles.run_count(),
+                stats.run_pairs,
+                stats.output_runs,
+                fmt(t_rl),
+                fmt(t_fft),
+                fft.size(),
+                t_fft.as_secs_f64() / t_rl.as_secs_f64(),
+                if agree { "yes" } else { "NO" },
+            );
+        }
+        let k = s.shapes.len() as f64;
+        summary.push((
+            n,
+            sum_rl / k,
+            sum_fft / k,
+            (dense_count > 0).then(|| sum_dense / f64::from(dense_count)),
+        ));
+    }
+    println!();
+    println!("Mean per slice over the orientations:");
+    println!();
+    println!("| grid | run-length | FFT | dense | FFT / RL | dense / RL |");
+    println!("|---|---|---|---|---|---|");
+    for (n, rl, f, d) in summary {
+        let d_s = d.map_or("—".into(), |d| fmt(Duration::from_secs_f64(d)));
+        let d_r = d.map_or("—".into(), |d| format!("{:.0}×", d / rl));
+        println!(
+            "| {n}² | {} | {} | {d_s} | {:.0}× | {d_r} |",
+            fmt(Duration::from_secs_f64(rl)),
+            fmt(Duration::from_secs_f64(f)),
+            f / rl
+        );
+    }
+    println!();
+    let (frame, tris) = common::triangles(300);
+    for cov in [Coverage::CellCentre, Coverage::Conservative] {
+        let t = time(Duration::from_millis(200), 20, || {
+            rasterize_many(&tris, &frame, cov).unwrap()
+        });
+        println!("rasterize_many: 300 triangles on 250², {cov:?}: {}", fmt(t));
+    }
+}

@@ -10,7 +10,8 @@ pub struct CspaceStats {
     pub run_pairs: u64,
     /// Number of runs in the output region (set by `finish`).
     pub output_runs: u64,
-    /// Output rows skipped by an `add_obstacle` because they were already full.
+    /// (Obstacle row, shape row) combinations skipped because their output row was already
+    /// full.
     pub rows_skipped_full: u64,
     /// Number of `add_obstacle` calls skipped entirely because the slice was full.
     pub adds_skipped_full: u64,
@@ -65,7 +66,8 @@ impl CspaceSlice {
     pub fn new(width: u32, height: u32) -> CspaceSlice {
         let e = Region::empty(width, height);
         let (width, height) = (e.width(), e.height());
-        let words = (width as usize).div_ceil(64);
+        // One spare word per row lets `set_bits` write any run of <= 64 cells as two words.
+        let words = (width as usize) / 64 + 1;
         CspaceSlice {
             width,
             height,
@@ -123,40 +125,49 @@ impl CspaceSlice {
             _ => return,
         };
         let mut pairs = 0u64;
-        for y in 0..self.height as i32 {
-            // Obstacle rows y + dy for the shape's rows: skip rows that cannot be reached.
-            if y + sy_hi < 0 || y + sy_lo >= oh {
+        let h = self.height as i32;
+        // Obstacle rows that reach some output row: yo - dy in 0..h for some shape row dy.
+        let yo_lo = sy_lo.max(0);
+        let yo_hi = (h - 1 + sy_hi).min(oh - 1);
+        // Outer loop over obstacle rows, inner over shape rows: consecutive interval writes go
+        // to different output rows, so they do not wait on each other.
+        for yo in yo_lo..=yo_hi {
+            let orow = obstacles.row(yo);
+            if orow.is_empty() {
                 continue;
             }
-            let yi = y as usize;
-            if self.row_full[yi] {
-                self.stats.rows_skipped_full += 1;
-                continue;
-            }
-            let row = &mut self.bits[yi * words..(yi + 1) * words];
-            let mut became_full = false;
-            'rows: for &(dy, sruns) in &srows {
-                let orow = obstacles.row(y + dy);
-                if orow.is_empty() {
+            for &(dy, sruns) in &srows {
+                let y = yo - dy;
+                if y < 0 || y >= h {
                     continue;
                 }
-                for o in orow {
-                    for s in sruns {
-                        let lo = (o.start - s.end + 1).max(0);
-                        let hi = (o.end - s.start).min(width);
-                        pairs += 1;
+                let yi = y as usize;
+                if self.row_full[yi] {
+                    self.stats.rows_skipped_full += 1;
+                    continue;
+                }
+                let row = &mut self.bits[yi * words..(yi + 1) * words];
+                for s in sruns {
+                    let (lo_off, hi_off) = (1 - s.end, -s.start);
+                    for o in orow {
+                        let lo = (o.start + lo_off).max(0);
+                        let hi = (o.end + hi_off).min(width);
                         if hi > lo {
                             set_bits(row, lo as usize, hi as usize);
-                            if lo == 0 && hi == width {
-                                became_full = true;
-                                break 'rows;
+                            if lo == 0 && hi == width && !self.row_full[yi] {
+                                self.row_full[yi] = true;
+                                self.full_rows += 1;
                             }
                         }
                     }
                 }
+                pairs += (orow.len() * sruns.len()) as u64;
             }
-            if became_full || row_is_full(row, self.width) {
-                self.row_full[yi] = true;
+        }
+        // Rows filled by several intervals together.
+        for (yi, full) in self.row_full.iter_mut().enumerate() {
+            if !*full && row_is_full(&self.bits[yi * words..(yi + 1) * words], self.width) {
+                *full = true;
                 self.full_rows += 1;
             }
         }
@@ -213,9 +224,17 @@ impl CspaceSlice {
     }
 }
 
-/// Sets bits `lo..hi` of a bit row.
+/// Sets bits `lo..hi` of a bit row (`lo < hi`; the row has a spare word past bit `hi - 1`).
 #[inline]
 fn set_bits(row: &mut [u64], lo: usize, hi: usize) {
+    let (w, len) = (lo / 64, hi - lo);
+    if len <= 64 && w + 1 < row.len() {
+        // Short run: one 128-bit mask over words w and w + 1.
+        let m = ((1u128 << len) - 1) << (lo % 64);
+        row[w] |= m as u64;
+        row[w + 1] |= (m >> 64) as u64;
+        return;
+    }
     let (wl, wh) = (lo / 64, (hi - 1) / 64);
     let ml = !0u64 << (lo % 64);
     let mh = !0u64 >> (63 - (hi - 1) % 64);
@@ -223,8 +242,8 @@ fn set_bits(row: &mut [u64], lo: usize, hi: usize) {
         row[wl] |= ml & mh;
     } else {
         row[wl] |= ml;
-        for w in &mut row[wl + 1..wh] {
-            *w = !0;
+        for x in &mut row[wl + 1..wh] {
+            *x = !0;
         }
         row[wh] |= mh;
     }

@@ -145,8 +145,32 @@ impl Polygon {
 /// endpoint first), shared with the dense reference so both get bit-identical crossings.
 #[inline]
 pub(crate) fn edge_x_at(p: [f64; 2], q: [f64; 2], y: f64) -> f64 {
-    let (lo, hi) = if p[1] < q[1] { (p, q) } else { (q, p) };
-    lo[0] + (y - lo[1]) * (hi[0] - lo[0]) / (hi[1] - lo[1])
+    EdgeLine::new(p, q).x_at(y)
+}
+
+/// A non-horizontal edge as `x = x0 + (y - y0) · slope` (lower endpoint first).
+#[derive(Clone, Copy)]
+struct EdgeLine {
+    x0: f64,
+    y0: f64,
+    slope: f64,
+}
+
+impl EdgeLine {
+    #[inline]
+    fn new(p: [f64; 2], q: [f64; 2]) -> EdgeLine {
+        let (lo, hi) = if p[1] < q[1] { (p, q) } else { (q, p) };
+        EdgeLine {
+            x0: lo[0],
+            y0: lo[1],
+            slope: (hi[0] - lo[0]) / (hi[1] - lo[1]),
+        }
+    }
+
+    #[inline]
+    fn x_at(&self, y: f64) -> f64 {
+        self.x0 + (y - self.y0) * self.slope
+    }
 }
 
 /// Smallest `i` in `0..=n` with `i == n || pred(i)`, for a monotone `pred` (false…true), starting
@@ -170,9 +194,7 @@ fn first_true(n: i64, approx: f64, pred: impl Fn(i64) -> bool) -> i64 {
 /// First cell index in `0..=n` whose centre is `>= v`.
 #[inline]
 fn first_center_ge(o: f64, h: f64, n: i64, v: f64) -> i64 {
-    first_true(n, ((v - o) / h - 0.5).ceil(), |i| {
-        center_coord(o, h, i) >= v
-    })
+    first_true(n, (v - o) / h + 0.5, |i| center_coord(o, h, i) >= v)
 }
 
 /// Rasterises one polygon (see [`Coverage`]).
@@ -265,9 +287,10 @@ fn centre_spans(
         let (ylo, yhi) = (p[1].min(q[1]), p[1].max(q[1]));
         let j0 = first_center_ge(oy, h, nh, ylo);
         let j1 = first_center_ge(oy, h, nh, yhi);
+        let line = EdgeLine::new(p, q);
         for j in j0..j1 {
             let yc = center_coord(oy, h, j);
-            crossings.push((j as u32, edge_x_at(p, q, yc)));
+            crossings.push((j as u32, line.x_at(yc)));
         }
     }
     crossings.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
@@ -288,11 +311,13 @@ fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
     for (p, q) in poly.edges() {
         let (xlo, xhi) = (p[0].min(q[0]), p[0].max(q[0]));
         let (ylo, yhi) = (p[1].min(q[1]), p[1].max(q[1]));
+        // Unused (and not finite) for horizontal edges.
+        let line = EdgeLine::new(p, q);
         // Rows whose grown band [b(j) - m, b(j+1) + m] meets [ylo, yhi].
-        let j0 = first_true(nh, ((ylo - m - oy) / h - 1.0).ceil(), |j| {
+        let j0 = first_true(nh, (ylo - m - oy) / h, |j| {
             boundary_coord(oy, h, j + 1) + m >= ylo
         });
-        let j1 = first_true(nh, ((yhi + m - oy) / h).floor() + 1.0, |j| {
+        let j1 = first_true(nh, (yhi + m - oy) / h + 1.0, |j| {
             boundary_coord(oy, h, j) - m > yhi
         });
         for j in j0..j1 {
@@ -301,14 +326,14 @@ fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
             } else {
                 let ya = (boundary_coord(oy, h, j) - m).max(ylo);
                 let yb = (boundary_coord(oy, h, j + 1) + m).min(yhi);
-                let xa = edge_x_at(p, q, ya).clamp(xlo, xhi);
-                let xb = edge_x_at(p, q, yb).clamp(xlo, xhi);
+                let xa = line.x_at(ya).clamp(xlo, xhi);
+                let xb = line.x_at(yb).clamp(xlo, xhi);
                 (xa.min(xb), xa.max(xb))
             };
-            let i0 = first_true(nw, ((xl - m - ox) / h - 1.0).ceil(), |i| {
+            let i0 = first_true(nw, (xl - m - ox) / h, |i| {
                 boundary_coord(ox, h, i + 1) + m >= xl
             });
-            let i1 = first_true(nw, ((xr + m - ox) / h).floor() + 1.0, |i| {
+            let i1 = first_true(nw, (xr + m - ox) / h + 1.0, |i| {
                 boundary_coord(ox, h, i) - m > xr
             });
             out.push(j, i0, i1);
