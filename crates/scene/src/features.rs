@@ -1,33 +1,5 @@
-//! Grasp features: pairs of opposite faces of the part, their grasp frames, and their ranking.
-//!
-//! # Conventions
-//!
-//! A [`FeaturePair`] is two faces `face_a < face_b` whose outward normals are opposite within
-//! [`NORMAL_TOLERANCE_RAD`], that face away from each other (the part lies between them,
-//! `distance > 0`), and whose projections along the normal overlap by at least
-//! [`MIN_OVERLAP_AREA`]. For a gripper, a pair fits when `distance + 2 · clearance ≤
-//! max_opening` ([`Gripper::fits`]).
-//!
-//! Its [`GraspFrame`] (object ← grasp):
-//! - `n` (grasp z) is the outward unit normal of `face_a`;
-//! - `u` (grasp x) is the object-frame axis (x, y, z, in that order of preference on ties within
-//!   `1e-9`) most perpendicular to `n` (smallest `|n · e|`), projected onto the plane and
-//!   normalised;
-//! - `v` (grasp y) `= n × u`;
-//! - the origin is the part's centre of mass projected onto the mid-plane between the faces,
-//!   so the projected centre of mass is `p_grasp = (0, 0)`.
-//!
-//! A grasp-plane configuration `(x, y, θ)` puts the gripper's reference point at `x·u + y·v`,
-//! its x axis along `n` (finger `+x` on `face_a`'s side, outside the part) and its `-z` axis
-//! (towards the flange) along `cos θ·u + sin θ·v` ([`pose_grasp_gripper`]).
-//!
-//! # Stability (the paper's constraint 2)
-//!
-//! Pairs are ranked best first by overlap area (larger resists twisting better; compared in
-//! units of `1e-12 m²`), then by the distance from the projected centre of mass to the overlap
-//! region (smaller means less gravity torque about the grasp axis; `1e-9 m` units), then by
-//! face indices. Within a pair, [`FeaturePair::stability`] of a grasp point is minus its
-//! distance to the projected centre of mass: 0 is best, more negative is worse.
+//! Grasp features: pairs of opposite faces of the part, their grasp frames, and their ranking
+//! (conventions in the crate docs, section "Grasp frames").
 
 use glam::{DAffine3, DVec2, DVec3};
 
@@ -42,7 +14,7 @@ pub const NORMAL_TOLERANCE_RAD: f64 = 1e-3;
 /// Smallest overlap area (m²) for a feature pair: (10 µm)².
 pub const MIN_OVERLAP_AREA: f64 = 1e-10;
 
-/// The grasp frame of a feature pair: object ← grasp. See the [module docs](self) for axes.
+/// The grasp frame of a feature pair: object ← grasp. Axes: see the [crate docs](crate#grasp-frames).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GraspFrame {
     /// object ← grasp.
@@ -290,7 +262,7 @@ fn in_plane_u(n: DVec3) -> DVec3 {
 }
 
 /// Every pair of opposite, overlapping, outward-facing faces of `poly`, ranked best first
-/// (see the [module docs](self)), regardless of any gripper.
+/// (see the [crate docs](crate#stability)), regardless of any gripper.
 pub fn opposite_face_pairs(poly: &Polyhedron) -> Vec<FeaturePair> {
     let count = poly.face_count();
     let mut pairs = Vec::new();

@@ -10,11 +10,41 @@
 //!   parry3d-f64 ([`Polyhedron::to_trimesh`]).
 //! - [`Gripper`]: the paper's four boxes ([`GripperPart`], [`Gripper::part_box`]).
 //! - [`FeaturePair`] and [`GraspFrame`]: grasp features, the grasp frame's axes and
-//!   [`pose_grasp_gripper`] (conventions in the `features` module docs, repeated on
-//!   [`enumerate_feature_pairs`]).
+//!   [`pose_grasp_gripper`] (conventions below).
 //!
 //! Poses are world ← object, translation in metres, rotation as `Quat(x, y, z, w)` or
 //! `Rpy(roll, pitch, yaw)` (radians, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`).
+//!
+//! # Grasp frames
+//!
+//! A [`FeaturePair`] is two faces `face_a < face_b` whose outward normals are opposite within
+//! [`NORMAL_TOLERANCE_RAD`], that face away from each other (the part lies between them,
+//! `distance > 0`), and whose projections along the normal overlap by at least
+//! [`MIN_OVERLAP_AREA`]. For a gripper, a pair fits when `distance + 2 · clearance ≤
+//! max_opening` ([`Gripper::fits`]).
+//!
+//! Its [`GraspFrame`] (object ← grasp):
+//! - `n` (grasp z) is the outward unit normal of `face_a`;
+//! - `u` (grasp x) is the object-frame axis (x, y, z, in that order of preference on ties within
+//!   `1e-9`) most perpendicular to `n` (smallest `|n · e|`), projected onto the plane and
+//!   normalised;
+//! - `v` (grasp y) `= n × u`;
+//! - the origin is the part's centre of mass projected onto the mid-plane between the faces,
+//!   so the projected centre of mass is `p_grasp = (0, 0)`.
+//!
+//! A grasp-plane configuration `(x, y, θ)` puts the gripper's reference point at `x·u + y·v`,
+//! its x axis along `n` (finger `+x` on `face_a`'s side, outside the part) and its `-z` axis
+//! (towards the flange) along `cos θ·u + sin θ·v` ([`pose_grasp_gripper`]).
+//!
+//! # Stability (the paper's constraint 2)
+//!
+//! Pairs are ranked best first by overlap area (larger resists twisting better; compared in
+//! units of `1e-12 m²`), then by the distance from the projected centre of mass to the overlap
+//! region (smaller means less gravity torque about the grasp axis; `1e-9 m` units), then by
+//! face indices. Within a pair, [`FeaturePair::stability`] of a grasp point is minus its
+//! distance to the projected centre of mass: 0 is best, more negative is worse.
+//!
+//! # Example
 //!
 //! ```
 //! use handey_scene::{Gripper, Polyhedron, enumerate_feature_pairs};

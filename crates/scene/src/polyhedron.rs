@@ -213,7 +213,8 @@ impl Polyhedron {
         })
     }
 
-    /// An axis-aligned box of the given full sizes, centred on the origin.
+    /// An axis-aligned box of the given full sizes, centred on the origin. Faces: 0 `-x`,
+    /// 1 `+x`, 2 `-y`, 3 `+y`, 4 `-z`, 5 `+z`.
     ///
     /// # Errors
     /// [`SceneError::InvalidShape`] when a size is not positive and finite.

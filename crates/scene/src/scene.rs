@@ -302,6 +302,14 @@ impl Scene {
     /// Parses and validates scene RON text. `path` labels messages and is the base for
     /// relative paths (meshes, gripper file, URDF).
     ///
+    /// Checks, in order: RON syntax and unknown fields; resolution limits; the gripper; the
+    /// part's poses and solid; each obstacle's name, pose and solid; the robot's base pose,
+    /// joint values and that the URDF file exists (it is not parsed); the feature pairs.
+    /// A part with no feature pair that fits the gripper is an error
+    /// ([`SceneError::PartTooWide`]), as is an explicit `features` pair that is not a fitting
+    /// feature pair ([`SceneError::InvalidFeatures`]): a loaded scene always has at least one
+    /// candidate pair.
+    ///
     /// # Errors
     /// Any [`SceneError`].
     #[allow(clippy::should_implement_trait)]
