@@ -1,4 +1,5 @@
-//! Integration tests of handey-projection on a Figure-6-like scene (tests/data/fig6-equivalent.ron).
+//! Integration tests of handey-projection on a Figure-6-like scene (tests/data/fig6-equivalent.ron)
+//! and on the workspace's fixtures/scenes/fig6-sample.ron.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
@@ -13,10 +14,27 @@ use parry3d_f64::query::{PointQuery, Ray, RayCast, intersection_test};
 use parry3d_f64::shape::{Cuboid, TriMesh, TriMeshFlags};
 
 fn scene(cell: f64) -> Scene {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/fig6-equivalent.ron"
-    );
+    scene_at(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/data/fig6-equivalent.ron"
+        ),
+        cell,
+    )
+}
+
+/// The workspace's Figure 6 sample problem.
+fn fig6_sample(cell: f64) -> Scene {
+    scene_at(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig6-sample.ron"
+        ),
+        cell,
+    )
+}
+
+fn scene_at(path: &str, cell: f64) -> Scene {
     let mut scene = Scene::load(path).expect("fixture loads");
     scene.resolution.cell = cell;
     scene
@@ -100,17 +118,26 @@ fn references(
     (lower.build(), upper.build())
 }
 
-// Every part's obstacles at both phases lie between the two parry references.
+// Every part's obstacles at both phases lie between the two parry references, on this crate's
+// scene and on the workspace's fig6-sample.
 #[test]
 fn obstacles_lie_between_independent_references() {
-    let scene = scene(0.005);
+    check_against_references(&scene(0.005));
+}
+
+#[test]
+fn fig6_sample_obstacles_lie_between_independent_references() {
+    check_against_references(&fig6_sample(0.004));
+}
+
+fn check_against_references(scene: &Scene) {
     let pair = scene.best_feature_pair().unwrap();
-    let p = project(&scene, pair).unwrap();
+    let p = project(scene, pair).unwrap();
     for (name, pose_world_part, obstacles) in [
         ("pickup", scene.part.pickup.to_affine(), &p.pickup),
         ("putdown", scene.part.putdown.to_affine(), &p.putdown),
     ] {
-        let solids = solids_at(&scene, pose_world_part);
+        let solids = solids_at(scene, pose_world_part);
         let pose_world_grasp = pose_world_part * p.pose_object_grasp;
         for (k, part) in GripperPart::ALL.into_iter().enumerate() {
             let (z0, z1) = p.slabs[k];
@@ -118,7 +145,7 @@ fn obstacles_lie_between_independent_references() {
             let got = obstacles.part(part);
             assert!(
                 !lower.is_empty(),
-                "{name} {part:?}: the fixture puts obstacles in every slab"
+                "{name} {part:?}: the fixture puts obstacles (the table at least) in every slab"
             );
             assert!(
                 lower.difference(got).is_empty(),
