@@ -79,7 +79,7 @@ pub use features::{
     opposite_face_pairs, pose_grasp_gripper,
 };
 pub use gripper::{Finger, Gripper, GripperPart, PartBox};
-pub use polyhedron::Polyhedron;
+pub use polyhedron::{MAX_FACE_VERTICES, MAX_FACES, Polyhedron};
 pub use pose::{Pose, Rotation, affine_to_parry, quat_from_rpy, rpy_from_quat};
 pub use scene::{
     GripperSource, MAX_CELL, MAX_THETA_SLICES, MIN_CELL, Part, Resolution, Robot, Role, Scene,

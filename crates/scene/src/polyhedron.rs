@@ -9,6 +9,14 @@ use parry3d_f64::shape::{ConvexPolyhedron, TriMesh};
 use crate::error::SceneError;
 use crate::geom2;
 
+/// Largest number of faces accepted in one solid (resource limit: feature-pair enumeration is
+/// quadratic in the number of faces).
+pub const MAX_FACES: usize = 20_000;
+
+/// Largest number of vertices accepted in one face (resource limit: ear clipping is cubic in the
+/// worst case).
+pub const MAX_FACE_VERTICES: usize = 1024;
+
 /// A closed polyhedron in its own object frame (metres).
 ///
 /// Faces are planar simple polygons listed counter-clockwise seen from outside, so their
@@ -79,6 +87,32 @@ impl Polyhedron {
                     });
                 }
             }
+        }
+        if faces.len() > MAX_FACES {
+            return Err(SceneError::InvalidShape {
+                path: p(),
+                object: o(),
+                field: "faces".into(),
+                message: format!(
+                    "{} faces exceed the limit of {MAX_FACES}; simplify the mesh",
+                    faces.len()
+                ),
+            });
+        }
+        if let Some((fi, f)) = faces
+            .iter()
+            .enumerate()
+            .find(|(_, f)| f.len() > MAX_FACE_VERTICES)
+        {
+            return Err(SceneError::InvalidShape {
+                path: p(),
+                object: o(),
+                field: format!("faces[{fi}]"),
+                message: format!(
+                    "{} vertices exceed the limit of {MAX_FACE_VERTICES} per face; split the face",
+                    f.len()
+                ),
+            });
         }
         if faces.len() < 4 {
             return Err(SceneError::InvalidShape {
@@ -276,6 +310,12 @@ impl Polyhedron {
             }
         }
         check_sizes(&[depth], "depth", path, object)?;
+        if profile.len() > MAX_FACE_VERTICES {
+            return Err(bad(format!(
+                "{} points exceed the limit of {MAX_FACE_VERTICES}",
+                profile.len()
+            )));
+        }
         if profile.len() < 3 {
             return Err(bad(format!(
                 "needs at least 3 points, got {}",
@@ -575,6 +615,29 @@ mod tests {
         let s = w.face_normal(3).unwrap();
         assert!((s - DVec3::new(0.03, 0.0, 0.06).normalize()).length() < 1e-12);
         assert!((w.volume() - 0.5 * 0.06 * 0.03 * 0.04).abs() < 1e-15);
+    }
+
+    #[test]
+    fn resource_limits() {
+        let profile: Vec<[f64; 2]> = (0..2000)
+            .map(|i| {
+                let a = std::f64::consts::TAU * f64::from(i) / 2000.0;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        let e = Polyhedron::prism(&profile, 0.1, p(), "disc").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("2000 points exceed the limit of 1024"),
+            "{e}"
+        );
+        let faces = vec![vec![0, 1, 2]; MAX_FACES + 1];
+        let e = Polyhedron::new(vec![DVec3::ZERO; 3], faces, p(), "soup").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("20001 faces exceed the limit of 20000"),
+            "{e}"
+        );
     }
 
     #[test]
