@@ -22,6 +22,21 @@ impl JointLimits {
         (0..6).all(|i| q[i] >= self.lower[i] && q[i] <= self.upper[i])
     }
 
+    /// Whether joint `i` at value `q` has a representative `q + 2πk` within its limits.
+    pub fn admits(&self, i: usize, q: f64) -> bool {
+        match (self.lower.get(i), self.upper.get(i)) {
+            (Some(&lo), Some(&hi)) => {
+                if hi - lo >= std::f64::consts::TAU {
+                    return q.is_finite();
+                }
+                // The smallest representative at or above `lo`.
+                let r = lo + (q - lo).rem_euclid(std::f64::consts::TAU);
+                r <= hi
+            }
+            _ => false,
+        }
+    }
+
     /// Brings every joint value into its limits by adding multiples of 2π (a revolute joint at
     /// `q` and at `q + 2π` is the same pose). Where the limits span more than 2π, the
     /// representative nearest the middle of the range is chosen. `None` if some joint has no
@@ -597,6 +612,22 @@ mod tests {
         // Limits wider than 2π: nearest the middle.
         let w = wrap_joint(2.0 * PI - 0.1, -4.6, 4.6).unwrap();
         assert!((w + 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn admits_agrees_with_wrap_into() {
+        let limits = JointLimits {
+            lower: [-2.8, -0.8, -3.9, -1.9, -1.7, -4.6],
+            upper: [2.8, 3.9, 0.8, 2.9, 1.7, 4.6],
+        };
+        let mut q = -20.0;
+        while q < 20.0 {
+            for i in 0..6 {
+                let by_wrap = wrap_joint(q, limits.lower[i], limits.upper[i]).is_some();
+                assert_eq!(limits.admits(i, q), by_wrap, "joint {i} at {q}");
+            }
+            q += 0.0137;
+        }
     }
 
     #[test]

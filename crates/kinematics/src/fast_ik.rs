@@ -4,6 +4,7 @@
 
 use glam::{DAffine3, DVec3};
 
+use crate::chain::JointLimits;
 use crate::robot::OpwParameters;
 
 /// Precomputed OPW constants.
@@ -26,9 +27,12 @@ impl FastOpw {
         }
     }
 
-    /// Up to eight solutions (URDF joint values, not yet wrapped into limits) for base ←
-    /// flange; calls `f` for each.
-    pub(crate) fn solve(&self, pose: &DAffine3, mut f: impl FnMut([f64; 6])) {
+    /// Bit mask of the branches (bit = [`crate::Branch`] index) with a solution for base ←
+    /// flange within `limits`. Arm solutions outside the limits of joints 1–3 are dropped
+    /// before the wrist is solved. Branch labels come from the closed form's own structure
+    /// (front pair θ1_i: up = +acos, down = −acos; back pair θ1_ii: the reverse; wrist flip =
+    /// joint 5 < 0), which agrees with [`crate::Robot::branch_of`] away from singular poses.
+    pub(crate) fn feasible_mask(&self, pose: &DAffine3, limits: &JointLimits) -> u8 {
         let p = &self.p;
         let x = pose.matrix3.x_axis;
         let y = pose.matrix3.y_axis;
@@ -36,7 +40,7 @@ impl FastOpw {
         let c: DVec3 = pose.translation - p.c4 * z;
         let radial2 = c.x * c.x + c.y * c.y - p.b * p.b;
         if radial2.is_nan() || radial2 < 0.0 {
-            return;
+            return 0;
         }
         let radial = radial2.sqrt();
         let nx1 = radial - p.a1;
@@ -51,31 +55,37 @@ impl FastOpw {
         let c2_2 = p.c2 * p.c2;
         let tmp9 = 2.0 * p.c2 * self.kappa;
 
-        let mut arms: [(f64, f64, f64); 4] = [(f64::NAN, 0.0, 0.0); 4];
-        // Front pair (θ1_i).
-        let s1 = s1_2.sqrt();
-        let a13 = (s1_2 + c2_2 - self.kappa2) / (2.0 * s1 * p.c2);
+        // (q1, q2, q3, branch index with wrist bit clear)
+        let mut arms: [(f64, f64, f64, u8); 4] = [(f64::NAN, 0.0, 0.0, 0); 4];
+        let a13 = (s1_2 + c2_2 - self.kappa2) / (2.0 * s1_2.sqrt() * p.c2);
         let a11 = (s1_2 - c2_2 - self.kappa2) / tmp9;
         if (-1.0..=1.0).contains(&a13) && (-1.0..=1.0).contains(&a11) {
             let tmp13 = a13.acos();
             let tmp14 = nx1.atan2(tmp3);
             let tmp11 = a11.acos();
-            arms[0] = (theta1_i, -tmp13 + tmp14, tmp11 - self.psi3);
-            arms[1] = (theta1_i, tmp13 + tmp14, -tmp11 - self.psi3);
+            arms[0] = (theta1_i, -tmp13 + tmp14, tmp11 - self.psi3, 0);
+            arms[1] = (theta1_i, tmp13 + tmp14, -tmp11 - self.psi3, 2);
         }
-        // Back pair (θ1_ii).
-        let s2 = s2_2.sqrt();
-        let a15 = (s2_2 + c2_2 - self.kappa2) / (2.0 * s2 * p.c2);
+        let a15 = (s2_2 + c2_2 - self.kappa2) / (2.0 * s2_2.sqrt() * p.c2);
         let a12 = (s2_2 - c2_2 - self.kappa2) / tmp9;
         if (-1.0..=1.0).contains(&a15) && (-1.0..=1.0).contains(&a12) {
             let tmp15 = a15.acos();
             let tmp16 = tmp4.atan2(tmp3);
             let tmp12 = a12.acos();
-            arms[2] = (theta1_ii, -tmp15 - tmp16, tmp12 - self.psi3);
-            arms[3] = (theta1_ii, tmp15 - tmp16, -tmp12 - self.psi3);
+            arms[2] = (theta1_ii, -tmp15 - tmp16, tmp12 - self.psi3, 6);
+            arms[3] = (theta1_ii, tmp15 - tmp16, -tmp12 - self.psi3, 4);
         }
-        for &(q1, q2, q3) in &arms {
+        let to_joint =
+            |i: usize, theta: f64| (theta + p.offsets[i]) * f64::from(p.sign_corrections[i]);
+        let mut mask = 0u8;
+        for &(q1, q2, q3, branch) in &arms {
             if q1.is_nan() {
+                continue;
+            }
+            if !(limits.admits(0, to_joint(0, q1))
+                && limits.admits(1, to_joint(1, q2))
+                && limits.admits(2, to_joint(2, q3)))
+            {
                 continue;
             }
             let (s1, c1) = q1.sin_cos();
@@ -89,14 +99,17 @@ impl FastOpw {
             let q5 = q4_x.hypot(q4_y).atan2(m);
             let q6 = q6_y.atan2(q6_x);
             let pi = std::f64::consts::PI;
-            for theta in [
-                [q1, q2, q3, q4, q5, q6],
-                [q1, q2, q3, q4 + pi, -q5, q6 - pi],
-            ] {
-                f(std::array::from_fn(|i| {
-                    (theta[i] + p.offsets[i]) * f64::from(p.sign_corrections[i])
-                }));
+            for (t4, t5, t6) in [(q4, q5, q6), (q4 + pi, -q5, q6 - pi)] {
+                let j5 = to_joint(4, t5);
+                if limits.admits(3, to_joint(3, t4))
+                    && limits.admits(4, j5)
+                    && limits.admits(5, to_joint(5, t6))
+                {
+                    let flip = u8::from(crate::robot::wrap_pi(j5) < 0.0);
+                    mask |= 1 << (branch | flip);
+                }
             }
         }
+        mask
     }
 }

@@ -468,14 +468,8 @@ impl Robot {
     /// OPW equations as [`Robot::ik`] without rs-opw-kinematics' singularity search and
     /// forward-kinematics cross-check (exactly singular poses may be misjudged).
     pub fn feasible_branches(&self, pose_base_flange: &DAffine3) -> u8 {
-        let mut mask = 0u8;
-        let limits = self.chain.joint_limits();
-        self.fast.solve(pose_base_flange, |q| {
-            if let Some(q) = limits.wrap_into(&q) {
-                mask |= 1 << self.branch_of(&q).index();
-            }
-        });
-        mask
+        self.fast
+            .feasible_mask(pose_base_flange, self.chain.joint_limits())
     }
 }
 

@@ -54,12 +54,14 @@ pub struct TableSettings {
 }
 
 impl Default for TableSettings {
-    /// The default workspace box x ∈ [0.25, 0.75], y ∈ [−0.35, 0.35], z ∈ [−0.4, 0.0] (base
-    /// frame), 0.1 m cells, 512 normals, 128 θ samples, minimum width two θ steps.
+    /// The default workspace box of `fixtures/scenes/README.md` in the PUMA's base frame
+    /// (x ∈ [0.25, 0.75], y ∈ [−0.35, 0.35], world z ∈ [−0.4, 0.0] = base z ∈ [0.2718,
+    /// 0.6718], the base standing 0.6718 m below the world origin), 0.1 m cells, 512 normals,
+    /// 128 θ samples, minimum width two θ steps.
     fn default() -> Self {
         Self {
-            region_min: [0.25, -0.35, -0.4],
-            region_max: [0.75, 0.35, 0.0],
+            region_min: [0.25, -0.35, 0.2718],
+            region_max: [0.75, 0.35, 0.6718],
             region_cell: 0.1,
             normals: 512,
             theta_samples: 128,
