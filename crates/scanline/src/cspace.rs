@@ -1,5 +1,6 @@
 //! C-space obstacles of a translating [`Shape`] among obstacle [`Region`]s, computed from runs.
 
+use crate::bits::{bits_to_runs, row_is_full, set_bits};
 use crate::region::RowWriter;
 use crate::{Region, Run, Shape};
 
@@ -224,75 +225,6 @@ impl CspaceSlice {
     }
 }
 
-/// Sets bits `lo..hi` of a bit row (`lo < hi`; the row has a spare word past bit `hi - 1`).
-#[inline]
-fn set_bits(row: &mut [u64], lo: usize, hi: usize) {
-    let (w, len) = (lo / 64, hi - lo);
-    if len <= 64 && w + 1 < row.len() {
-        // Short run: one 128-bit mask over words w and w + 1.
-        let m = ((1u128 << len) - 1) << (lo % 64);
-        row[w] |= m as u64;
-        row[w + 1] |= (m >> 64) as u64;
-        return;
-    }
-    let (wl, wh) = (lo / 64, (hi - 1) / 64);
-    let ml = !0u64 << (lo % 64);
-    let mh = !0u64 >> (63 - (hi - 1) % 64);
-    if wl == wh {
-        row[wl] |= ml & mh;
-    } else {
-        row[wl] |= ml;
-        for x in &mut row[wl + 1..wh] {
-            *x = !0;
-        }
-        row[wh] |= mh;
-    }
-}
-
-/// True when bits `0..width` are all set.
-fn row_is_full(row: &[u64], width: u32) -> bool {
-    let full_words = (width / 64) as usize;
-    if row[..full_words].iter().any(|&w| w != !0) {
-        return false;
-    }
-    let rest = width % 64;
-    rest == 0 || row[full_words] & ((1u64 << rest) - 1) == (1u64 << rest) - 1
-}
-
-/// Appends the runs of a bit row.
-fn bits_to_runs(row: &[u64], w: &mut RowWriter) {
-    let mut start: Option<usize> = None;
-    for (k, &word) in row.iter().enumerate() {
-        let base = k * 64;
-        let x = word;
-        let mut pos = 0usize; // bits of this word already consumed
-        while pos < 64 {
-            match start {
-                None => {
-                    let z = (x >> pos).trailing_zeros() as usize;
-                    if pos + z >= 64 {
-                        break;
-                    }
-                    pos += z;
-                    start = Some(base + pos);
-                }
-                Some(s) => {
-                    let o = ((!x) >> pos).trailing_zeros() as usize;
-                    if pos + o >= 64 {
-                        break;
-                    }
-                    pos += o;
-                    w.push_sorted(s as i32, (base + pos) as i32);
-                    start = None;
-                }
-            }
-        }
-    }
-    if let Some(s) = start {
-        w.push_sorted(s as i32, (row.len() * 64) as i32);
-    }
-}
-
 /// The C-space obstacle of `shape` among `obstacles`, on the obstacle region's grid: cell `p` is
 /// set iff some shape cell `q` has an obstacle at `p + q` (cells `p + q` outside the grid count
 /// as free). See [`CspaceSlice`] for the algorithm and for accumulating several pairs.
@@ -314,29 +246,6 @@ pub fn cspace_obstacle(obstacles: &Region, shape: &Shape) -> (Region, CspaceStat
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn bit_helpers() {
-        let mut row = vec![0u64; 3];
-        set_bits(&mut row, 3, 70);
-        set_bits(&mut row, 100, 101);
-        set_bits(&mut row, 190, 192);
-        let mut w = RowWriter::new(192, 1);
-        bits_to_runs(&row, &mut w);
-        w.end_row();
-        let r = w.finish();
-        assert_eq!(
-            r.row(0),
-            &[Run::new(3, 70), Run::new(100, 101), Run::new(190, 192)]
-        );
-        assert!(!row_is_full(&row, 192));
-        set_bits(&mut row, 0, 150);
-        set_bits(&mut row, 150, 190);
-        assert!(row_is_full(&row, 192));
-        let mut r2 = vec![0u64; 1];
-        set_bits(&mut r2, 0, 10);
-        assert!(row_is_full(&r2, 10) && !row_is_full(&r2, 11));
-    }
 
     #[test]
     fn full_slice_reported_and_skipped() {

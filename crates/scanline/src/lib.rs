@@ -26,6 +26,7 @@
 //! # Ok::<(), handey_scanline::ScanlineError>(())
 //! ```
 
+mod bits;
 mod connect;
 mod cspace;
 pub mod dense;

@@ -193,8 +193,8 @@ fn first_true(n: i64, approx: f64, pred: impl Fn(i64) -> bool) -> i64 {
 
 /// First cell index in `0..=n` whose centre is `>= v`.
 #[inline]
-fn first_center_ge(o: f64, h: f64, n: i64, v: f64) -> i64 {
-    first_true(n, (v - o) / h + 0.5, |i| center_coord(o, h, i) >= v)
+fn first_center_ge(o: f64, h: f64, inv_h: f64, n: i64, v: f64) -> i64 {
+    first_true(n, (v - o) * inv_h + 0.5, |i| center_coord(o, h, i) >= v)
 }
 
 /// Rasterises one polygon (see [`Coverage`]).
@@ -260,9 +260,9 @@ pub(crate) fn rasterize_impl(
         p.validate()?;
     }
     let mut out = RegionBuilder::new(frame.width, frame.height);
-    let mut crossings: Vec<(u32, f64)> = Vec::new();
+    let mut scratch = Scratch::default();
     for p in polygons {
-        centre_spans(p, frame, &mut crossings, &mut out);
+        centre_spans(p, frame, &mut scratch, &mut out);
         if let Some(m) = margin {
             edge_spans(p, frame, m, &mut out);
         }
@@ -271,13 +271,27 @@ pub(crate) fn rasterize_impl(
 }
 
 /// Pushes the cell-centre spans of one polygon.
-fn centre_spans(
-    poly: &Polygon,
-    frame: &Frame,
-    crossings: &mut Vec<(u32, f64)>,
-    out: &mut RegionBuilder,
-) {
+/// Reused buffers of the rasteriser.
+#[derive(Default)]
+struct Scratch {
+    /// (row, x) of every edge crossing of the current polygon.
+    crossings: Vec<(u32, f64)>,
+    /// Counting-sort offsets per row of the polygon's row range.
+    counts: Vec<u32>,
+    /// Crossing x values bucketed by row.
+    xs: Vec<f64>,
+}
+
+fn centre_spans(poly: &Polygon, frame: &Frame, scratch: &mut Scratch, out: &mut RegionBuilder) {
+    let Scratch {
+        crossings,
+        counts,
+        xs,
+    } = scratch;
     let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
+    // Only for first estimates; exact cell bounds come from comparisons with `center_coord` and
+    // `boundary_coord`.
+    let inv_h = 1.0 / h;
     let (nw, nh) = (i64::from(frame.width), i64::from(frame.height));
     crossings.clear();
     for (p, q) in poly.edges() {
@@ -285,28 +299,65 @@ fn centre_spans(
             continue;
         }
         let (ylo, yhi) = (p[1].min(q[1]), p[1].max(q[1]));
-        let j0 = first_center_ge(oy, h, nh, ylo);
-        let j1 = first_center_ge(oy, h, nh, yhi);
+        let j0 = first_center_ge(oy, h, inv_h, nh, ylo);
+        let j1 = first_center_ge(oy, h, inv_h, nh, yhi);
         let line = EdgeLine::new(p, q);
         for j in j0..j1 {
             let yc = center_coord(oy, h, j);
             crossings.push((j as u32, line.x_at(yc)));
         }
     }
-    crossings.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    for row in crossings.chunk_by(|a, b| a.0 == b.0) {
-        let j = i64::from(row[0].0);
+    if crossings.is_empty() {
+        return;
+    }
+    // Counting sort by row over the polygon's row range, then sort each row's crossings by x.
+    let (jmin, jmax) = crossings
+        .iter()
+        .fold((u32::MAX, 0), |(a, b), c| (a.min(c.0), b.max(c.0)));
+    let rows = (jmax - jmin + 1) as usize;
+    counts.clear();
+    counts.resize(rows + 1, 0);
+    for c in crossings.iter() {
+        counts[(c.0 - jmin) as usize + 1] += 1;
+    }
+    for k in 0..rows {
+        counts[k + 1] += counts[k];
+    }
+    xs.clear();
+    xs.resize(crossings.len(), 0.0);
+    for c in crossings.iter() {
+        let slot = &mut counts[(c.0 - jmin) as usize];
+        xs[*slot as usize] = c.1;
+        *slot += 1;
+    }
+    // Now counts[k] is the end of row k's bucket (and the start of row k + 1's).
+    let mut start = 0usize;
+    for k in 0..rows {
+        let end = counts[k] as usize;
+        let row = &mut xs[start..end];
+        if row.len() == 2 {
+            if row[1] < row[0] {
+                row.swap(0, 1);
+            }
+        } else {
+            row.sort_unstable_by(f64::total_cmp);
+        }
+        let j = i64::from(jmin) + k as i64;
         for pair in row.chunks_exact(2) {
-            let s = first_center_ge(ox, h, nw, pair[0].1);
-            let e = first_center_ge(ox, h, nw, pair[1].1);
+            let s = first_center_ge(ox, h, inv_h, nw, pair[0]);
+            let e = first_center_ge(ox, h, inv_h, nw, pair[1]);
             out.push(j, s, e);
         }
+        start = end;
     }
 }
 
 /// Pushes the cells whose closed squares, grown by `m`, meet an edge of the polygon.
 fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
     let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
+    // Only for first estimates; exact cell bounds come from comparisons with `center_coord` and
+    // `boundary_coord`.
+    let inv_h = 1.0 / h;
     let (nw, nh) = (i64::from(frame.width), i64::from(frame.height));
     for (p, q) in poly.edges() {
         let (xlo, xhi) = (p[0].min(q[0]), p[0].max(q[0]));
@@ -314,10 +365,10 @@ fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
         // Unused (and not finite) for horizontal edges.
         let line = EdgeLine::new(p, q);
         // Rows whose grown band [b(j) - m, b(j+1) + m] meets [ylo, yhi].
-        let j0 = first_true(nh, (ylo - m - oy) / h, |j| {
+        let j0 = first_true(nh, (ylo - m - oy) * inv_h, |j| {
             boundary_coord(oy, h, j + 1) + m >= ylo
         });
-        let j1 = first_true(nh, (yhi + m - oy) / h + 1.0, |j| {
+        let j1 = first_true(nh, (yhi + m - oy) * inv_h + 1.0, |j| {
             boundary_coord(oy, h, j) - m > yhi
         });
         for j in j0..j1 {
@@ -330,10 +381,10 @@ fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
                 let xb = line.x_at(yb).clamp(xlo, xhi);
                 (xa.min(xb), xa.max(xb))
             };
-            let i0 = first_true(nw, (xl - m - ox) / h, |i| {
+            let i0 = first_true(nw, (xl - m - ox) * inv_h, |i| {
                 boundary_coord(ox, h, i + 1) + m >= xl
             });
-            let i1 = first_true(nw, (xr + m - ox) / h + 1.0, |i| {
+            let i1 = first_true(nw, (xr + m - ox) * inv_h + 1.0, |i| {
                 boundary_coord(ox, h, i) - m > xr
             });
             out.push(j, i0, i1);

@@ -1,6 +1,7 @@
 //! [`Region`]: a set of cells of a W×H grid stored as run-length rows, and [`RegionBuilder`].
 
 use crate::MAX_SIDE;
+use crate::bits::{bits_to_runs, set_bits};
 
 /// A half-open run of cells `start <= i < end` in one row. Runs stored in a [`Region`] are
 /// non-empty.
@@ -530,7 +531,52 @@ impl RegionBuilder {
     }
 
     /// Sorts, merges and returns the region. The builder is left empty for reuse.
+    ///
+    /// Many runs on a small grid are merged in a bit matrix (one `u64` per 64 cells of the rows
+    /// touched); otherwise runs are bucketed by row and sorted.
     pub fn build_and_clear(&mut self) -> Region {
+        let (rmin, rmax) = self
+            .items
+            .iter()
+            .fold((u32::MAX, 0), |(a, b), (j, _)| (a.min(*j), b.max(*j)));
+        let words = self.width as usize / 64 + 1;
+        let rows = if self.items.is_empty() {
+            0
+        } else {
+            (rmax - rmin + 1) as usize
+        };
+        let region = if !self.items.is_empty() && words * rows <= 2 * self.items.len() + 1024 {
+            self.build_bits(rmin as usize, rows, words)
+        } else {
+            self.build_sorted()
+        };
+        self.items.clear();
+        region
+    }
+
+    fn build_bits(&self, rmin: usize, rows: usize, words: usize) -> Region {
+        let mut bits = vec![0u64; rows * words];
+        for (j, r) in &self.items {
+            let k = *j as usize - rmin;
+            // Runs were clipped to 0..width on push, so lo < hi <= width.
+            set_bits(
+                &mut bits[k * words..(k + 1) * words],
+                r.start as usize,
+                r.end as usize,
+            );
+        }
+        let mut w = RowWriter::with_capacity(self.width, self.height, self.items.len());
+        for j in 0..self.height as usize {
+            if (rmin..rmin + rows).contains(&j) {
+                let k = j - rmin;
+                bits_to_runs(&bits[k * words..(k + 1) * words], &mut w);
+            }
+            w.end_row();
+        }
+        w.finish()
+    }
+
+    fn build_sorted(&self) -> Region {
         let h = self.height as usize;
         // Counting sort by row, then sort each row by start.
         let mut counts = vec![0u32; h + 1];
@@ -556,7 +602,6 @@ impl RegionBuilder {
             }
             w.end_row();
         }
-        self.items.clear();
         w.finish()
     }
 
@@ -617,6 +662,41 @@ mod tests {
         assert_eq!(a.union(&b), a);
         assert_eq!(b.intersection(&a).area(), 9);
         assert_eq!(b.difference(&a).area(), 16);
+    }
+
+    #[test]
+    fn builder_paths_agree() {
+        // Both merge strategies of the builder on the same pseudo-random runs.
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for (w, h) in [(1, 1), (7, 3), (64, 5), (130, 40), (300, 2)] {
+            let mut b = RegionBuilder::new(w, h);
+            for _ in 0..200 {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                let j = (x % u64::from(h)) as i64;
+                let s = ((x >> 20) % (u64::from(w) + 6)) as i64 - 3;
+                let len = ((x >> 40) % 20) as i64;
+                b.push(j, s, s + len);
+            }
+            let (rmin, rmax) = b
+                .items
+                .iter()
+                .fold((u32::MAX, 0), |(a, c), (j, _)| (a.min(*j), c.max(*j)));
+            let words = w as usize / 64 + 1;
+            let bits = b.build_bits(rmin as usize, (rmax - rmin + 1) as usize, words);
+            let sorted = b.build_sorted();
+            assert_eq!(bits, sorted, "{w}x{h}");
+            let cells: std::collections::BTreeSet<(i32, i32)> = b
+                .items
+                .iter()
+                .flat_map(|(j, r)| (r.start..r.end).map(move |i| (i, *j as i32)))
+                .collect();
+            assert_eq!(
+                sorted.cells().collect::<std::collections::BTreeSet<_>>(),
+                cells
+            );
+        }
     }
 
     #[test]
