@@ -133,6 +133,14 @@ pub enum KinematicsError {
         /// Command that rebuilds it.
         rebuild: String,
     },
+    /// A table could not be encoded for writing.
+    #[error("{path}: cannot encode the orientation-range table: {message}")]
+    TableEncode {
+        /// The table file.
+        path: PathBuf,
+        /// The encoder's message.
+        message: String,
+    },
     /// Table settings are out of range.
     #[error("invalid table settings: {field} = {value} ({expected})")]
     BadSettings {

@@ -7,6 +7,11 @@
 //! - [`Robot`]: a chain plus its OPW parameters ([`OpwParameters`], a `.opw.ron` fixture beside
 //!   the URDF), verified to reproduce the URDF's forward kinematics; analytic IK over the eight
 //!   [`Branch`]es with rs-opw-kinematics ([`Robot::ik`], [`Robot::ik_tool`]).
+//! - [`Table`]: the paper's pre-computed orientation-range tables: for cells of a region box
+//!   and ≥ 500 grasp-plane normals, the θ ranges (gripper rotation about the normal) with an IK
+//!   solution per branch ([`ThetaRanges`]); built in parallel ([`Table::build`], driven by
+//!   `cargo xtask tables`), stored atomically and refused when built for another robot or
+//!   gripper ([`Table::load`]), queried in world frames through [`Table::with_base`].
 //!
 //! Frames: `pose_a_b` maps b-frame coordinates to a-frame (a ← b). The flange is the URDF's
 //! last link (z out of the flange); the tool transform is flange ← gripper.

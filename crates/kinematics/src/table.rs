@@ -622,18 +622,16 @@ impl Table {
             starts: self.starts.clone(),
             ranges: self.ranges.clone(),
         })
-        .map_err(|e| KinematicsError::TableCorrupt {
+        .map_err(|e| KinematicsError::TableEncode {
             path: path.to_path_buf(),
-            message: format!("cannot encode: {e}"),
-            rebuild: String::new(),
+            message: e.to_string(),
         })?;
         let mut header = self.header.clone();
         header.body_hash = format!("{:016x}", fnv1a(&body));
         let header_text = ron::ser::to_string_pretty(&header, ron::ser::PrettyConfig::default())
-            .map_err(|e| KinematicsError::TableCorrupt {
+            .map_err(|e| KinematicsError::TableEncode {
                 path: path.to_path_buf(),
-                message: format!("cannot encode header: {e}"),
-                rebuild: String::new(),
+                message: format!("header: {e}"),
             })?;
         let io = |action: &'static str, p: &Path| {
             let p = p.to_path_buf();

@@ -572,3 +572,37 @@ mod tables {
         }
     }
 }
+
+// Every branch occurs and round-trips (deterministic sampling over the joint ranges).
+mod branches {
+    use super::*;
+
+    #[test]
+    fn every_branch_round_trips() {
+        for robot in robots() {
+            let mut seen = [0usize; 8];
+            let mut state = 0x1234_5678_9abc_def0u64;
+            let mut next = move || {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64
+            };
+            for _ in 0..3000 {
+                let u: [f64; 6] = std::array::from_fn(|_| next());
+                let q = within_limits(&robot, &u);
+                let branch = robot.branch_of(&q);
+                let pose = robot.fk(&q);
+                let solutions = robot.ik(&pose);
+                let s = solutions.iter().find(|s| s.branch == branch);
+                assert!(s.is_some(), "{}: {branch} of {q:?} lost", robot.name());
+                seen[usize::from(branch.index())] += 1;
+            }
+            assert!(
+                seen.iter().all(|&c| c > 0),
+                "{}: branches seen {seen:?}",
+                robot.name()
+            );
+        }
+    }
+}
