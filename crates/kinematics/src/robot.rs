@@ -461,6 +461,20 @@ impl Robot {
         self.ik(&(*pose_base_gripper * pose_flange_gripper.inverse()))
     }
 
+    /// [`Robot::ik_tool`] with world-frame poses: the robot base at world ← base, the gripper
+    /// at world ← gripper.
+    pub fn ik_tool_world(
+        &self,
+        pose_world_base: &DAffine3,
+        pose_world_gripper: &DAffine3,
+        pose_flange_gripper: &DAffine3,
+    ) -> Vec<IkSolution> {
+        self.ik_tool(
+            &(pose_world_base.inverse() * *pose_world_gripper),
+            pose_flange_gripper,
+        )
+    }
+
     /// Bit mask of the branches (bit `i` = [`Branch`] index `i`) with an IK solution within the
     /// joint limits for base ← flange.
     ///

@@ -585,7 +585,8 @@ impl Table {
     /// Legal θ ranges for a gripper reference point `p_base` in a grasp plane with normal
     /// `n_base` and in-plane axis `u_base` (all in the robot base frame), in the grasp frame's
     /// own θ (from `u` about `n`). Uses the region containing the point and the nearest
-    /// tabulated normal; `None` outside the region box.
+    /// tabulated normal; `None` outside the region box or when `n` is zero or `u` is parallel
+    /// to `n`.
     pub fn query_base_point(
         &self,
         p_base: DVec3,
@@ -593,13 +594,13 @@ impl Table {
         u_base: DVec3,
     ) -> Option<ThetaRanges> {
         let r = self.region_of(p_base)?;
-        let n = n_base.normalize();
+        let n = n_base.try_normalize()?;
+        let u = (u_base - u_base.dot(n) * n).try_normalize()?;
         let k = self.index.nearest(n);
         let n_k = *self.index.normals().get(k)?;
         let r_k = *self.reference_axes.get(k)?;
         // Carry r(n_k) into the queried plane by the shortest rotation n_k → n.
         let r_t = DQuat::from_rotation_arc(n_k, n) * r_k;
-        let u = (u_base - u_base.dot(n) * n).normalize();
         let offset = n.dot(u.cross(r_t)).atan2(u.dot(r_t));
         Some(self.ranges_with_offset(r, k, offset))
     }

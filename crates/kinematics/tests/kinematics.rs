@@ -157,6 +157,25 @@ mod ik {
     }
 
     #[test]
+    fn ik_tool_world_accounts_for_the_base_pose() {
+        let robot = irb120();
+        let pose_world_base = DAffine3::from_rotation_translation(
+            DQuat::from_rotation_z(1.1),
+            DVec3::new(0.2, -0.5, 0.7),
+        );
+        let pose_flange_gripper = DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.085));
+        let q = [0.3, 0.2, -0.4, 0.5, 0.6, 0.7];
+        let pose_world_gripper = pose_world_base * robot.fk(&q) * pose_flange_gripper;
+        let solutions =
+            robot.ik_tool_world(&pose_world_base, &pose_world_gripper, &pose_flange_gripper);
+        assert!(
+            solutions
+                .iter()
+                .any(|s| s.q.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9))
+        );
+    }
+
+    #[test]
     fn joint_six_wraps_into_wide_limits() {
         // IRB 120 joint 6 spans ±400°: a solution is returned once, nearest the middle.
         let robot = irb120();
@@ -231,6 +250,7 @@ mod bad_input {
     fn nan_origin_is_refused() {
         let text = puma_text().replacen(r#"xyz="0 0 0.1718""#, r#"xyz="0 NaN 0.1718""#, 1);
         let err = load(&text).unwrap_err();
+        eprintln!("NaN origin: {err}");
         assert!(
             matches!(
                 err,
@@ -459,6 +479,13 @@ mod tables {
                 assert!(((a.1 - a.0) - (s.1 - s.0)).abs() < 1e-9);
             }
         }
+        // Degenerate frames: no answer.
+        assert!(
+            table
+                .query_base_point(p, DVec3::ZERO, some_u(n, 0.0))
+                .is_none()
+        );
+        assert!(table.query_base_point(p, n, n).is_none());
         // Outside the box: no answer.
         assert!(
             table
