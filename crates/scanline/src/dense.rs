@@ -149,6 +149,7 @@ impl Bitmap {
         frame: &Frame,
         coverage: Coverage,
     ) -> Result<Bitmap, ScanlineError> {
+        frame.validate_geometry()?;
         for p in polygons {
             p.validate()?;
         }

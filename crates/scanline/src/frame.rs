@@ -42,6 +42,32 @@ impl Frame {
         width: u32,
         height: u32,
     ) -> Result<Frame, ScanlineError> {
+        Frame::check(origin, cell, width, height)?;
+        let cells = u64::from(width) * u64::from(height);
+        if cells > MAX_CELLS {
+            return Err(ScanlineError::GridTooLarge {
+                width: u64::from(width),
+                height: u64::from(height),
+                cells,
+                limit: MAX_CELLS,
+            });
+        }
+        Ok(Frame {
+            origin,
+            cell,
+            width,
+            height,
+        })
+    }
+
+    /// Checks a frame built by hand (the fields are public): finite origin, finite positive
+    /// cell, `1 <= width, height <=` [`MAX_SIDE`]. Unlike [`Frame::new`] it does not apply the
+    /// [`MAX_CELLS`] limit (run-length work does not grow with the cell count).
+    pub fn validate_geometry(&self) -> Result<(), ScanlineError> {
+        Frame::check(self.origin, self.cell, self.width, self.height)
+    }
+
+    fn check(origin: [f64; 2], cell: f64, width: u32, height: u32) -> Result<(), ScanlineError> {
         for (field, value) in [("origin.x", origin[0]), ("origin.y", origin[1])] {
             if !value.is_finite() {
                 return Err(ScanlineError::InvalidFrame {
@@ -67,21 +93,7 @@ impl Frame {
                 });
             }
         }
-        let cells = u64::from(width) * u64::from(height);
-        if cells > MAX_CELLS {
-            return Err(ScanlineError::GridTooLarge {
-                width: u64::from(width),
-                height: u64::from(height),
-                cells,
-                limit: MAX_CELLS,
-            });
-        }
-        Ok(Frame {
-            origin,
-            cell,
-            width,
-            height,
-        })
+        Ok(())
     }
 
     /// The cell containing point `p` (metres): `(floor((x - x0)/h), floor((y - y0)/h))`. The

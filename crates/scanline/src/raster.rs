@@ -200,7 +200,8 @@ fn first_center_ge(o: f64, h: f64, inv_h: f64, n: i64, v: f64) -> i64 {
 /// Rasterises one polygon (see [`Coverage`]).
 ///
 /// Cells outside the frame are dropped; a polygon partly or wholly outside is clipped. Errors on
-/// NaN or infinite vertices, naming the ring and vertex.
+/// NaN or infinite vertices, naming the ring and vertex, and on a hand-built frame that fails
+/// [`Frame::validate_geometry`].
 ///
 /// ```
 /// use handey_scanline::{rasterize, Coverage, Frame, Polygon};
@@ -256,6 +257,7 @@ pub(crate) fn rasterize_impl(
     frame: &Frame,
     margin: Option<f64>,
 ) -> Result<Region, ScanlineError> {
+    frame.validate_geometry()?;
     for p in polygons {
         p.validate()?;
     }
@@ -332,8 +334,8 @@ fn centre_spans(poly: &Polygon, frame: &Frame, scratch: &mut Scratch, out: &mut 
     }
     // Now counts[k] is the end of row k's bucket (and the start of row k + 1's).
     let mut start = 0usize;
-    for k in 0..rows {
-        let end = counts[k] as usize;
+    for (k, &end) in counts[..rows].iter().enumerate() {
+        let end = end as usize;
         let row = &mut xs[start..end];
         if row.len() == 2 {
             if row[1] < row[0] {
@@ -488,6 +490,22 @@ mod tests {
             }
         );
         assert!(e.to_string().contains("ring 1, vertex 1"));
+    }
+
+    #[test]
+    fn hand_built_bad_frame_is_an_error() {
+        let p = Polygon::rect([0.0, 0.0], [1.0, 1.0]);
+        for f in [
+            Frame { origin: [0.0, 0.0], cell: 0.0, width: 4, height: 4 },
+            Frame { origin: [f64::NAN, 0.0], cell: 1.0, width: 4, height: 4 },
+            Frame { origin: [0.0, 0.0], cell: 1.0, width: 0, height: 4 },
+            Frame { origin: [0.0, 0.0], cell: 1.0, width: u32::MAX, height: 4 },
+        ] {
+            assert!(matches!(
+                rasterize(&p, &f, Coverage::Conservative),
+                Err(ScanlineError::InvalidFrame { .. })
+            ));
+        }
     }
 
     #[test]
