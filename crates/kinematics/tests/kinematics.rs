@@ -250,14 +250,8 @@ mod bad_input {
     fn nan_origin_is_refused() {
         let text = puma_text().replacen(r#"xyz="0 0 0.1718""#, r#"xyz="0 NaN 0.1718""#, 1);
         let err = load(&text).unwrap_err();
-        eprintln!("NaN origin: {err}");
-        assert!(
-            matches!(
-                err,
-                KinematicsError::BadNumber { .. } | KinematicsError::UrdfParse { .. }
-            ),
-            "{err}"
-        );
+        assert!(matches!(err, KinematicsError::BadNumber { .. }), "{err}");
+        assert!(err.to_string().contains("joint2"), "{err}");
     }
 
     #[test]
