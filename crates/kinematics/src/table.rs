@@ -54,14 +54,16 @@ pub struct TableSettings {
 }
 
 impl Default for TableSettings {
-    /// The default workspace box of `fixtures/scenes/README.md` in the PUMA's base frame
-    /// (x ∈ [0.25, 0.75], y ∈ [−0.35, 0.35], world z ∈ [−0.4, 0.0] = base z ∈ [0.2718,
-    /// 0.6718], the base standing 0.6718 m below the world origin), 0.1 m cells, 512 normals,
-    /// 128 θ samples, minimum width two θ steps.
+    /// The default workspace box of `fixtures/scenes/README.md` (x ∈ [0.25, 0.75],
+    /// y ∈ [−0.35, 0.35], world z ∈ [−0.4, 0.0], i.e. PUMA base z ∈ [0.2718, 0.6718], the base
+    /// standing 0.6718 m below the world origin) grown by 5 cm on every side so that approach and
+    /// departure points next to the fixtures' objects are covered: base-frame x ∈ [0.2, 0.8],
+    /// y ∈ [−0.4, 0.4], z ∈ [0.2218, 0.7218]; 0.1 m cells (6 × 8 × 5), 512 normals, 128 θ
+    /// samples, minimum width two θ steps.
     fn default() -> Self {
         Self {
-            region_min: [0.25, -0.35, 0.2718],
-            region_max: [0.75, 0.35, 0.6718],
+            region_min: [0.2, -0.4, 0.2218],
+            region_max: [0.8, 0.4, 0.7218],
             region_cell: 0.1,
             normals: 512,
             theta_samples: 128,
