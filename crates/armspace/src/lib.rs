@@ -1,3 +1,56 @@
-//! Arm collisions in the grasp plane: joint 1-3 regions and wrist circles.
+//! Arm collisions in the grasp plane (the paper's "Considering the rest of the robot",
+//! Figure 14): the legal regions of the first three joints, and their wrist circles
+//! intersected with the wrist plane as forbidden reference points per θ slice.
 //!
-//! (Under construction.)
+//! - [`JointRegions`]: a lazily filled grid over (joint 1, joint 2) within the joint limits,
+//!   each cell holding the legal joint-3 intervals for which links 1–4 (everything moved by
+//!   joints 1–3, up to the wrist centre) clear the obstacles; conservative over each joint box.
+//!   The representation a gross-motion planner searches.
+//! - [`ArmSpace`]: the joint regions of one phase ([`phase_obstacles`]) plus the mapping of a
+//!   grasp frame's wrist plane into them: [`ArmSpace::wrist_plane`] gives a [`WristPlane`]
+//!   (legal wrist positions per [`ArmBranch`]), [`ArmSpace::arm_constraint`] an
+//!   [`ArmConstraint`] (forbidden reference points per θ slice and branch, to add to the C-space
+//!   obstacles).
+//! - [`Obstacle`]: a parry3d-f64 solid with its world pose (triangle meshes count as closed
+//!   solids).
+//!
+//! ```
+//! use handey_armspace::{ArmResolution, ArmSpace, Obstacle, gripper_wrist_offset, uniform_theta_slices};
+//! use handey_kinematics::{Branch, Robot};
+//! use handey_scanline::Frame;
+//! use glam::{DAffine3, DMat3, DVec3};
+//! use parry3d_f64::shape::SharedShape;
+//! let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/puma560.urdf");
+//! let robot = Robot::from_urdf_file(urdf)?;
+//! let table = Obstacle::new("table", SharedShape::cuboid(0.4, 0.5, 0.02),
+//!                           DAffine3::from_translation(DVec3::new(0.55, 0.0, 0.18)));
+//! let mut space = ArmSpace::new(&robot, DAffine3::IDENTITY, &[table], ArmResolution::default())?;
+//! // A vertical grasp plane 0.5 m in front of the robot, 0.35 m above the floor (world = base),
+//! // n along +y, u along +x, v up.
+//! let pose_world_grasp = DAffine3::from_mat3_translation(
+//!     DMat3::from_cols(DVec3::X, DVec3::Z, -DVec3::Y), DVec3::new(0.5, 0.0, 0.35));
+//! let frame = Frame::new([-0.05, -0.05], 0.005, 20, 20)?;
+//! let wrist = DVec3::new(0.0, 0.0, -0.14); // centred tool, wrist 14 cm behind the reference point
+//! let c = space.arm_constraint(&pose_world_grasp, &frame, wrist, &uniform_theta_slices(8))?;
+//! assert_eq!(c.num_slices(), 8);
+//! // Gripper pointing down (wrist above, θ = 90°): the front-up arm reaches every placement.
+//! let down = c.forbidden(2, Branch::from_index(0).unwrap()).unwrap();
+//! assert!(down.is_empty());
+//! # let _ = gripper_wrist_offset;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod arm;
+mod error;
+mod joint_regions;
+mod obstacle;
+mod wrist;
+
+pub use arm::ArmBranch;
+pub use error::{ArmspaceError, Result};
+pub use joint_regions::{JointRegions, JointResolution, JointStats};
+pub use obstacle::{Obstacle, Phase, phase_obstacles};
+pub use wrist::{
+    ArmConstraint, ArmResolution, ArmSpace, ArmStats, WristPlane, gripper_wrist_offset,
+    uniform_theta_slices,
+};

@@ -1,0 +1,369 @@
+//! The arm up to the wrist centre: links 1–4 as moved by joints 1–3, the closed-form position
+//! IK of joints 1–3 for a wrist centre, and the displacement bounds that make joint boxes
+//! conservative.
+
+use glam::{DAffine3, DVec3};
+use handey_kinematics::{Branch, Elbow, Robot, ShapeGeometry, Shoulder};
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::SharedShape;
+
+/// The arm part of an IK branch: shoulder × elbow (the wrist flip does not move links 1–4).
+/// Index `0..4` is `2·shoulder + elbow` (`Front/Up = 0`), i.e. [`Branch::index`]` >> 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ArmBranch(u8);
+
+impl ArmBranch {
+    /// The four arm branches, by index.
+    pub const ALL: [ArmBranch; 4] = [ArmBranch(0), ArmBranch(1), ArmBranch(2), ArmBranch(3)];
+
+    /// The arm part of a full branch.
+    pub fn of(branch: Branch) -> Self {
+        ArmBranch(branch.index() >> 1)
+    }
+
+    /// The branch with these parts.
+    pub fn new(shoulder: Shoulder, elbow: Elbow) -> Self {
+        ArmBranch(2 * u8::from(shoulder == Shoulder::Back) + u8::from(elbow == Elbow::Down))
+    }
+
+    /// Index `0..4`.
+    pub fn index(self) -> usize {
+        usize::from(self.0)
+    }
+
+    /// The shoulder part.
+    pub fn shoulder(self) -> Shoulder {
+        if self.0 & 2 == 0 {
+            Shoulder::Front
+        } else {
+            Shoulder::Back
+        }
+    }
+
+    /// The elbow part.
+    pub fn elbow(self) -> Elbow {
+        if self.0 & 1 == 0 {
+            Elbow::Up
+        } else {
+            Elbow::Down
+        }
+    }
+
+    /// A readable name such as `"front-up"`.
+    pub fn name(self) -> &'static str {
+        match self.0 {
+            0 => "front-up",
+            1 => "front-down",
+            2 => "back-up",
+            _ => "back-down",
+        }
+    }
+}
+
+impl std::fmt::Display for ArmBranch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One collision shape of links 1–4 with what the conservative test needs.
+#[derive(Clone)]
+pub(crate) struct ArmShape {
+    /// Link index 1..=4 (as in [`Robot::link_poses`]).
+    pub(crate) link: usize,
+    pub(crate) shape: SharedShape,
+    /// Link ← parry shape frame.
+    pub(crate) pose_link_shape: Pose,
+    /// Extra margin for a link-4 shape that is not symmetric about the joint-4 axis (twice its
+    /// largest distance from the axis: covers every joint-4 angle); 0 otherwise.
+    pub(crate) q4_margin: f64,
+}
+
+/// Links 1–4 of a robot, its joint 1–3 limits, and the closed-form position IK.
+#[derive(Clone)]
+pub(crate) struct ArmModel {
+    pub(crate) robot: Robot,
+    pub(crate) shapes: Vec<ArmShape>,
+    /// `reach[j][k]`: bound on the distance from the pivot of joint `j+1` to any point of
+    /// link `k+1`'s shapes (`j <= k`), metres; independent of the configuration.
+    pub(crate) reach: [[f64; 4]; 4],
+    pub(crate) lower: [f64; 3],
+    pub(crate) upper: [f64; 3],
+}
+
+impl ArmModel {
+    pub(crate) fn new(robot: &Robot) -> Self {
+        let link_shapes = robot.link_collision_shapes();
+        let zero = robot.link_poses(&[0.0; 6]);
+        // Joint-4 axis in the link-4 frame (through its origin).
+        let axes = robot.chain().joint_axes(&[0.0; 6]);
+        let axis4 = zero[4].inverse().transform_vector3(axes[3].1).normalize();
+        let mut shapes = Vec::new();
+        let mut rho = [0.0f64; 4];
+        for (link, list) in link_shapes.iter().enumerate().take(5).skip(1) {
+            for s in list {
+                let pose = s.parry_pose_link_shape();
+                let sphere = s.shape.compute_local_bounding_sphere();
+                let centre = pose * sphere.center();
+                let r = centre.length() + sphere.radius();
+                rho[link - 1] = rho[link - 1].max(r);
+                let q4_margin = if link == 4 {
+                    2.0 * (distance_to_axis(centre, axis4) + sphere.radius())
+                        * f64::from(u8::from(!symmetric_about(
+                            s.geometry,
+                            &s.pose_link_shape,
+                            axis4,
+                        )))
+                } else {
+                    0.0
+                };
+                shapes.push(ArmShape {
+                    link,
+                    shape: s.shape.clone(),
+                    pose_link_shape: pose,
+                    q4_margin,
+                });
+            }
+        }
+        // Pivot-to-pivot distances (joint j+1 to joint j+2), invariant under the joints.
+        let hop: [f64; 3] =
+            std::array::from_fn(|m| (zero[m + 2].translation - zero[m + 1].translation).length());
+        let mut reach = [[0.0; 4]; 4];
+        for (j, row) in reach.iter_mut().enumerate() {
+            for (k, slot) in row.iter_mut().enumerate().skip(j) {
+                *slot = hop[j..k].iter().sum::<f64>() + rho[k];
+            }
+        }
+        let limits = robot.joint_limits();
+        Self {
+            robot: robot.clone(),
+            shapes,
+            reach,
+            lower: [limits.lower[0], limits.lower[1], limits.lower[2]],
+            upper: [limits.upper[0], limits.upper[1], limits.upper[2]],
+        }
+    }
+
+    /// Base ← link 1..=4 at joints `q` (joints 4–6 at 0).
+    pub(crate) fn link_poses(&self, q: [f64; 3]) -> [DAffine3; 7] {
+        self.robot.link_poses(&[q[0], q[1], q[2], 0.0, 0.0, 0.0])
+    }
+
+    /// Bound on how far any point of link `link` (1..=4) moves when joints 1–3 change by at
+    /// most `dq` (absolute, radians): `Σ_j dq_j · reach[j][link]` (a rotation by `δ` about an
+    /// axis moves a point at distance `ρ` by at most `ρ·δ`; telescoping over the joints).
+    pub(crate) fn displacement_bound(&self, link: usize, dq: [f64; 3]) -> f64 {
+        let k = link.clamp(1, 4) - 1;
+        (0..3)
+            .filter(|&j| j <= k)
+            .map(|j| dq[j] * self.reach[j][k])
+            .sum()
+    }
+
+    /// The wrist centre in the base frame at joints 1–3 = `q`.
+    pub(crate) fn wrist_centre(&self, q: [f64; 3]) -> DVec3 {
+        self.robot.wrist_centre(&[q[0], q[1], q[2], 0.0, 0.0, 0.0])
+    }
+
+    /// Closed-form position IK: joint 1–3 values placing the wrist centre at `p_base_wrist`,
+    /// up to four (one per arm branch, formula order), each `None` when unreachable or outside
+    /// the joint 1–3 limits (joints are moved by multiples of 2π into their limits).
+    pub(crate) fn position_ik(&self, p_base_wrist: DVec3) -> [Option<([f64; 3], ArmBranch)>; 4] {
+        let mut out = [None; 4];
+        for (slot, t) in out
+            .iter_mut()
+            .zip(opw_position_ik(self.robot.opw_parameters(), p_base_wrist))
+        {
+            let Some(t) = t else { continue };
+            let p = self.robot.opw_parameters();
+            let mut q = [0.0; 3];
+            let mut ok = true;
+            for i in 0..3 {
+                let raw = f64::from(p.sign_corrections[i]) * (t[i] + p.offsets[i]);
+                match wrap_joint(raw, self.lower[i], self.upper[i]) {
+                    Some(v) => q[i] = v,
+                    None => ok = false,
+                }
+            }
+            if ok {
+                let b = self.robot.branch_of(&[q[0], q[1], q[2], 0.0, 0.0, 0.0]);
+                *slot = Some((q, ArmBranch::of(b)));
+            }
+        }
+        out
+    }
+}
+
+fn distance_to_axis(p: DVec3, axis: DVec3) -> f64 {
+    (p - axis * p.dot(axis)).length()
+}
+
+/// Whether a URDF shape is invariant under rotation about the axis through the origin.
+fn symmetric_about(geometry: ShapeGeometry, pose_link_shape: &DAffine3, axis: DVec3) -> bool {
+    let centre = pose_link_shape.translation;
+    let on_axis = distance_to_axis(centre, axis) < 1e-9;
+    match geometry {
+        ShapeGeometry::Sphere { .. } => on_axis,
+        ShapeGeometry::Cylinder { .. } | ShapeGeometry::Capsule { .. } => {
+            let z = pose_link_shape.matrix3.z_axis.normalize();
+            on_axis && z.cross(axis).length() < 1e-9
+        }
+        ShapeGeometry::Box { .. } => false,
+    }
+}
+
+/// The representative of `q + 2πk` within `[lower, upper]` nearest the range's middle.
+pub(crate) fn wrap_joint(q: f64, lower: f64, upper: f64) -> Option<f64> {
+    use std::f64::consts::TAU;
+    if !q.is_finite() {
+        return None;
+    }
+    let middle = 0.5 * (lower + upper);
+    let k0 = ((middle - q) / TAU).round();
+    let mut best: Option<f64> = None;
+    for dk in [-1.0, 0.0, 1.0] {
+        let c = q + (k0 + dk) * TAU;
+        if c >= lower && c <= upper && best.is_none_or(|b| (c - middle).abs() < (b - middle).abs())
+        {
+            best = Some(c);
+        }
+    }
+    best
+}
+
+/// The OPW position sub-problem (Brandstötter, Angerer, Hofbaur 2014): model angles of
+/// joints 1–3 for the wrist centre `c`, four solutions or `None` where unreachable.
+fn opw_position_ik(p: &handey_kinematics::OpwParameters, c: DVec3) -> [Option<[f64; 3]>; 4] {
+    let mut out = [None; 4];
+    if !c.is_finite() {
+        return out;
+    }
+    let r2 = c.x * c.x + c.y * c.y - p.b * p.b;
+    if r2 < 0.0 {
+        return out;
+    }
+    let nx1 = r2.sqrt() - p.a1;
+    let dz = c.z - p.c1;
+    let s1_2 = nx1 * nx1 + dz * dz;
+    let tmp = nx1 + 2.0 * p.a1;
+    let s2_2 = tmp * tmp + dz * dz;
+    let k2 = p.a2 * p.a2 + p.c3 * p.c3;
+    let s1 = s1_2.sqrt();
+    let s2 = s2_2.sqrt();
+    let phi = c.y.atan2(c.x);
+    let lat = p.b.atan2(nx1 + p.a1);
+    let t1_i = phi - lat;
+    let t1_ii = phi + lat - std::f64::consts::PI;
+    let psi3 = p.a2.atan2(p.c3);
+    let k = k2.sqrt();
+    let acos = |x: f64| {
+        (-1.0 - 1e-12..=1.0 + 1e-12)
+            .contains(&x)
+            .then(|| x.clamp(-1.0, 1.0).acos())
+    };
+    let a_s1 = if s1 > 0.0 {
+        acos((s1_2 + p.c2 * p.c2 - k2) / (2.0 * s1 * p.c2))
+    } else {
+        None
+    };
+    let b_s1 = acos((s1_2 - p.c2 * p.c2 - k2) / (2.0 * p.c2 * k));
+    let a_s2 = if s2 > 0.0 {
+        acos((s2_2 + p.c2 * p.c2 - k2) / (2.0 * s2 * p.c2))
+    } else {
+        None
+    };
+    let b_s2 = acos((s2_2 - p.c2 * p.c2 - k2) / (2.0 * p.c2 * k));
+    let g1 = nx1.atan2(dz);
+    let g2 = tmp.atan2(dz);
+    if let (Some(a), Some(b)) = (a_s1, b_s1) {
+        out[0] = Some([t1_i, -a + g1, b - psi3]);
+        out[1] = Some([t1_i, a + g1, -b - psi3]);
+    }
+    if let (Some(a), Some(b)) = (a_s2, b_s2) {
+        out[2] = Some([t1_ii, -a - g2, b - psi3]);
+        out[3] = Some([t1_ii, a - g2, -b - psi3]);
+    }
+    out
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    fn puma() -> Robot {
+        Robot::from_urdf_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/puma560.urdf"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn position_ik_reproduces_wrist_and_finds_every_branch() {
+        let robot = puma();
+        let arm = ArmModel::new(&robot);
+        let mut seen = [false; 4];
+        let mut state = 12345u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..400 {
+            let q: [f64; 3] =
+                std::array::from_fn(|i| arm.lower[i] + rnd() * (arm.upper[i] - arm.lower[i]));
+            let w = arm.wrist_centre(q);
+            let sols = arm.position_ik(w);
+            let own = ArmBranch::of(robot.branch_of(&[q[0], q[1], q[2], 0.0, 0.0, 0.0]));
+            seen[own.index()] = true;
+            let mut found = false;
+            for (qs, b) in sols.iter().flatten() {
+                assert!(
+                    (arm.wrist_centre(*qs) - w).length() < 1e-9,
+                    "{qs:?} vs {q:?}"
+                );
+                if *b == own && qs.iter().zip(&q).all(|(a, c)| (a - c).abs() < 1e-7) {
+                    found = true;
+                }
+            }
+            assert!(found, "q {q:?} (branch {own}) not among {sols:?}");
+        }
+        assert!(seen.iter().all(|s| *s), "{seen:?}");
+    }
+
+    #[test]
+    fn displacement_bound_holds() {
+        let robot = puma();
+        let arm = ArmModel::new(&robot);
+        let q = [0.3, 0.8, -1.2];
+        let dq = [0.02, -0.03, 0.025];
+        let q2 = [q[0] + dq[0], q[1] + dq[1], q[2] + dq[2]];
+        let (a, b) = (arm.link_poses(q), arm.link_poses(q2));
+        for s in &arm.shapes {
+            let bound = arm.displacement_bound(s.link, dq.map(f64::abs));
+            let sphere = s.shape.compute_local_bounding_sphere();
+            // Points of the shape's bounding box corners (all within the shape's sphere).
+            for corner in 0..8 {
+                let d = DVec3::new(
+                    if corner & 1 == 0 { -1.0 } else { 1.0 },
+                    if corner & 2 == 0 { -1.0 } else { 1.0 },
+                    if corner & 4 == 0 { -1.0 } else { 1.0 },
+                ) * sphere.radius()
+                    / 3f64.sqrt();
+                let local = s.pose_link_shape * (sphere.center() + d);
+                let pa = a[s.link].transform_point3(local);
+                let pb = b[s.link].transform_point3(local);
+                assert!((pa - pb).length() <= bound + 1e-12, "link {}", s.link);
+            }
+        }
+    }
+
+    #[test]
+    fn puma_link4_is_symmetric() {
+        let arm = ArmModel::new(&puma());
+        assert_eq!(arm.shapes.iter().filter(|s| s.link == 4).count(), 1);
+        assert!(arm.shapes.iter().all(|s| s.q4_margin == 0.0));
+    }
+}

@@ -1,0 +1,57 @@
+//! [`ArmspaceError`]: everything that can go wrong in this crate.
+
+/// Errors of the arm-space computations. Each variant names the offending input.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ArmspaceError {
+    /// A joint-space resolution is not a finite positive angle.
+    #[error(
+        "joint resolution {field} = {value} rad is invalid: give a finite angle in (0, 0.5] rad (e.g. 2° = 0.0349)"
+    )]
+    InvalidResolution {
+        /// Which resolution (`q12`, `q3`, `wrist_cell`).
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A pose or vector input is not finite.
+    #[error("{what} is not finite ({value}); check the scene poses and the gripper dimensions")]
+    NonFinite {
+        /// What was given.
+        what: &'static str,
+        /// Debug text of the value.
+        value: String,
+    },
+    /// An obstacle's shape cannot be used.
+    #[error("obstacle '{name}': {problem}")]
+    InvalidObstacle {
+        /// The obstacle's name.
+        name: String,
+        /// What is wrong and what to do.
+        problem: String,
+    },
+    /// A θ slice is not an increasing finite range.
+    #[error(
+        "θ slice {index} = ({theta0}, {theta1}) is invalid: give finite radians with theta0 <= theta1"
+    )]
+    InvalidThetaSlice {
+        /// Slice index.
+        index: usize,
+        /// Start angle, radians.
+        theta0: f64,
+        /// End angle, radians.
+        theta1: f64,
+    },
+    /// A scan-line operation failed (frame or shape too large).
+    #[error("scan-line operation failed while {during}: {source}")]
+    Scanline {
+        /// What was being computed.
+        during: &'static str,
+        /// The scan-line error.
+        #[source]
+        source: handey_scanline::ScanlineError,
+    },
+}
+
+/// Result with [`ArmspaceError`].
+pub type Result<T, E = ArmspaceError> = std::result::Result<T, E>;

@@ -1,0 +1,573 @@
+//! [`JointRegions`]: the legal joint-3 intervals over a lazily filled (joint 1, joint 2) grid.
+
+use glam::DAffine3;
+use handey_kinematics::{Robot, affine_to_parry};
+use handey_scanline::{Region, RegionBuilder};
+
+use crate::arm::ArmModel;
+use crate::error::{ArmspaceError, Result};
+use crate::obstacle::{Obstacle, ObstacleSet};
+
+/// Joint-space cell sizes of a [`JointRegions`], radians.
+///
+/// Each joint range is cut into `ceil(range / size)` equal cells (so the size used is at most the
+/// one asked for, see [`JointRegions::cell_size`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointResolution {
+    /// Cell size of the (joint 1, joint 2) grid.
+    pub q12: f64,
+    /// Cell size of the joint-3 sampling.
+    pub q3: f64,
+}
+
+impl Default for JointResolution {
+    /// 2° for joints 1 and 2, 2° for joint 3.
+    fn default() -> Self {
+        let two_degrees = 2f64.to_radians();
+        Self {
+            q12: two_degrees,
+            q3: two_degrees,
+        }
+    }
+}
+
+/// Work counters of a [`JointRegions`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct JointStats {
+    /// (joint 1, joint 2) cells touched (links 1–2 tested).
+    pub cells_touched: u64,
+    /// Joint boxes (cell × joint-3 cell) tested.
+    pub boxes_tested: u64,
+    /// Narrow-phase parry queries run (after the bounding-box broad phase).
+    pub narrow_tests: u64,
+}
+
+/// An equal-cell grid over one joint's limits.
+#[derive(Clone, Copy, Debug)]
+struct Axis {
+    lo: f64,
+    hi: f64,
+    step: f64,
+    n: usize,
+}
+
+impl Axis {
+    fn new(lo: f64, hi: f64, size: f64) -> Self {
+        let span = (hi - lo).max(0.0);
+        // Bounded: size >= 1e-4 rad (checked) and the span of a revolute joint is finite.
+        let n = ((span / size).ceil() as usize).max(1);
+        Self {
+            lo,
+            hi,
+            step: if span > 0.0 { span / n as f64 } else { size },
+            n,
+        }
+    }
+
+    /// The cell holding `q`, `None` outside the limits (the upper limit is in the last cell).
+    fn index(&self, q: f64) -> Option<usize> {
+        if !(q >= self.lo && q <= self.hi) {
+            return None;
+        }
+        Some((((q - self.lo) / self.step).floor() as usize).min(self.n - 1))
+    }
+
+    fn centre(&self, i: usize) -> f64 {
+        self.lo + (i as f64 + 0.5) * self.step
+    }
+
+    fn start(&self, i: usize) -> f64 {
+        self.lo + i as f64 * self.step
+    }
+}
+
+/// The legal configurations of joints 1–3 for one phase's obstacles (the paper's "valid
+/// regions of the first three joints"): a grid over (joint 1, joint 2) within the joint limits,
+/// each cell filled on demand with the legal joint-3 intervals.
+///
+/// **Cells and what "legal" means.** Each joint range is cut into equal cells
+/// ([`JointResolution`]). A *joint box* is one (joint 1, joint 2) cell times one joint-3 cell.
+/// A box is legal when links 1–4 (every shape moved by joints 1–3: links 1–3 and the forearm
+/// link 4, whose shapes are tested at joint 4 = 0 and, unless symmetric about the joint-4
+/// axis, inflated to cover every joint-4 angle) at the box centre keep a clearance of `δ` from
+/// every obstacle, where `δ` bounds how far any point of the link moves within the box
+/// (`Σ_j (box half-width_j) · reach_j`, the reach measured from joint `j`'s pivot). So a legal
+/// box is **conservative**: every configuration inside it is collision-free and within the
+/// joint limits. Illegal boxes may contain free configurations (the miss is about `δ` of
+/// clearance, a few centimetres at 2° cells).
+///
+/// Fill on demand: [`legal_q3`](Self::legal_q3) fills a whole cell; the wrist-plane mapping
+/// tests only the boxes it needs. Links 1–2 are tested once per cell.
+///
+/// ```
+/// use handey_armspace::{JointRegions, JointResolution, Obstacle};
+/// use handey_kinematics::Robot;
+/// use glam::{DAffine3, DVec3};
+/// use parry3d_f64::shape::SharedShape;
+/// let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/puma560.urdf");
+/// let robot = Robot::from_urdf_file(urdf)?;
+/// // A wall 0.6 m in front of the robot.
+/// let wall = Obstacle::new("wall", SharedShape::cuboid(0.05, 1.0, 1.0),
+///                          DAffine3::from_translation(DVec3::new(0.65, 0.0, 0.5)));
+/// let mut regions = JointRegions::new(&robot, &DAffine3::IDENTITY, &[wall], JointResolution::default())?;
+/// // Arm straight up: free for every joint 3 near zero.
+/// assert!(regions.is_legal(0.0, std::f64::consts::FRAC_PI_2, 0.0));
+/// // Arm stretched out along +x at shoulder height: the forearm hits the wall.
+/// assert!(!regions.is_legal(0.0, 0.0, -std::f64::consts::FRAC_PI_2));
+/// assert_eq!(regions.filled_cells(), 0); // single boxes were tested, no whole cell
+/// let intervals = regions.legal_q3(0.0, 0.0).to_vec();
+/// assert!(!intervals.is_empty() && regions.filled_cells() == 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone)]
+pub struct JointRegions {
+    arm: ArmModel,
+    obstacles: ObstacleSet,
+    axes: [Axis; 3],
+    cells: Vec<Option<Cell>>,
+    link1_free: Vec<Option<bool>>,
+    filled: usize,
+    stats: JointStats,
+    empty: Vec<(f64, f64)>,
+}
+
+#[derive(Clone, Debug)]
+struct Cell {
+    /// Links 1–2 are clear over the whole cell.
+    base_free: bool,
+    /// Per joint-3 cell: tested yet?
+    evaluated: Vec<u64>,
+    /// Per joint-3 cell: legal (valid only where evaluated).
+    legal: Vec<u64>,
+    /// Set once every joint-3 cell is evaluated.
+    intervals: Option<Vec<(f64, f64)>>,
+}
+
+fn bit(words: &[u64], s: usize) -> bool {
+    words.get(s / 64).is_some_and(|w| w >> (s % 64) & 1 == 1)
+}
+
+fn set_bit(words: &mut [u64], s: usize) {
+    if let Some(w) = words.get_mut(s / 64) {
+        *w |= 1 << (s % 64);
+    }
+}
+
+impl JointRegions {
+    /// Joint regions of `robot` (base at `pose_world_base`) among `obstacles`.
+    ///
+    /// # Errors
+    /// [`ArmspaceError::InvalidResolution`] for sizes outside `[1e-4, 0.5]` rad,
+    /// [`ArmspaceError::NonFinite`] for a non-finite base or obstacle pose.
+    pub fn new(
+        robot: &Robot,
+        pose_world_base: &DAffine3,
+        obstacles: &[Obstacle],
+        resolution: JointResolution,
+    ) -> Result<Self> {
+        for (field, value) in [("q12", resolution.q12), ("q3", resolution.q3)] {
+            if !(value.is_finite() && (1e-4..=0.5).contains(&value)) {
+                return Err(ArmspaceError::InvalidResolution { field, value });
+            }
+        }
+        if !pose_world_base.is_finite() {
+            return Err(ArmspaceError::NonFinite {
+                what: "pose_world_base",
+                value: format!("{pose_world_base:?}"),
+            });
+        }
+        let arm = ArmModel::new(robot);
+        let obstacles = ObstacleSet::new(pose_world_base, obstacles)?;
+        let axes = [
+            Axis::new(arm.lower[0], arm.upper[0], resolution.q12),
+            Axis::new(arm.lower[1], arm.upper[1], resolution.q12),
+            Axis::new(arm.lower[2], arm.upper[2], resolution.q3),
+        ];
+        Ok(Self {
+            cells: vec![None; axes[0].n * axes[1].n],
+            link1_free: vec![None; axes[0].n],
+            arm,
+            obstacles,
+            axes,
+            filled: 0,
+            stats: JointStats::default(),
+            empty: Vec::new(),
+        })
+    }
+
+    /// Cell counts along joints 1, 2, 3.
+    pub fn cell_counts(&self) -> [usize; 3] {
+        self.axes.map(|a| a.n)
+    }
+
+    /// Cell sizes along joints 1, 2, 3, radians.
+    pub fn cell_size(&self) -> [f64; 3] {
+        self.axes.map(|a| a.step)
+    }
+
+    /// Lower limits of joints 1–3 (the grid's origin), radians.
+    pub fn lower(&self) -> [f64; 3] {
+        self.axes.map(|a| a.lo)
+    }
+
+    /// Upper limits of joints 1–3, radians.
+    pub fn upper(&self) -> [f64; 3] {
+        self.axes.map(|a| a.hi)
+    }
+
+    /// The (joint 1, joint 2) cell holding `(q1, q2)`, `None` outside the limits.
+    pub fn cell_of(&self, q1: f64, q2: f64) -> Option<(usize, usize)> {
+        Some((self.axes[0].index(q1)?, self.axes[1].index(q2)?))
+    }
+
+    /// Centre `(q1, q2)` of cell `(i1, i2)`.
+    pub fn cell_centre(&self, i1: usize, i2: usize) -> (f64, f64) {
+        (self.axes[0].centre(i1), self.axes[1].centre(i2))
+    }
+
+    /// Number of (joint 1, joint 2) cells whose joint-3 intervals are complete.
+    pub fn filled_cells(&self) -> usize {
+        self.filled
+    }
+
+    /// Work counters so far.
+    pub fn stats(&self) -> JointStats {
+        JointStats {
+            narrow_tests: self.obstacles.narrow_tests,
+            ..self.stats
+        }
+    }
+
+    /// The legal joint-3 intervals `[start, end]` (radians, increasing, disjoint; maximal runs
+    /// of legal joint-3 cells) for joints 1, 2 in the cell of `(q1, q2)`; fills the cell on
+    /// first use. Empty outside the joint limits. Every `(q1', q2', q3)` with `(q1', q2')` in
+    /// the cell and `q3` in an interval is collision-free (see the type's docs).
+    pub fn legal_q3(&mut self, q1: f64, q2: f64) -> &[(f64, f64)] {
+        match self.cell_of(q1, q2) {
+            Some((i1, i2)) => self.cell_intervals(i1, i2),
+            None => &self.empty,
+        }
+    }
+
+    /// Like [`legal_q3`](Self::legal_q3) for cell `(i1, i2)`; empty for indices outside the grid.
+    pub fn cell_intervals(&mut self, i1: usize, i2: usize) -> &[(f64, f64)] {
+        if i1 >= self.axes[0].n || i2 >= self.axes[1].n {
+            return &self.empty;
+        }
+        let n3 = self.axes[2].n;
+        let complete = self.cell(i1, i2).intervals.is_some();
+        if !complete {
+            for s in 0..n3 {
+                self.box_legal(i1, i2, s);
+            }
+            let axis3 = self.axes[2];
+            let cell = self.cell(i1, i2);
+            let mut out = Vec::new();
+            let mut start: Option<usize> = None;
+            for s in 0..=n3 {
+                let legal = s < n3 && cell.base_free && bit(&cell.legal, s);
+                match (legal, start) {
+                    (true, None) => start = Some(s),
+                    (false, Some(a)) => {
+                        out.push((
+                            axis3.start(a),
+                            if s == n3 { axis3.hi } else { axis3.start(s) },
+                        ));
+                        start = None;
+                    }
+                    _ => {}
+                }
+            }
+            cell.intervals = Some(out);
+            self.filled += 1;
+        }
+        let index = i1 + self.axes[0].n * i2;
+        match self.cells.get(index) {
+            Some(Some(Cell {
+                intervals: Some(v), ..
+            })) => v,
+            _ => &self.empty,
+        }
+    }
+
+    /// Whether `(q1, q2, q3)` lies in a legal joint box (conservative: `true` ⇒ collision-free
+    /// and within limits). Tests only that box (and links 1–2 of its cell) on first use.
+    pub fn is_legal(&mut self, q1: f64, q2: f64, q3: f64) -> bool {
+        match (self.cell_of(q1, q2), self.axes[2].index(q3)) {
+            (Some((i1, i2)), Some(s)) => self.box_legal(i1, i2, s),
+            _ => false,
+        }
+    }
+
+    /// Whether every joint box meeting the joint-space box `[lo, hi]` is legal (`false` when it
+    /// leaves the joint limits).
+    pub fn range_legal(&mut self, lo: [f64; 3], hi: [f64; 3]) -> bool {
+        let mut range = [(0usize, 0usize); 3];
+        for k in 0..3 {
+            match (self.axes[k].index(lo[k]), self.axes[k].index(hi[k])) {
+                (Some(a), Some(b)) if a <= b => range[k] = (a, b),
+                _ => return false,
+            }
+        }
+        for i2 in range[1].0..=range[1].1 {
+            for i1 in range[0].0..=range[0].1 {
+                for s in range[2].0..=range[2].1 {
+                    if !self.box_legal(i1, i2, s) {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// The cells with complete intervals and some legal joint 3, as a region over
+    /// `(i1, i2)` = (joint-1 cell, joint-2 cell) (width = joint-1 cells; for figures).
+    pub fn legal_map(&self) -> Region {
+        self.map(|c| c.intervals.as_ref().is_some_and(|v| !v.is_empty()))
+    }
+
+    /// The cells whose intervals are complete, as a region like [`legal_map`](Self::legal_map).
+    pub fn filled_map(&self) -> Region {
+        self.map(|c| c.intervals.is_some())
+    }
+
+    fn map(&self, pred: impl Fn(&Cell) -> bool) -> Region {
+        let (n1, n2) = (self.axes[0].n, self.axes[1].n);
+        let mut b = RegionBuilder::new(n1 as u32, n2 as u32);
+        for (index, cell) in self.cells.iter().enumerate() {
+            if let Some(c) = cell
+                && pred(c)
+            {
+                b.push_cell((index % n1) as i64, (index / n1) as i64);
+            }
+        }
+        b.build()
+    }
+
+    /// Exact test (no margin) of links 1–4 at joints 1–3 = `q` (joint 4 at 0) against the
+    /// obstacles; `false` outside the joint limits. The reference the boxes are conservative to.
+    pub fn is_free_exact(&mut self, q: [f64; 3]) -> bool {
+        if (0..3).any(|k| self.axes[k].index(q[k]).is_none()) {
+            return false;
+        }
+        let poses = self.arm.link_poses(q);
+        self.links_clear(&poses, 1..=4, &[0.0; 5])
+    }
+
+    /// The wrist centre in the robot's base frame at joints 1–3 = `q` (a point of the wrist
+    /// circle of `(q[0], q[1])`).
+    pub fn wrist_centre(&self, q: [f64; 3]) -> glam::DVec3 {
+        self.arm.wrist_centre(q)
+    }
+
+    /// Joint 1–3 values placing the wrist centre at `p_base_wrist` (robot base frame): the
+    /// closed-form OPW position sub-problem, one solution per reachable arm branch, within the
+    /// joint 1–3 limits (moved by multiples of 2π into them), sorted by branch. These are the
+    /// points where the wrist circles of their `(q1, q2)` pass through `p_base_wrist`.
+    pub fn wrist_ik(&self, p_base_wrist: glam::DVec3) -> Vec<([f64; 3], crate::arm::ArmBranch)> {
+        let mut out: Vec<([f64; 3], crate::arm::ArmBranch)> = self
+            .arm
+            .position_ik(p_base_wrist)
+            .into_iter()
+            .flatten()
+            .collect();
+        out.sort_by_key(|s| s.1);
+        out.dedup_by(|a, b| a.1 == b.1 && (0..3).all(|i| (a.0[i] - b.0[i]).abs() < 1e-9));
+        out
+    }
+
+    /// Closed-form position IK of joints 1–3 for a wrist centre in the base frame (formula
+    /// order, each solution within the joint limits with its arm branch).
+    pub(crate) fn arm_position_ik(
+        &self,
+        p_base_wrist: glam::DVec3,
+    ) -> [Option<([f64; 3], crate::arm::ArmBranch)>; 4] {
+        self.arm.position_ik(p_base_wrist)
+    }
+
+    /// The cell, created (links 1–2 tested) on first use. Callers pass in-range indices.
+    fn cell(&mut self, i1: usize, i2: usize) -> &mut Cell {
+        let index = i1 + self.axes[0].n * i2;
+        let missing = self.cells.get(index).is_some_and(Option::is_none);
+        if missing {
+            let base_free = self.test_base(i1, i2);
+            let words = self.axes[2].n.div_ceil(64);
+            if let Some(slot) = self.cells.get_mut(index) {
+                *slot = Some(Cell {
+                    base_free,
+                    evaluated: vec![0; words],
+                    legal: vec![0; words],
+                    intervals: None,
+                });
+            }
+            self.stats.cells_touched += 1;
+        }
+        // Safe: the slot was filled just above when it was empty; indices come from the grid.
+        match self.cells.get_mut(index) {
+            Some(Some(c)) => c,
+            _ => unreachable_cell(),
+        }
+    }
+
+    fn box_legal(&mut self, i1: usize, i2: usize, s: usize) -> bool {
+        let cell = self.cell(i1, i2);
+        if !cell.base_free {
+            return false;
+        }
+        if bit(&cell.evaluated, s) {
+            return bit(&cell.legal, s);
+        }
+        let q = [
+            self.axes[0].centre(i1),
+            self.axes[1].centre(i2),
+            self.axes[2].centre(s),
+        ];
+        let half = self.axes.map(|a| 0.5 * a.step);
+        let poses = self.arm.link_poses(q);
+        let margins = self.margins(half);
+        let legal = self.links_clear(&poses, 3..=4, &margins);
+        self.stats.boxes_tested += 1;
+        let cell = self.cell(i1, i2);
+        set_bit(&mut cell.evaluated, s);
+        if legal {
+            set_bit(&mut cell.legal, s);
+        }
+        legal
+    }
+
+    fn test_base(&mut self, i1: usize, i2: usize) -> bool {
+        let half = self.axes.map(|a| 0.5 * a.step);
+        let margins = self.margins(half);
+        let link1 = match self.link1_free.get(i1).copied().flatten() {
+            Some(v) => v,
+            None => {
+                let poses = self.arm.link_poses([self.axes[0].centre(i1), 0.0, 0.0]);
+                let v = self.links_clear(&poses, 1..=1, &margins);
+                if let Some(slot) = self.link1_free.get_mut(i1) {
+                    *slot = Some(v);
+                }
+                v
+            }
+        };
+        if !link1 {
+            return false;
+        }
+        let poses = self
+            .arm
+            .link_poses([self.axes[0].centre(i1), self.axes[1].centre(i2), 0.0]);
+        self.links_clear(&poses, 2..=2, &margins)
+    }
+
+    /// Clearance margins per link index (0..=4) for joint boxes of half-widths `half`.
+    fn margins(&self, half: [f64; 3]) -> [f64; 5] {
+        std::array::from_fn(|link| {
+            if link == 0 {
+                0.0
+            } else {
+                self.arm.displacement_bound(link, half)
+            }
+        })
+    }
+
+    /// True when every shape of the links in `links` at `poses` clears the obstacles by its
+    /// margin (`margins[link]` plus its joint-4 margin).
+    fn links_clear(
+        &mut self,
+        poses: &[DAffine3; 7],
+        links: std::ops::RangeInclusive<usize>,
+        margins: &[f64; 5],
+    ) -> bool {
+        for s in &self.arm.shapes {
+            if !links.contains(&s.link) {
+                continue;
+            }
+            let Some(pose_base_link) = poses.get(s.link) else {
+                return false;
+            };
+            let pose = affine_to_parry(pose_base_link) * s.pose_link_shape;
+            if self.obstacles.hits(
+                s.shape.as_ref(),
+                &pose,
+                margins.get(s.link).copied().unwrap_or(0.0) + s.q4_margin,
+            ) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+#[cold]
+fn unreachable_cell() -> ! {
+    // Invariant: `cell` fills the slot before reading it, and callers pass grid indices.
+    unreachable!("joint cell slot is filled before use")
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+    use parry3d_f64::shape::SharedShape;
+
+    fn puma() -> Robot {
+        Robot::from_urdf_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/puma560.urdf"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn axis_tiles_the_range() {
+        let a = Axis::new(-1.0, 1.0, 0.3);
+        assert_eq!(a.n, 7);
+        assert_eq!(a.index(-1.0), Some(0));
+        assert_eq!(a.index(1.0), Some(6));
+        assert_eq!(a.index(1.0001), None);
+        assert!((a.start(7) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_obstacles_everything_legal() {
+        let robot = puma();
+        let mut r = JointRegions::new(&robot, &DAffine3::IDENTITY, &[], JointResolution::default())
+            .unwrap();
+        let iv = r.legal_q3(0.1, 0.2).to_vec();
+        assert_eq!(iv.len(), 1);
+        assert!((iv[0].0 - r.lower()[2]).abs() < 1e-12 && (iv[0].1 - r.upper()[2]).abs() < 1e-12);
+        assert_eq!(r.filled_cells(), 1);
+        assert_eq!(r.legal_map().area(), 1);
+        assert!(r.legal_q3(5.0, 0.0).is_empty());
+    }
+
+    #[test]
+    fn intervals_match_box_tests() {
+        let robot = puma();
+        let floor = Obstacle::new(
+            "slab",
+            SharedShape::cuboid(1.0, 1.0, 0.05),
+            DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.3)),
+        );
+        let mut r = JointRegions::new(
+            &robot,
+            &DAffine3::IDENTITY,
+            &[floor],
+            JointResolution::default(),
+        )
+        .unwrap();
+        let iv = r.legal_q3(0.0, 0.3).to_vec();
+        assert!(!iv.is_empty());
+        let [_, _, s3] = r.cell_size();
+        let lo3 = r.lower()[2];
+        for k in 0..r.cell_counts()[2] {
+            let q3 = lo3 + (k as f64 + 0.5) * s3;
+            let inside = iv.iter().any(|&(a, b)| q3 > a && q3 < b);
+            assert_eq!(inside, r.is_legal(0.0, 0.3, q3), "q3 {q3}");
+            if inside {
+                assert!(r.is_free_exact([0.0, 0.3, q3]));
+            }
+        }
+    }
+}

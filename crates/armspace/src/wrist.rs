@@ -1,0 +1,452 @@
+//! The wrist plane and the arm constraint: wrist circles of the legal joint regions
+//! intersected with the wrist plane, turned into forbidden reference points per θ slice.
+
+use glam::{DAffine3, DVec3};
+use handey_kinematics::{Branch, Robot};
+use handey_scanline::{CspaceSlice, Frame, Polygon, Region, RegionBuilder, Shape};
+
+use crate::arm::ArmBranch;
+use crate::error::{ArmspaceError, Result};
+use crate::joint_regions::{JointRegions, JointResolution};
+use crate::obstacle::Obstacle;
+
+/// Resolution of an [`ArmSpace`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmResolution {
+    /// Joint-space cells of the [`JointRegions`].
+    pub joints: JointResolution,
+    /// Side of the wrist-plane cells, metres, rounded to a whole multiple (at least 1) of the
+    /// grasp-plane frame's cell.
+    pub wrist_cell: f64,
+    /// Largest change of any of joints 1–3 (radians) across one wrist-plane cell; cells with a
+    /// larger change are near a singular configuration and are marked illegal.
+    pub max_joint_span: f64,
+}
+
+impl Default for ArmResolution {
+    /// 2° joint cells, 1 cm wrist cells, 0.35 rad largest joint span per wrist cell.
+    fn default() -> Self {
+        Self {
+            joints: JointResolution::default(),
+            wrist_cell: 0.01,
+            max_joint_span: 0.35,
+        }
+    }
+}
+
+/// The wrist centre in the gripper frame for a robot and a tool transform flange ← gripper:
+/// `pose_flange_gripper⁻¹ · (0, 0, −c4)` (the wrist centre lies `c4` behind the flange on its
+/// z axis). For a centred tool it is `(0, 0, −(flange_offset + c4))`.
+pub fn gripper_wrist_offset(robot: &Robot, pose_flange_gripper: &DAffine3) -> DVec3 {
+    pose_flange_gripper
+        .inverse()
+        .transform_point3(DVec3::new(0.0, 0.0, -robot.wrist_to_flange()))
+}
+
+/// `n` equal θ slices covering `[0, 2π)`: slice `k` is `[2πk/n, 2π(k+1)/n]`.
+pub fn uniform_theta_slices(n: usize) -> Vec<(f64, f64)> {
+    let step = std::f64::consts::TAU / n.max(1) as f64;
+    (0..n)
+        .map(|k| (k as f64 * step, (k + 1) as f64 * step))
+        .collect()
+}
+
+/// The wrist plane of one grasp frame: per arm branch, the wrist-centre positions reachable
+/// without arm collision (the wrist circles of the legal joint regions intersected with the
+/// plane), as regions on an extended copy of the grasp-plane frame.
+///
+/// The wrist plane is the grasp plane shifted by [`n_offset`](Self::n_offset) along `n`; its
+/// points are given in grasp-plane coordinates. A cell is in [`wrist_ok`](Self::wrist_ok)
+/// only when its whole wrist-plane cell (of side `wrist_cell`) is reachable in that branch
+/// with every joint box covering the cell's joint range legal (see [`ArmSpace::wrist_plane`]).
+#[derive(Clone, Debug)]
+pub struct WristPlane {
+    /// The extended frame: the grasp-plane frame grown by [`margin`](Self::margin) cells on
+    /// every side.
+    pub frame: Frame,
+    /// Cells added on each side of the grasp-plane frame.
+    pub margin: u32,
+    /// Offset of the wrist plane from the grasp plane along `n`, metres.
+    pub n_offset: f64,
+    /// In-plane offset from the reference point to the wrist centre at θ = 0, metres
+    /// (rotating with θ).
+    pub d0: [f64; 2],
+    /// Side of the wrist-plane cells in frame cells.
+    pub cells_per_wrist_cell: u32,
+    wrist_ok: [Region; 4],
+}
+
+impl WristPlane {
+    /// The legal wrist positions of an arm branch (a region on [`frame`](Self::frame)).
+    pub fn wrist_ok(&self, arm: ArmBranch) -> &Region {
+        // Safe: ArmBranch indices are 0..4.
+        &self.wrist_ok[arm.index() & 3]
+    }
+}
+
+/// The arm constraint of one grasp frame at one phase: per θ slice and arm branch, the
+/// **forbidden** reference points (set cells), on the grasp-plane frame, ready to be added to
+/// the C-space obstacles like any gripper obstacle.
+///
+/// Conservative: a reference point in a cell that is *not* set, with any θ in the slice, has its
+/// wrist centre in a legal wrist cell, so joints 1–3 of that branch reach it within limits with
+/// links 1–4 collision-free. Set cells may still be legal (resolution losses; see the notes).
+#[derive(Clone, Debug)]
+pub struct ArmConstraint {
+    /// The grasp-plane frame.
+    pub frame: Frame,
+    /// The θ slices `(θ0, θ1)`, radians.
+    pub theta_slices: Vec<(f64, f64)>,
+    /// The wrist plane the constraint was made from.
+    pub wrist: WristPlane,
+    slices: Vec<[Region; 4]>,
+}
+
+impl ArmConstraint {
+    /// Number of θ slices.
+    pub fn num_slices(&self) -> usize {
+        self.slices.len()
+    }
+
+    /// Forbidden reference points of slice `k` for a full IK branch (the wrist flip does not
+    /// matter: branches `2a` and `2a + 1` share arm branch `a`). `None` if `k` is out of range.
+    pub fn forbidden(&self, k: usize, branch: Branch) -> Option<&Region> {
+        self.forbidden_arm(k, ArmBranch::of(branch))
+    }
+
+    /// Forbidden reference points of slice `k` for an arm branch.
+    pub fn forbidden_arm(&self, k: usize, arm: ArmBranch) -> Option<&Region> {
+        self.slices.get(k).and_then(|s| s.get(arm.index()))
+    }
+}
+
+/// Work counters of one [`ArmSpace::arm_constraint`] call.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ArmStats {
+    /// Wrist-plane cells (coarse) evaluated, per branch summed.
+    pub wrist_cells: u64,
+    /// Wrist-plane cells found legal, summed over branches.
+    pub wrist_cells_legal: u64,
+    /// Position-IK solves (lattice nodes).
+    pub ik_solves: u64,
+}
+
+/// Arm collisions for one phase: the [`JointRegions`] of the phase's obstacles and the
+/// mapping of grasp frames' wrist planes into them.
+#[derive(Clone)]
+pub struct ArmSpace {
+    regions: JointRegions,
+    pose_base_world: DAffine3,
+    resolution: ArmResolution,
+    stats: ArmStats,
+}
+
+impl ArmSpace {
+    /// Arm space of `robot` (base at `pose_world_base`) among `obstacles`.
+    ///
+    /// # Errors
+    /// As [`JointRegions::new`], plus [`ArmspaceError::InvalidResolution`] for a wrist cell that
+    /// is not finite and positive or a joint span outside `(0, π]`.
+    pub fn new(
+        robot: &Robot,
+        pose_world_base: DAffine3,
+        obstacles: &[Obstacle],
+        resolution: ArmResolution,
+    ) -> Result<Self> {
+        if !(resolution.wrist_cell.is_finite() && resolution.wrist_cell > 0.0) {
+            return Err(ArmspaceError::InvalidResolution {
+                field: "wrist_cell",
+                value: resolution.wrist_cell,
+            });
+        }
+        let span = resolution.max_joint_span;
+        if !(span.is_finite() && span > 0.0 && span <= std::f64::consts::PI) {
+            return Err(ArmspaceError::InvalidResolution {
+                field: "max_joint_span",
+                value: span,
+            });
+        }
+        let regions = JointRegions::new(robot, &pose_world_base, obstacles, resolution.joints)?;
+        Ok(Self {
+            regions,
+            pose_base_world: pose_world_base.inverse(),
+            resolution,
+            stats: ArmStats::default(),
+        })
+    }
+
+    /// The joint regions (filled so far).
+    pub fn joint_regions(&self) -> &JointRegions {
+        &self.regions
+    }
+
+    /// The joint regions, mutably (to fill more cells).
+    pub fn joint_regions_mut(&mut self) -> &mut JointRegions {
+        &mut self.regions
+    }
+
+    /// Counters of the last [`wrist_plane`](Self::wrist_plane) call.
+    pub fn stats(&self) -> ArmStats {
+        self.stats
+    }
+
+    /// The wrist plane of a grasp frame (world ← grasp `pose_world_grasp`) for the reference
+    /// points of `frame` (grasp-plane coordinates) and the wrist centre at `p_gripper_wrist` in
+    /// the gripper frame (see [`gripper_wrist_offset`]).
+    ///
+    /// Method: the extended frame is tiled with wrist cells of `k` frame cells. For each wrist
+    /// cell the closed-form position IK of joints 1–3 is solved at its 9 half-cell lattice points
+    /// (corners, edge midpoints, centre). Per arm branch, the cell is legal when all 9 points
+    /// have a solution of that branch, the sampled joint ranges (unwrapped, padded by 25% of
+    /// their width plus 1e-6 rad) are below `max_joint_span`, and every joint box meeting the
+    /// padded range is legal ([`JointRegions::range_legal`], lazily filled). Each wrist point
+    /// lies on the wrist circle of exactly its (q1, q2), so this intersects the wrist circles
+    /// of the legal regions with the plane. Conservative where the IK map over a cell stays
+    /// within its padded sampled range (smooth, away from singular configurations, which the
+    /// span limit rejects).
+    ///
+    /// # Errors
+    /// [`ArmspaceError::NonFinite`] for a non-finite pose or offset,
+    /// [`ArmspaceError::Scanline`] if the extended frame is too large.
+    pub fn wrist_plane(
+        &mut self,
+        pose_world_grasp: &DAffine3,
+        frame: &Frame,
+        p_gripper_wrist: DVec3,
+    ) -> Result<WristPlane> {
+        if !pose_world_grasp.is_finite() {
+            return Err(ArmspaceError::NonFinite {
+                what: "pose_world_grasp",
+                value: format!("{pose_world_grasp:?}"),
+            });
+        }
+        if !p_gripper_wrist.is_finite() {
+            return Err(ArmspaceError::NonFinite {
+                what: "p_gripper_wrist",
+                value: format!("{p_gripper_wrist:?}"),
+            });
+        }
+        let h = frame.cell;
+        // Gripper x = n, y = (−sin θ, cos θ), z = (−cos θ, −sin θ): the wrist at θ = 0 sits at
+        // (−z_w, y_w) in the plane and x_w along n.
+        let d0 = [-p_gripper_wrist.z, p_gripper_wrist.y];
+        let n_offset = p_gripper_wrist.x;
+        let reach = d0[0].hypot(d0[1]);
+        let margin_f = ((reach + h) / h).ceil() + 2.0;
+        let k = (self.resolution.wrist_cell / h).round().clamp(1.0, 4096.0) as u32;
+        let ext_w = f64::from(frame.width) + 2.0 * margin_f;
+        let ext_h = f64::from(frame.height) + 2.0 * margin_f;
+        if !(margin_f.is_finite() && ext_w <= 1e6 && ext_h <= 1e6) {
+            return Err(ArmspaceError::Scanline {
+                during: "extending the grasp-plane frame by the wrist offset",
+                source: handey_scanline::ScanlineError::InvalidFrame {
+                    field: "width",
+                    value: ext_w.max(ext_h),
+                    reason: "the wrist offset is too large for the frame's cell",
+                },
+            });
+        }
+        let margin = margin_f as u32;
+        let ext = Frame::new(
+            [
+                frame.origin[0] - f64::from(margin) * h,
+                frame.origin[1] - f64::from(margin) * h,
+            ],
+            h,
+            frame.width + 2 * margin,
+            frame.height + 2 * margin,
+        )
+        .map_err(|source| ArmspaceError::Scanline {
+            during: "building the extended wrist frame",
+            source,
+        })?;
+        let (cw, ch) = (ext.width.div_ceil(k), ext.height.div_ceil(k));
+        let hc = f64::from(k) * h;
+        // IK at the half-cell lattice: node (a, b) at ext origin + (a, b)·hc/2.
+        let (nw, nh) = (2 * cw as usize + 1, 2 * ch as usize + 1);
+        let pose_base_grasp = self.pose_base_world * *pose_world_grasp;
+        let mut nodes = Vec::with_capacity(nw * nh);
+        for b in 0..nh {
+            for a in 0..nw {
+                let x = ext.origin[0] + a as f64 * 0.5 * hc;
+                let y = ext.origin[1] + b as f64 * 0.5 * hc;
+                let p_base = pose_base_grasp.transform_point3(DVec3::new(x, y, n_offset));
+                nodes.push(self.regions.arm_position_ik(p_base));
+            }
+        }
+        let mut stats = ArmStats {
+            ik_solves: nodes.len() as u64,
+            ..ArmStats::default()
+        };
+        let mut coarse = [(); 4].map(|_| vec![false; (cw * ch) as usize]);
+        let span = self.resolution.max_joint_span;
+        for cj in 0..ch as usize {
+            for ci in 0..cw as usize {
+                let centre = (2 * cj + 1) * nw + 2 * ci + 1;
+                for f in 0..4 {
+                    let Some(Some((qc, branch))) = nodes.get(centre).map(|n| n[f]) else {
+                        continue;
+                    };
+                    stats.wrist_cells += 1;
+                    let mut lo = [0.0f64; 3];
+                    let mut hi = [0.0f64; 3];
+                    let mut ok = true;
+                    'lattice: for db in 0..3 {
+                        for da in 0..3 {
+                            let node = (2 * cj + db) * nw + 2 * ci + da;
+                            match nodes.get(node).map(|n| n[f]) {
+                                Some(Some((q, b))) if b == branch => {
+                                    for i in 0..3 {
+                                        let d = wrap_pi(q[i] - qc[i]);
+                                        lo[i] = lo[i].min(d);
+                                        hi[i] = hi[i].max(d);
+                                    }
+                                }
+                                _ => {
+                                    ok = false;
+                                    break 'lattice;
+                                }
+                            }
+                        }
+                    }
+                    if !ok || (0..3).any(|i| hi[i] - lo[i] > span) {
+                        continue;
+                    }
+                    let mut qlo = [0.0; 3];
+                    let mut qhi = [0.0; 3];
+                    for i in 0..3 {
+                        let pad = 0.25 * (hi[i] - lo[i]) + 1e-6;
+                        qlo[i] = qc[i] + lo[i] - pad;
+                        qhi[i] = qc[i] + hi[i] + pad;
+                    }
+                    if self.regions.range_legal(qlo, qhi)
+                        && let Some(slot) = coarse
+                            .get_mut(branch.index())
+                            .and_then(|c| c.get_mut(cj * cw as usize + ci))
+                    {
+                        if !*slot {
+                            stats.wrist_cells_legal += 1;
+                        }
+                        *slot = true;
+                    }
+                }
+            }
+        }
+        let wrist_ok = coarse.map(|c| {
+            let mut b = RegionBuilder::new(ext.width, ext.height);
+            for j in 0..ext.height {
+                let cj = (j / k) as usize;
+                let mut start: Option<u32> = None;
+                for ci in 0..=cw as usize {
+                    let on =
+                        ci < cw as usize && c.get(cj * cw as usize + ci).copied().unwrap_or(false);
+                    match (on, start) {
+                        (true, None) => start = Some(ci as u32 * k),
+                        (false, Some(s)) => {
+                            b.push(i64::from(j), i64::from(s), i64::from(ci as u32 * k));
+                            start = None;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            b.build()
+        });
+        self.stats = stats;
+        Ok(WristPlane {
+            frame: ext,
+            margin,
+            n_offset,
+            d0,
+            cells_per_wrist_cell: k,
+            wrist_ok,
+        })
+    }
+
+    /// The arm constraint of a grasp frame for every θ slice (see [`ArmConstraint`]).
+    ///
+    /// Per slice `[θ0, θ1]`, the wrist of a reference point `p` sweeps the arc
+    /// `p + R(θ)·d0`. A reference cell is forbidden when the arc of a disk of radius `h/√2`
+    /// (the reference cell's circumcircle) around the wrist, swept over the slice
+    /// ([`Shape::swept`], conservative), meets a cell outside `wrist_ok`: the C-space
+    /// obstacle of that shape among the complement of `wrist_ok` on the extended frame, read
+    /// on the grasp-plane frame. The extended frame is larger than the swept shape's reach, so
+    /// no shape cell of a grasp-plane reference cell falls outside it (outside would count as
+    /// free in [`CspaceSlice`]).
+    ///
+    /// # Errors
+    /// As [`wrist_plane`](Self::wrist_plane), plus [`ArmspaceError::InvalidThetaSlice`].
+    pub fn arm_constraint(
+        &mut self,
+        pose_world_grasp: &DAffine3,
+        frame: &Frame,
+        p_gripper_wrist: DVec3,
+        theta_slices: &[(f64, f64)],
+    ) -> Result<ArmConstraint> {
+        for (index, &(theta0, theta1)) in theta_slices.iter().enumerate() {
+            if !(theta0.is_finite() && theta1.is_finite() && theta0 <= theta1) {
+                return Err(ArmspaceError::InvalidThetaSlice {
+                    index,
+                    theta0,
+                    theta1,
+                });
+            }
+        }
+        let wrist = self.wrist_plane(pose_world_grasp, frame, p_gripper_wrist)?;
+        let h = frame.cell;
+        let bad: [Region; 4] = std::array::from_fn(|a| {
+            wrist.wrist_ok.get(a).map_or_else(
+                || Region::full(wrist.frame.width, wrist.frame.height),
+                Region::complement,
+            )
+        });
+        // An octagon circumscribing the disk of radius h/√2 around the wrist point.
+        let apothem = h * std::f64::consts::FRAC_1_SQRT_2 * (1.0 + 1e-9);
+        let r = apothem / (std::f64::consts::PI / 8.0).cos();
+        let octagon = Polygon::from_ring(
+            (0..8)
+                .map(|i| {
+                    let a = (f64::from(i) + 0.5) * std::f64::consts::FRAC_PI_4;
+                    [wrist.d0[0] + r * a.cos(), wrist.d0[1] + r * a.sin()]
+                })
+                .collect(),
+        );
+        let m = wrist.margin as i32;
+        let mut slices = Vec::with_capacity(theta_slices.len());
+        for &(theta0, theta1) in theta_slices {
+            let swept = Shape::swept(&octagon, theta0, theta1, h).map_err(|source| {
+                ArmspaceError::Scanline {
+                    during: "sweeping the wrist disk over a θ slice",
+                    source,
+                }
+            })?;
+            // Shift the offsets by the margin: slice cell p reads the extended grid at p + q + m.
+            let shifted: Vec<(i32, i32)> = swept.cells().map(|(dx, dy)| (dx + m, dy + m)).collect();
+            let shape = Shape::from_offsets(&shifted);
+            let forbidden: [Region; 4] = std::array::from_fn(|a| {
+                let mut slice = CspaceSlice::new(frame.width, frame.height);
+                if let Some(obstacles) = bad.get(a) {
+                    slice.add_obstacle(obstacles, &shape);
+                }
+                slice.finish()
+            });
+            slices.push(forbidden);
+        }
+        Ok(ArmConstraint {
+            frame: *frame,
+            theta_slices: theta_slices.to_vec(),
+            wrist,
+            slices,
+        })
+    }
+}
+
+/// Wraps an angle to (−π, π].
+fn wrap_pi(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut w = a.rem_euclid(TAU);
+    if w > PI {
+        w -= TAU;
+    }
+    w
+}

@@ -1,0 +1,595 @@
+//! Integration tests of handey-armspace against brute force: exact IK (rs-opw via
+//! `Robot::ik_tool`) plus exact parry intersection tests of links 1–4.
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::sync::OnceLock;
+
+use glam::{DAffine3, DMat3, DVec3};
+use handey_armspace::{
+    ArmBranch, ArmConstraint, ArmResolution, ArmSpace, JointRegions, JointResolution, Obstacle,
+    Phase, WristPlane, gripper_wrist_offset, phase_obstacles, uniform_theta_slices,
+};
+use handey_kinematics::{Robot, affine_to_parry};
+use handey_scanline::Frame;
+use handey_scene::{Gripper, pose_grasp_gripper};
+use parry3d_f64::query::intersection_test;
+use parry3d_f64::shape::SharedShape;
+use proptest::prelude::*;
+
+const URDF: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../fixtures/robots/puma560.urdf"
+);
+
+fn puma() -> Robot {
+    Robot::from_urdf_file(URDF).unwrap()
+}
+
+/// The PUMA with joints 4–6 free over a full turn: its IK then gives every arm solution of a
+/// pose (the arm constraint does not model the wrist joints' limits).
+fn puma_free_wrist() -> Robot {
+    let text = std::fs::read_to_string(URDF).unwrap();
+    let text = text
+        .replace(
+            r#"lower="-1.9198621771937625" upper="2.9670597283903604""#,
+            r#"lower="-3.1415926536" upper="3.1415926536""#,
+        )
+        .replace(
+            r#"lower="-1.7453292519943295" upper="1.7453292519943295""#,
+            r#"lower="-3.1415926536" upper="3.1415926536""#,
+        );
+    let opw = std::fs::read_to_string(URDF.replace(".urdf", ".opw.ron")).unwrap();
+    Robot::from_urdf_str(&text, "puma-free-wrist", &opw, "puma560.opw.ron").unwrap()
+}
+
+fn gripper() -> Gripper {
+    Gripper::from_str_at(
+        "Gripper(finger: (thickness: 0.008, width: 0.02, length: 0.04),
+                 body: (0.10, 0.04, 0.05), flange: (0.06, 0.06, 0.015),
+                 max_opening: 0.085, clearance: 0.008)",
+        std::path::Path::new("inline"),
+    )
+    .unwrap()
+}
+
+fn cuboid(name: &str, size: [f64; 3], centre: [f64; 3]) -> Obstacle {
+    Obstacle::new(
+        name,
+        SharedShape::cuboid(0.5 * size[0], 0.5 * size[1], 0.5 * size[2]),
+        DAffine3::from_translation(DVec3::from_array(centre)),
+    )
+}
+
+/// A scene built in code: PUMA base at the world origin, a table with its top at z = 0.27
+/// (below the shoulder at 0.6718), a few blocks about 0.5 m in front; the part, a 4 cm cube,
+/// at (0.5, 0.05, 0.29).
+fn code_obstacles() -> Vec<Obstacle> {
+    vec![
+        cuboid("table", [0.7, 0.9, 0.05], [0.55, 0.0, 0.245]),
+        cuboid("part", [0.04, 0.04, 0.04], [0.5, 0.05, 0.29]),
+        cuboid("post", [0.03, 0.03, 0.20], [0.42, -0.05, 0.37]),
+        cuboid("block", [0.06, 0.06, 0.08], [0.58, 0.14, 0.31]),
+        cuboid("beam", [0.30, 0.04, 0.04], [0.50, -0.12, 0.55]),
+    ]
+}
+
+/// Exact reference: links 1–4 at the full joint vector `q` (true joint 4) intersect no obstacle
+/// (parry intersection tests; obstacle meshes are small, so a link cannot lie wholly inside one).
+fn exact_free(
+    robot: &Robot,
+    pose_world_base: &DAffine3,
+    obstacles: &[Obstacle],
+    q: &[f64; 6],
+) -> bool {
+    let poses = robot.link_poses_world(pose_world_base, q);
+    for (link, shapes) in robot
+        .link_collision_shapes()
+        .iter()
+        .enumerate()
+        .take(5)
+        .skip(1)
+    {
+        for s in shapes {
+            let pose_link = s.parry_pose_world_shape(&poses[link]);
+            for o in obstacles {
+                let pose_o = affine_to_parry(&o.pose_world_obstacle);
+                if intersection_test(&pose_link, s.shape.as_ref(), &pose_o, o.shape.as_ref())
+                    .unwrap()
+                    .intersecting
+                {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Per arm branch: is there an exact IK solution of that branch with links 1–4 collision-free?
+fn exact_placement(fx: &Fixture, x: f64, y: f64, theta: f64) -> [bool; 4] {
+    let pose_world_gripper = fx.pose_world_grasp * pose_grasp_gripper(x, y, theta);
+    let pose_base_gripper = fx.pose_world_base.inverse() * pose_world_gripper;
+    let mut out = [false; 4];
+    for s in fx
+        .robot_free
+        .ik_tool(&pose_base_gripper, &fx.pose_flange_gripper)
+    {
+        if exact_free(&fx.robot_free, &fx.pose_world_base, &fx.obstacles, &s.q) {
+            out[ArmBranch::of(s.branch).index()] = true;
+        }
+    }
+    out
+}
+
+struct Fixture {
+    name: &'static str,
+    robot_free: Robot,
+    pose_world_base: DAffine3,
+    obstacles: Vec<Obstacle>,
+    pose_world_grasp: DAffine3,
+    pose_flange_gripper: DAffine3,
+    frame: Frame,
+    constraint: ArmConstraint,
+}
+
+fn build_fixture(
+    name: &'static str,
+    pose_world_base: DAffine3,
+    obstacles: Vec<Obstacle>,
+    pose_world_grasp: DAffine3,
+    pose_flange_gripper: DAffine3,
+    frame: Frame,
+    slices: usize,
+) -> Fixture {
+    let robot = puma();
+    let mut space = ArmSpace::new(
+        &robot,
+        pose_world_base,
+        &obstacles,
+        ArmResolution::default(),
+    )
+    .unwrap();
+    let wrist = gripper_wrist_offset(&robot, &pose_flange_gripper);
+    let constraint = space
+        .arm_constraint(
+            &pose_world_grasp,
+            &frame,
+            wrist,
+            &uniform_theta_slices(slices),
+        )
+        .unwrap();
+    Fixture {
+        name,
+        robot_free: puma_free_wrist(),
+        pose_world_base,
+        obstacles,
+        pose_world_grasp,
+        pose_flange_gripper,
+        frame,
+        constraint,
+    }
+}
+
+/// Vertical grasp plane through the code scene's part: u = +x, v = +z, n = −y.
+fn code_vertical() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let pose = DAffine3::from_mat3_translation(
+            DMat3::from_cols(DVec3::X, DVec3::Z, -DVec3::Y),
+            DVec3::new(0.5, 0.05, 0.29),
+        );
+        let frame = Frame::new([-0.12, -0.12], 0.004, 60, 60).unwrap();
+        build_fixture(
+            "code-vertical",
+            DAffine3::IDENTITY,
+            code_obstacles(),
+            pose,
+            gripper().pose_flange_gripper(),
+            frame,
+            16,
+        )
+    })
+}
+
+/// Horizontal grasp plane through the part's centre: u = +x, v = +y, n = +z (the gripper
+/// lies flat just above the table, the forearm low).
+fn code_horizontal() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let pose = DAffine3::from_translation(DVec3::new(0.5, 0.05, 0.29));
+        let frame = Frame::new([-0.12, -0.12], 0.004, 60, 60).unwrap();
+        build_fixture(
+            "code-horizontal",
+            DAffine3::IDENTITY,
+            code_obstacles(),
+            pose,
+            gripper().pose_flange_gripper(),
+            frame,
+            16,
+        )
+    })
+}
+
+/// fig6-sample at pickup, the best feature pair, a 4 mm frame around the part.
+fn fig6() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig6-sample.ron"
+        );
+        let scene = handey_scene::Scene::load(path).unwrap();
+        let pair = &scene.feature_pairs[0];
+        let pose_world_grasp = scene.part.pickup.to_affine() * pair.frame.pose_object_grasp;
+        let frame = Frame::new([-0.16, -0.16], 0.004, 80, 80).unwrap();
+        build_fixture(
+            "fig6-pickup",
+            scene.robot.base.to_affine(),
+            phase_obstacles(&scene, Phase::Pickup).unwrap(),
+            pose_world_grasp,
+            scene.gripper.pose_flange_gripper(),
+            frame,
+            16,
+        )
+    })
+}
+
+fn fixtures() -> [&'static Fixture; 3] {
+    [code_vertical(), code_horizontal(), fig6()]
+}
+
+/// Deterministic uniform numbers in [0, 1).
+struct SplitMix(u64);
+impl SplitMix {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+// --- The arm constraint against brute force at random placements ---------------------------
+
+/// Placements the constraint marks legal are exactly legal at the cell centre for every θ of
+/// the slice tried; the share of exactly-legal placements marked forbidden is reported.
+#[test]
+fn constraint_is_conservative_and_reports_misses() {
+    for fx in fixtures() {
+        let c = &fx.constraint;
+        let mut rng = SplitMix(0x5eed ^ fx.name.len() as u64);
+        let (mut legal_exact, mut missed, mut marked_legal) = (0u64, 0u64, 0u64);
+        for _ in 0..1500 {
+            let i = (rng.next() * f64::from(fx.frame.width)) as i64;
+            let j = (rng.next() * f64::from(fx.frame.height)) as i64;
+            let k = (rng.next() * c.num_slices() as f64) as usize;
+            let (t0, t1) = c.theta_slices[k];
+            let theta = t0 + rng.next() * (t1 - t0);
+            let [x, y] = fx.frame.cell_center(i, j);
+            let exact = exact_placement(fx, x, y, theta);
+            for arm in ArmBranch::ALL {
+                let forbidden = c.forbidden_arm(k, arm).unwrap().contains(i, j);
+                let ok = exact[arm.index()];
+                if !forbidden {
+                    marked_legal += 1;
+                    assert!(
+                        ok,
+                        "{}: cell ({i}, {j}) slice {k} θ {theta} branch {arm} marked legal, exact test fails",
+                        fx.name
+                    );
+                }
+                if ok {
+                    legal_exact += 1;
+                    if forbidden {
+                        missed += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            marked_legal > 0,
+            "{}: nothing marked legal, test is vacuous",
+            fx.name
+        );
+        eprintln!(
+            "{}: {legal_exact} exactly-legal (placement, branch) samples, {missed} marked forbidden: miss share {:.1}%; {marked_legal} marked legal",
+            fx.name,
+            100.0 * missed as f64 / legal_exact.max(1) as f64
+        );
+    }
+}
+
+/// Slice ends and a fine θ sweep for a few marked-legal cells (the whole slice is covered).
+#[test]
+fn constraint_holds_over_whole_slice() {
+    let fx = code_vertical();
+    let c = &fx.constraint;
+    let mut rng = SplitMix(77);
+    let mut checked = 0;
+    while checked < 40 {
+        let i = (rng.next() * f64::from(fx.frame.width)) as i64;
+        let j = (rng.next() * f64::from(fx.frame.height)) as i64;
+        let k = (rng.next() * c.num_slices() as f64) as usize;
+        let arm = ArmBranch::ALL[(rng.next() * 4.0) as usize];
+        if c.forbidden_arm(k, arm).unwrap().contains(i, j) {
+            continue;
+        }
+        checked += 1;
+        let (t0, t1) = c.theta_slices[k];
+        for step in 0..=8 {
+            let theta = t0 + (t1 - t0) * f64::from(step) / 8.0;
+            // Anywhere in the reference cell (its corners), not only the centre.
+            let [cx, cy] = fx.frame.cell_center(i, j);
+            let h = 0.5 * fx.frame.cell;
+            for (dx, dy) in [(0.0, 0.0), (-h, -h), (h, h), (-h, h), (h, -h)] {
+                assert!(
+                    exact_placement(fx, cx + dx, cy + dy, theta)[arm.index()],
+                    "cell ({i}, {j}) slice {k} θ {theta} branch {arm}"
+                );
+            }
+        }
+    }
+}
+
+// --- The wrist plane -----------------------------------------------------------------------
+
+fn wrist_plane_of(fx: &Fixture) -> &WristPlane {
+    &fx.constraint.wrist
+}
+
+/// Every point of a legal wrist cell has an exact, collision-free arm solution of its branch.
+#[test]
+fn wrist_ok_cells_are_exactly_legal() {
+    for fx in fixtures() {
+        let w = wrist_plane_of(fx);
+        let c4 = fx.robot_free.wrist_to_flange();
+        let mut rng = SplitMix(99);
+        let mut checked = 0;
+        for arm in ArmBranch::ALL {
+            let ok = w.wrist_ok(arm);
+            let cells: Vec<(i32, i32)> = ok.cells().collect();
+            if cells.is_empty() {
+                continue;
+            }
+            for _ in 0..100 {
+                let (i, j) = cells[(rng.next() * cells.len() as f64) as usize];
+                let x = w.frame.origin[0] + (f64::from(i) + rng.next()) * w.frame.cell;
+                let y = w.frame.origin[1] + (f64::from(j) + rng.next()) * w.frame.cell;
+                let p_world = fx
+                    .pose_world_grasp
+                    .transform_point3(DVec3::new(x, y, w.n_offset));
+                let p_base = fx.pose_world_base.inverse().transform_point3(p_world);
+                // Any orientation: flange along +z from the wrist centre.
+                let flange = DAffine3::from_translation(p_base + DVec3::Z * c4);
+                let sols = fx.robot_free.ik(&flange);
+                let good = sols.iter().any(|s| {
+                    ArmBranch::of(s.branch) == arm
+                        && exact_free(&fx.robot_free, &fx.pose_world_base, &fx.obstacles, &s.q)
+                });
+                assert!(
+                    good,
+                    "{}: wrist cell ({i}, {j}) branch {arm} point ({x}, {y})",
+                    fx.name
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 0, "{}: no legal wrist cell", fx.name);
+    }
+}
+
+/// The wrist-circle intersection against sampled joint-3 values: for (q1, q2) cells, joint 3
+/// is swept finely, the wrist centre's crossings of the wrist plane located, and each crossing
+/// must (a) be found by the position IK with the same joints and (b) where the wrist plane
+/// marks its cell legal, be legal in the joint regions and exactly free.
+#[test]
+fn wrist_circles_cross_the_wrist_plane_where_the_ik_says() {
+    let fx = code_vertical();
+    let robot = puma();
+    let w = wrist_plane_of(fx);
+    let mut regions = JointRegions::new(
+        &robot,
+        &fx.pose_world_base,
+        &fx.obstacles,
+        JointResolution::default(),
+    )
+    .unwrap();
+    let pose_grasp_base = fx.pose_world_grasp.inverse() * fx.pose_world_base;
+    let lower = regions.lower();
+    let upper = regions.upper();
+    let mut rng = SplitMix(4242);
+    let (mut crossings, mut legal_crossings) = (0, 0);
+    // (q1, q2) pointing the arm at the part region (front and back shoulder).
+    let target = fx
+        .pose_world_base
+        .inverse()
+        .transform_point3(fx.pose_world_grasp.translation);
+    let phi = target.y.atan2(target.x);
+    for _ in 0..300 {
+        let q1 = phi
+            + (rng.next() - 0.5) * 0.8
+            + if rng.next() < 0.3 {
+                std::f64::consts::PI
+            } else {
+                0.0
+            };
+        let q1 = if q1 > upper[0] {
+            q1 - std::f64::consts::TAU
+        } else {
+            q1
+        };
+        let q2 = lower[1] + rng.next() * (upper[1] - lower[1]);
+        if q1 < lower[0] || q1 > upper[0] {
+            continue;
+        }
+        let n = 4000;
+        let signed = |q3: f64| {
+            pose_grasp_base
+                .transform_point3(robot.wrist_centre(&[q1, q2, q3, 0.0, 0.0, 0.0]))
+                .z
+                - w.n_offset
+        };
+        let mut prev = (lower[2], signed(lower[2]));
+        for s in 1..=n {
+            let q3 = lower[2] + (upper[2] - lower[2]) * f64::from(s) / f64::from(n);
+            let d = signed(q3);
+            if prev.1 * d < 0.0 {
+                // Bisect the crossing.
+                let (mut a, mut b) = (prev.0, q3);
+                for _ in 0..60 {
+                    let m = 0.5 * (a + b);
+                    if (signed(m) < 0.0) == (signed(a) < 0.0) {
+                        a = m
+                    } else {
+                        b = m
+                    }
+                }
+                let q3c = 0.5 * (a + b);
+                let p_base = robot.wrist_centre(&[q1, q2, q3c, 0.0, 0.0, 0.0]);
+                assert!((regions.wrist_centre([q1, q2, q3c]) - p_base).length() < 1e-12);
+                let p_grasp = pose_grasp_base.transform_point3(p_base);
+                crossings += 1;
+                let sols = regions.wrist_ik(p_base);
+                let found = sols.iter().find(|(q, _)| {
+                    (q[0] - q1).abs() < 1e-6
+                        && (q[1] - q2).abs() < 1e-6
+                        && (q[2] - q3c).abs() < 1e-6
+                });
+                let Some((_, arm)) = found else {
+                    panic!("crossing q = ({q1}, {q2}, {q3c}) not among IK solutions {sols:?}");
+                };
+                let (i, j) = w.frame.cell_of([p_grasp.x, p_grasp.y]);
+                if w.wrist_ok(*arm).contains(i, j) {
+                    legal_crossings += 1;
+                    assert!(regions.is_legal(q1, q2, q3c), "q ({q1}, {q2}, {q3c})");
+                    assert!(exact_free(
+                        &robot,
+                        &fx.pose_world_base,
+                        &fx.obstacles,
+                        &[q1, q2, q3c, 0.0, 0.0, 0.0]
+                    ));
+                }
+            }
+            prev = (q3, d);
+        }
+    }
+    eprintln!(
+        "wrist circles: {crossings} crossings of the wrist plane, {legal_crossings} in legal wrist cells"
+    );
+    assert!(
+        crossings > 20 && legal_crossings > 0,
+        "{crossings} / {legal_crossings}"
+    );
+}
+
+// --- Joint regions against exact collision tests -------------------------------------------
+
+fn code_regions() -> JointRegions {
+    JointRegions::new(
+        &puma(),
+        &DAffine3::IDENTITY,
+        &code_obstacles(),
+        JointResolution::default(),
+    )
+    .unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A legal joint box is exactly free everywhere inside (random point of the box, random
+    /// joint 4).
+    #[test]
+    fn legal_boxes_are_free_inside(
+        u in proptest::array::uniform3(0.0f64..1.0),
+        v in proptest::array::uniform3(0.0f64..1.0),
+        q4 in -3.0f64..3.0,
+    ) {
+        let mut r = code_regions();
+        let robot = puma_free_wrist();
+        let (lo, hi) = (r.lower(), r.upper());
+        // Bias towards the obstacles: joint 1 within ±40° of straight ahead.
+        let q1 = -0.7 + 1.4 * u[0];
+        let q = [q1, lo[1] + u[1] * (hi[1] - lo[1]), lo[2] + u[2] * (hi[2] - lo[2])];
+        if r.is_legal(q[0], q[1], q[2]) {
+            let size = r.cell_size();
+            // The box of q: snap to its cell, then a random point in it.
+            let mut p = [0.0; 3];
+            for k in 0..3 {
+                let cell = ((q[k] - lo[k]) / size[k]).floor().min((r.cell_counts()[k] - 1) as f64);
+                p[k] = lo[k] + (cell + v[k]) * size[k];
+            }
+            prop_assert!(exact_free(&robot, &DAffine3::IDENTITY, &code_obstacles(), &[p[0], p[1], p[2], q4, 0.3, 0.0]),
+                "box of {q:?} legal, point {p:?} collides");
+        }
+    }
+
+    /// `legal_q3` intervals agree with the per-box `is_legal` tests.
+    #[test]
+    fn intervals_agree_with_boxes(u in 0.0f64..1.0, v in 0.0f64..1.0, w in 0.0f64..1.0) {
+        let mut r = code_regions();
+        let (lo, hi) = (r.lower(), r.upper());
+        let q1 = -0.7 + 1.4 * u;
+        let q2 = lo[1] + v * (hi[1] - lo[1]);
+        let q3 = lo[2] + w * (hi[2] - lo[2]);
+        let inside = r.legal_q3(q1, q2).iter().any(|&(a, b)| q3 >= a && q3 <= b);
+        let boxed = r.is_legal(q1, q2, q3);
+        // A q3 exactly on an interval end may belong to the neighbouring (illegal) cell.
+        prop_assert!(inside || !boxed);
+        if !inside { prop_assert!(!boxed); }
+    }
+}
+
+#[test]
+fn lazy_fill_touches_only_needed_cells() {
+    let fx = code_vertical();
+    let robot = puma();
+    let mut space = ArmSpace::new(
+        &robot,
+        fx.pose_world_base,
+        &fx.obstacles,
+        ArmResolution::default(),
+    )
+    .unwrap();
+    let wrist = gripper_wrist_offset(&robot, &fx.pose_flange_gripper);
+    space
+        .wrist_plane(&fx.pose_world_grasp, &fx.frame, wrist)
+        .unwrap();
+    let r = space.joint_regions();
+    let [n1, n2, _] = r.cell_counts();
+    let touched = r.stats().cells_touched as usize;
+    assert!(
+        touched > 0 && touched < n1 * n2 / 4,
+        "{touched} of {}",
+        n1 * n2
+    );
+    assert_eq!(r.filled_cells(), 0);
+}
+
+#[test]
+fn errors_name_the_bad_input() {
+    let robot = puma();
+    let bad = ArmResolution {
+        wrist_cell: -1.0,
+        ..ArmResolution::default()
+    };
+    let e = ArmSpace::new(&robot, DAffine3::IDENTITY, &[], bad)
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("wrist_cell"), "{e}");
+    let mut space =
+        ArmSpace::new(&robot, DAffine3::IDENTITY, &[], ArmResolution::default()).unwrap();
+    let frame = Frame::new([0.0, 0.0], 0.01, 4, 4).unwrap();
+    let e = space
+        .arm_constraint(
+            &DAffine3::IDENTITY,
+            &frame,
+            DVec3::new(0.0, 0.0, -0.14),
+            &[(1.0, 0.5)],
+        )
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("θ slice 0"), "{e}");
+}
