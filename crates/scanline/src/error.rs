@@ -53,10 +53,12 @@ pub enum ScanlineError {
         /// The value given.
         value: f64,
     },
-    /// A moving shape would span more cells than [`MAX_SIDE`](crate::MAX_SIDE) along one axis.
+    /// A moving shape would span more cells than [`MAX_SIDE`](crate::MAX_SIDE) along one axis,
+    /// or lie farther than that from its reference cell.
     #[error(
-        "shape spans about {extent} cells along {axis}, more than the limit of {limit}; \
-         use a coarser cell size or a smaller shape"
+        "shape spans about {extent} cells along {axis} (or lies that far from its reference \
+         point), more than the limit of {limit}; use a coarser cell size, a smaller shape, or \
+         coordinates relative to the reference point"
     )]
     ShapeTooLarge {
         /// `"x"` or `"y"`.

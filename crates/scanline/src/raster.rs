@@ -496,10 +496,30 @@ mod tests {
     fn hand_built_bad_frame_is_an_error() {
         let p = Polygon::rect([0.0, 0.0], [1.0, 1.0]);
         for f in [
-            Frame { origin: [0.0, 0.0], cell: 0.0, width: 4, height: 4 },
-            Frame { origin: [f64::NAN, 0.0], cell: 1.0, width: 4, height: 4 },
-            Frame { origin: [0.0, 0.0], cell: 1.0, width: 0, height: 4 },
-            Frame { origin: [0.0, 0.0], cell: 1.0, width: u32::MAX, height: 4 },
+            Frame {
+                origin: [0.0, 0.0],
+                cell: 0.0,
+                width: 4,
+                height: 4,
+            },
+            Frame {
+                origin: [f64::NAN, 0.0],
+                cell: 1.0,
+                width: 4,
+                height: 4,
+            },
+            Frame {
+                origin: [0.0, 0.0],
+                cell: 1.0,
+                width: 0,
+                height: 4,
+            },
+            Frame {
+                origin: [0.0, 0.0],
+                cell: 1.0,
+                width: u32::MAX,
+                height: 4,
+            },
         ] {
             assert!(matches!(
                 rasterize(&p, &f, Coverage::Conservative),

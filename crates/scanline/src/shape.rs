@@ -112,10 +112,12 @@ impl Shape {
         for (axis, name) in [(0usize, "x"), (1, "y")] {
             let a = ((lo[axis] - m) / cell).floor() - 2.0;
             let b = ((hi[axis] + m) / cell).ceil() + 2.0;
-            if b - a > f64::from(MAX_SIDE) || (b - a).is_nan() {
+            // Offsets themselves must stay within ±MAX_SIDE (they are added to cell indices).
+            let far = a < -f64::from(MAX_SIDE) || b > f64::from(MAX_SIDE);
+            if b - a > f64::from(MAX_SIDE) || (b - a).is_nan() || far {
                 return Err(ScanlineError::ShapeTooLarge {
                     axis: name,
-                    extent: b - a,
+                    extent: (b - a).max(a.abs()).max(b.abs()),
                     limit: MAX_SIDE,
                 });
             }
@@ -508,6 +510,11 @@ mod tests {
         assert!(matches!(
             Shape::swept(&p, f64::NAN, 0.0, 0.1),
             Err(ScanlineError::InvalidAngleRange { .. })
+        ));
+        let far = Polygon::rect([1e9, 0.0], [1e9 + 1.0, 1.0]);
+        assert!(matches!(
+            Shape::from_polygon(&far, 1.0, Coverage::CellCentre),
+            Err(ScanlineError::ShapeTooLarge { axis: "x", .. })
         ));
         assert!(matches!(
             Shape::from_polygon(&p, 1e-9, Coverage::CellCentre),
