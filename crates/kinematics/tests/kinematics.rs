@@ -578,6 +578,24 @@ mod tables {
     }
 
     #[test]
+    fn failed_save_leaves_no_temporary_file() {
+        let robot = puma();
+        let table = small_table(&robot);
+        let dir = tempfile::tempdir().unwrap();
+        // The target is a non-empty directory: the final rename fails.
+        let path = dir.path().join("occupied");
+        std::fs::create_dir(&path).unwrap();
+        std::fs::write(path.join("keep"), b"x").unwrap();
+        let err = table.save(&path).unwrap_err();
+        assert!(matches!(err, KinematicsError::Io { .. }), "{err}");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("occupied")]);
+    }
+
+    #[test]
     fn build_is_deterministic() {
         let robot = irb120();
         let mut s = small_settings();
