@@ -10,6 +10,7 @@ use handey_scene::{
     enumerate_feature_pairs, opposite_face_pairs, pose_grasp_gripper, quat_from_rpy, rpy_from_quat,
 };
 use proptest::prelude::*;
+use std::f64::consts::FRAC_PI_2;
 
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures")
@@ -107,6 +108,134 @@ mod fixtures_load {
         let s = load("fig6-sample.ron");
         assert_eq!(s.feature_pairs.len(), 5);
         assert_eq!(pairs_of(&s.feature_pairs)[0], (0, 1));
+    }
+
+    fn intersects(a: &Polyhedron, pa: &DAffine3, b: &Polyhedron, pb: &DAffine3) -> bool {
+        let (ha, hb) = (a.to_convex_hull().unwrap(), b.to_convex_hull().unwrap());
+        parry3d_f64::query::intersection_test(
+            &handey_scene::affine_to_parry(pa),
+            &ha,
+            &handey_scene::affine_to_parry(pb),
+            &hb,
+        )
+        .unwrap()
+        .intersecting
+    }
+
+    #[test]
+    fn fig3_bracket_is_in_the_swept_region_only() {
+        let s = load("fig3-transit.ron");
+        let bracket = s.obstacles.iter().find(|o| o.name == "bracket").unwrap();
+        let pb = bracket.pose_world_object.to_affine();
+        let part = &s.part.solid;
+        let pick = s.part.pickup.to_affine();
+        let put = s.part.putdown.to_affine();
+        assert!(!intersects(part, &pick, &bracket.solid, &pb));
+        assert!(!intersects(part, &put, &bracket.solid, &pb));
+        // The putdown is the pickup rotated by -90° about y through the edge (0.485, y, -0.4).
+        let edge = DVec3::new(0.485, 0.0, -0.4);
+        let about_edge = |angle: f64| {
+            DAffine3::from_translation(edge)
+                * DAffine3::from_rotation_y(angle)
+                * DAffine3::from_translation(-edge)
+                * pick
+        };
+        let p = DVec3::new(0.01, 0.005, -0.02);
+        assert!(
+            (about_edge(-FRAC_PI_2).transform_point3(p) - put.transform_point3(p)).length() < 1e-12
+        );
+        let hit = (1..9)
+            .filter(|k| {
+                intersects(
+                    part,
+                    &about_edge(-FRAC_PI_2 * f64::from(*k) / 9.0),
+                    &bracket.solid,
+                    &pb,
+                )
+            })
+            .count();
+        assert!(
+            hit >= 2,
+            "the tipping block meets the bracket in {hit} of 8 intermediate poses"
+        );
+    }
+
+    /// Whether the gripper at grasp configuration (x, y, θ) of `pair`, fingers `opening`
+    /// apart, touches any obstacle when the part is at `w_o`.
+    fn gripper_collides(
+        s: &Scene,
+        pair: &FeaturePair,
+        w_o: &DAffine3,
+        x: f64,
+        y: f64,
+        theta: f64,
+        opening: f64,
+    ) -> bool {
+        let w_g = pair.frame.pose_world_gripper(w_o, x, y, theta);
+        GripperPart::ALL.iter().any(|&part| {
+            let b = s.gripper.part_box(part, opening);
+            let solid =
+                Polyhedron::cuboid((2.0 * b.half_extents).to_array(), Path::new("g"), "g").unwrap();
+            let pose = w_g * DAffine3::from_translation(b.centre);
+            s.obstacles
+                .iter()
+                .any(|o| intersects(&solid, &pose, &o.solid, &o.pose_world_object.to_affine()))
+        })
+    }
+
+    #[test]
+    fn fig3_tilted_grasp_is_collision_free_at_both_ends() {
+        let s = load("fig3-transit.ron");
+        let pair = s
+            .feature_pairs
+            .iter()
+            .find(|p| (p.face_a, p.face_b) == (2, 3))
+            .unwrap();
+        let pick = s.part.pickup.to_affine();
+        let put = s.part.putdown.to_affine();
+        let open = s.gripper.approach_opening(pair.distance);
+        let theta = std::f64::consts::FRAC_PI_4;
+        // A grasp point near the block's upper outer corner (u = object x, v = object z).
+        let (x, y) = (0.012, 0.02);
+        assert!(pair.overlap_distance(DVec2::new(x, y)) < s.gripper.inscribed_radius());
+        for opening in [pair.distance, open] {
+            assert!(!gripper_collides(&s, pair, &pick, x, y, theta, opening));
+            assert!(!gripper_collides(&s, pair, &put, x, y, theta, opening));
+        }
+        // Straight from above at the same point the gripper is clear at pickup too; the
+        // centre grasp at putdown puts the tilted fingers into the table.
+        assert!(!gripper_collides(&s, pair, &pick, x, y, FRAC_PI_2, open));
+        assert!(gripper_collides(&s, pair, &put, 0.0, 0.015, theta, open));
+    }
+
+    #[test]
+    fn fig4_finger_fits_closed_but_cannot_open() {
+        let s = load("fig4-departure.ron");
+        let g = gripper();
+        let block = s
+            .obstacles
+            .iter()
+            .find(|o| o.name == "block_behind")
+            .unwrap();
+        let put = s.part.putdown.to_affine();
+        // Face 0 (object -y) faces the block (world +x).
+        let n = put.transform_vector3(s.part.solid.face_normal(0).unwrap());
+        assert!((n - DVec3::X).length() < 1e-12);
+        let face_x = s
+            .part
+            .solid
+            .vertices_world(&put)
+            .iter()
+            .map(|v| v.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let block_x = block.pose_world_object.translation()[0] + block.solid.aabb().0.x;
+        let gap = block_x - face_x;
+        assert!(
+            gap >= g.finger.thickness && gap < g.finger.thickness + g.clearance,
+            "gap {gap}"
+        );
+        let pb = block.pose_world_object.to_affine();
+        assert!(!intersects(&s.part.solid, &put, &block.solid, &pb));
     }
 
     #[test]
