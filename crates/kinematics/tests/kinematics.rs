@@ -79,6 +79,28 @@ mod fk {
     }
 
     #[test]
+    fn parry_cylinders_lie_along_the_urdf_axis() {
+        use handey_kinematics::ShapeGeometry;
+        let mut cylinders = 0;
+        for robot in robots() {
+            for shapes in robot.link_collision_shapes() {
+                for s in shapes {
+                    let parry = s.parry_pose_link_shape();
+                    assert!((parry.translation - s.pose_link_shape.translation).length() < 1e-12);
+                    if let ShapeGeometry::Cylinder { half_length, .. } = s.geometry {
+                        cylinders += 1;
+                        let axis = parry.rotation * DVec3::Y;
+                        assert!((axis - s.pose_link_shape.matrix3.z_axis).length() < 1e-12);
+                        let c = s.shape.as_cylinder().unwrap();
+                        assert!((c.half_height - half_length).abs() < 1e-15);
+                    }
+                }
+            }
+        }
+        assert!(cylinders >= 4);
+    }
+
+    #[test]
     fn every_link_has_collision_shapes() {
         for robot in robots() {
             for (i, shapes) in robot.link_collision_shapes().iter().enumerate() {
