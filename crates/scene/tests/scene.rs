@@ -208,6 +208,122 @@ mod fixtures_load {
         assert!(gripper_collides(&s, pair, &put, 0.0, 0.015, theta, open));
     }
 
+    fn thetas() -> impl Iterator<Item = f64> {
+        (0..16).map(|k| std::f64::consts::TAU * f64::from(k) / 16.0)
+    }
+
+    fn pair<'a>(s: &'a Scene, a: usize, b: usize) -> &'a FeaturePair {
+        s.feature_pairs
+            .iter()
+            .find(|p| (p.face_a, p.face_b) == (a, b))
+            .unwrap()
+    }
+
+    #[test]
+    fn fig1_centroid_grasp_collides_at_putdown_a_higher_one_does_not() {
+        let s = load("fig1-stability.ron");
+        let p = pair(&s, 0, 1);
+        let (pick, put) = (s.part.pickup.to_affine(), s.part.putdown.to_affine());
+        let closed = p.distance;
+        for theta in thetas() {
+            assert!(
+                gripper_collides(&s, p, &put, 0.0, 0.0, theta, closed),
+                "θ {theta}"
+            );
+        }
+        // 2.3 cm above the centroid (object z ≈ 0.045), horizontal: free at both ends.
+        let (x, y) = (0.0, 0.023);
+        assert!(p.overlap_contains(DVec2::new(x, y)));
+        for opening in [closed, s.gripper.approach_opening(closed)] {
+            assert!(!gripper_collides(&s, p, &pick, x, y, 0.0, opening));
+            assert!(!gripper_collides(&s, p, &put, x, y, 0.0, opening));
+        }
+        // From above at that height the fingertips still reach below the cube's top.
+        assert!(gripper_collides(&s, p, &put, x, y, FRAC_PI_2, closed));
+        assert!(p.stability(DVec2::new(x, y)) < p.stability(DVec2::ZERO));
+    }
+
+    #[test]
+    fn fig4_open_fingers_collide_on_the_t_faces_pair_but_not_on_the_bar_ends() {
+        let s = load("fig4-departure.ron");
+        let put = s.part.putdown.to_affine();
+        let pick = s.part.pickup.to_affine();
+        let faces = pair(&s, 0, 1);
+        let open = s.gripper.approach_opening(faces.distance);
+        // Closed on the T at the centre of mass from above: fits at putdown.
+        assert!(!gripper_collides(
+            &s,
+            faces,
+            &put,
+            0.0,
+            0.0,
+            FRAC_PI_2,
+            faces.distance
+        ));
+        // Open, anywhere the inscribed circle overlaps the faces, any θ: hits the block.
+        let r = s.gripper.inscribed_radius();
+        for i in -8..=8 {
+            for j in -8..=8 {
+                let q = DVec2::new(f64::from(i) * 0.005, f64::from(j) * 0.005);
+                if faces.overlap_distance(q) >= r {
+                    continue;
+                }
+                for theta in thetas() {
+                    assert!(
+                        gripper_collides(&s, faces, &put, q.x, q.y, theta, open),
+                        "{q} θ {theta}"
+                    );
+                }
+            }
+        }
+        // The bar's ends from above: free at both ends, fingers open.
+        let ends = pair(&s, 5, 7);
+        let open = s.gripper.approach_opening(ends.distance);
+        let up = (0..16)
+            .map(|k| std::f64::consts::TAU * f64::from(k) / 16.0)
+            .find(|t| {
+                (ends
+                    .frame
+                    .pose_world_gripper(&put, 0.0, 0.0, *t)
+                    .transform_vector3(DVec3::NEG_Z)
+                    - DVec3::Z)
+                    .length()
+                    < 1e-9
+            })
+            .unwrap();
+        assert!(!gripper_collides(&s, ends, &put, 0.0, 0.0, up, open));
+        assert!(!gripper_collides(&s, ends, &pick, 0.0, 0.0, up, open));
+    }
+
+    #[test]
+    fn fig5_and_fig6_have_collision_free_grasps_at_both_ends() {
+        let s = load("fig5-joint-limits.ron");
+        let p = pair(&s, 3, 9);
+        let open = s.gripper.approach_opening(p.distance);
+        let theta = 135f64.to_radians();
+        for pose in [s.part.pickup, s.part.putdown] {
+            assert!(!gripper_collides(
+                &s,
+                p,
+                &pose.to_affine(),
+                0.0,
+                0.0,
+                theta,
+                open
+            ));
+        }
+        let s = load("fig6-sample.ron");
+        let free = s.feature_pairs.iter().any(|p| {
+            let open = s.gripper.approach_opening(p.distance);
+            thetas().any(|t| {
+                [s.part.pickup, s.part.putdown]
+                    .iter()
+                    .all(|pose| !gripper_collides(&s, p, &pose.to_affine(), 0.0, 0.0, t, open))
+            })
+        });
+        assert!(free);
+    }
+
     #[test]
     fn fig4_finger_fits_closed_but_cannot_open() {
         let s = load("fig4-departure.ron");
