@@ -212,7 +212,7 @@ mod fixtures_load {
         (0..16).map(|k| std::f64::consts::TAU * f64::from(k) / 16.0)
     }
 
-    fn pair<'a>(s: &'a Scene, a: usize, b: usize) -> &'a FeaturePair {
+    fn pair(s: &Scene, a: usize, b: usize) -> &FeaturePair {
         s.feature_pairs
             .iter()
             .find(|p| (p.face_a, p.face_b) == (a, b))
