@@ -37,6 +37,12 @@ fn main() {
         .skip(1)
         .find_map(|a| a.parse().ok())
         .unwrap_or(2048);
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "Load average at start: {} (on {} CPUs)\n",
+        load.split_whitespace().take(3).collect::<Vec<_>>().join(" "),
+        std::thread::available_parallelism().map_or(0, |n| n.get())
+    );
     println!(
         "| grid | θ (rad) | shape cells | obstacle runs | run pairs | output runs | run-length | ns / pair | dense | FFT (M²) | dense / RL | FFT / RL | agree |"
     );
