@@ -37,6 +37,11 @@ impl JointLimits {
         }
     }
 
+    /// Joint `i` at value `q` moved by 2πk into its limits (as [`JointLimits::wrap_into`]).
+    pub fn wrap_joint_into(&self, i: usize, q: f64) -> Option<f64> {
+        wrap_joint(q, *self.lower.get(i)?, *self.upper.get(i)?)
+    }
+
     /// Brings every joint value into its limits by adding multiples of 2π (a revolute joint at
     /// `q` and at `q + 2π` is the same pose). Where the limits span more than 2π, the
     /// representative nearest the middle of the range is chosen. `None` if some joint has no

@@ -27,6 +27,44 @@ impl FastOpw {
         }
     }
 
+    /// The four arm (joints 1–3) solutions placing the wrist centre at `c` (base frame), in
+    /// OPW model angles, with their branch index (wrist bit clear); `None` where unreachable.
+    pub(crate) fn arm_solutions(&self, c: DVec3) -> [Option<([f64; 3], u8)>; 4] {
+        let p = &self.p;
+        let mut out = [None; 4];
+        let radial2 = c.x * c.x + c.y * c.y - p.b * p.b;
+        if radial2.is_nan() || radial2 < 0.0 {
+            return out;
+        }
+        let radial = radial2.sqrt();
+        let nx1 = radial - p.a1;
+        let tmp1 = c.y.atan2(c.x);
+        let tmp2 = p.b.atan2(radial);
+        let tmp3 = c.z - p.c1;
+        let s1_2 = nx1 * nx1 + tmp3 * tmp3;
+        let tmp4 = radial + p.a1;
+        let s2_2 = tmp4 * tmp4 + tmp3 * tmp3;
+        let c2_2 = p.c2 * p.c2;
+        let tmp9 = 2.0 * p.c2 * self.kappa;
+        let a13 = (s1_2 + c2_2 - self.kappa2) / (2.0 * s1_2.sqrt() * p.c2);
+        let a11 = (s1_2 - c2_2 - self.kappa2) / tmp9;
+        if (-1.0..=1.0).contains(&a13) && (-1.0..=1.0).contains(&a11) {
+            let (tmp13, tmp14, tmp11) = (a13.acos(), nx1.atan2(tmp3), a11.acos());
+            let q1 = tmp1 - tmp2;
+            out[0] = Some(([q1, -tmp13 + tmp14, tmp11 - self.psi3], 0));
+            out[1] = Some(([q1, tmp13 + tmp14, -tmp11 - self.psi3], 2));
+        }
+        let a15 = (s2_2 + c2_2 - self.kappa2) / (2.0 * s2_2.sqrt() * p.c2);
+        let a12 = (s2_2 - c2_2 - self.kappa2) / tmp9;
+        if (-1.0..=1.0).contains(&a15) && (-1.0..=1.0).contains(&a12) {
+            let (tmp15, tmp16, tmp12) = (a15.acos(), tmp4.atan2(tmp3), a12.acos());
+            let q1 = tmp1 + tmp2 - std::f64::consts::PI;
+            out[2] = Some(([q1, -tmp15 - tmp16, tmp12 - self.psi3], 6));
+            out[3] = Some(([q1, tmp15 - tmp16, -tmp12 - self.psi3], 4));
+        }
+        out
+    }
+
     /// Bit mask of the branches (bit = [`crate::Branch`] index) with a solution for base ←
     /// flange within `limits`. Arm solutions outside the limits of joints 1–3 are dropped
     /// before the wrist is solved. Branch labels come from the closed form's own structure

@@ -41,8 +41,8 @@ mod table;
 pub use chain::{Chain, JointLimits, LinkShape, ShapeGeometry, affine_to_parry, fnv1a};
 pub use error::{KinematicsError, Result};
 pub use robot::{
-    Branch, Elbow, IkSolution, OPW_MATCH_TOLERANCE, OpwParameters, Robot, Shoulder, Wrist,
-    pose_difference,
+    ArmSolution, Branch, Elbow, IkSolution, OPW_MATCH_TOLERANCE, OpwParameters, Robot, Shoulder,
+    Wrist, pose_difference,
 };
 pub use sphere::{NormalIndex, fibonacci_normals, nearest_brute, reference_axis};
 pub use table::{

@@ -227,6 +227,17 @@ pub struct IkSolution {
     pub branch: Branch,
 }
 
+/// One solution of joints 1–3 placing the wrist centre at a point (see [`Robot::arm_ik`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmSolution {
+    /// URDF values of joints 1, 2, 3 within their limits.
+    pub q123: [f64; 3],
+    /// The shoulder branch.
+    pub shoulder: Shoulder,
+    /// The elbow branch.
+    pub elbow: Elbow,
+}
+
 /// A 6-revolute-joint arm with a spherical wrist: the URDF [`Chain`] and its OPW model,
 /// verified to agree. Immutable once built.
 #[derive(Clone, Debug)]
@@ -391,6 +402,48 @@ impl Robot {
     pub fn wrist_centre(&self, q: &[f64; 6]) -> DVec3 {
         let flange = self.chain.fk(q);
         flange.translation - self.opw.c4 * flange.matrix3.z_axis
+    }
+
+    /// The wrist centre (base frame) when the flange is at base ← flange.
+    pub fn wrist_centre_of_flange(&self, pose_base_flange: &DAffine3) -> DVec3 {
+        pose_base_flange.translation - self.opw.c4 * pose_base_flange.matrix3.z_axis
+    }
+
+    /// Joints 1–3 solutions (up to four: shoulder × elbow) placing the wrist centre at
+    /// `p_base_wrist`, within the limits of joints 1–3, ordered front-up, front-down, back-up,
+    /// back-down. Joints 4–6 do not move the wrist centre, so
+    /// [`Robot::link_poses`] with any wrist angles gives the arm links' poses.
+    pub fn arm_ik(&self, p_base_wrist: DVec3) -> Vec<ArmSolution> {
+        let mut out = Vec::with_capacity(4);
+        if !p_base_wrist.is_finite() {
+            return out;
+        }
+        let limits = self.chain.joint_limits();
+        let p = &self.opw;
+        let mut found: Vec<(u8, ArmSolution)> = Vec::with_capacity(4);
+        for (theta, branch) in self.fast.arm_solutions(p_base_wrist).into_iter().flatten() {
+            let joint = |i: usize| {
+                limits.wrap_joint_into(
+                    i,
+                    (theta[i] + p.offsets[i]) * f64::from(p.sign_corrections[i]),
+                )
+            };
+            let (Some(q1), Some(q2), Some(q3)) = (joint(0), joint(1), joint(2)) else {
+                continue;
+            };
+            let b = Branch(branch);
+            found.push((
+                branch,
+                ArmSolution {
+                    q123: [q1, q2, q3],
+                    shoulder: b.shoulder(),
+                    elbow: b.elbow(),
+                },
+            ));
+        }
+        found.sort_by_key(|(b, _)| *b);
+        out.extend(found.into_iter().map(|(_, s)| s));
+        out
     }
 
     /// Distance from the wrist centre to the flange origin along the flange's z axis (OPW c4).

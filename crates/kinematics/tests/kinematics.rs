@@ -667,3 +667,36 @@ mod branches {
         }
     }
 }
+
+// Joints 1-3 from a wrist centre (for the armspace crate).
+mod arm {
+    use super::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn arm_ik_reproduces_the_wrist_centre(u in prop::array::uniform6(0.0f64..1.0)) {
+            for robot in robots() {
+                let q = within_limits(&robot, &u);
+                let wrist = robot.wrist_centre(&q);
+                prop_assert!((robot.wrist_centre_of_flange(&robot.fk(&q)) - wrist).length() < 1e-12);
+                let arms = robot.arm_ik(wrist);
+                let b = robot.branch_of(&q);
+                prop_assert!(arms.iter().any(|a| a.shoulder == b.shoulder() && a.elbow == b.elbow()
+                    && (0..3).all(|i| (a.q123[i] - q[i]).abs() < 1e-9)), "{}: {q:?} not in {arms:?}", robot.name());
+                for a in &arms {
+                    let q2 = [a.q123[0], a.q123[1], a.q123[2], 0.3, -0.7, 1.1];
+                    prop_assert!((robot.wrist_centre(&q2) - wrist).length() < 1e-9);
+                    let full = robot.branch_of(&q2);
+                    prop_assert_eq!((full.shoulder(), full.elbow()), (a.shoulder, a.elbow));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn far_wrist_centres_have_no_arm_solution() {
+        assert!(puma().arm_ik(DVec3::new(2.0, 0.0, 0.7)).is_empty());
+        assert!(puma().arm_ik(DVec3::splat(f64::NAN)).is_empty());
+    }
+}
