@@ -1050,6 +1050,31 @@ mod properties {
             prop_assert!((parry.transform_point(p) - a.transform_point3(p)).length() < 1e-12);
         }
 
+        /// Never panics on input: random polygon soups are accepted or refused with an error.
+        #[test]
+        fn random_meshes_never_panic(
+            verts in prop::collection::vec(prop::array::uniform3(-1.0f64..1.0), 0..10),
+            faces in prop::collection::vec(prop::collection::vec(0usize..12, 0..6), 0..10),
+        ) {
+            let v: Vec<DVec3> = verts.iter().map(|a| DVec3::from_array(*a)).collect();
+            if let Ok(p) = Polyhedron::new(v, faces, Path::new("t"), "soup") {
+                prop_assert!(p.volume() > 0.0);
+                let _ = opposite_face_pairs(&p);
+            }
+        }
+
+        /// Never panics on input: a valid scene with a random span deleted or replaced.
+        #[test]
+        fn mangled_scene_text_never_panics(start in 0usize..2000, len in 0usize..40, junk in "[(),:a-z0-9.\\-]{0,6}") {
+            let path = fixtures().join("scenes/fig4-departure.ron");
+            let text = std::fs::read_to_string(&path).unwrap();
+            let chars: Vec<char> = text.chars().collect();
+            let start = start.min(chars.len());
+            let end = (start + len).min(chars.len());
+            let mangled: String = chars[..start].iter().chain(junk.chars().collect::<Vec<_>>().iter()).chain(chars[end..].iter()).collect();
+            let _ = Scene::from_str(&mangled, &path);
+        }
+
         #[test]
         fn box_pairs_match_brute_force(size in prop::array::uniform3(0.005f64..0.12)) {
             let g = gripper();
