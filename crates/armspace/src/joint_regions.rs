@@ -4,7 +4,7 @@ use glam::DAffine3;
 use handey_kinematics::{Robot, affine_to_parry};
 use handey_scanline::{Region, RegionBuilder};
 
-use crate::arm::ArmModel;
+use crate::arm::{ArmModel, BoxHalf};
 use crate::error::{ArmspaceError, Result};
 use crate::obstacle::{Obstacle, ObstacleSet};
 
@@ -40,6 +40,8 @@ pub struct JointStats {
     pub boxes_tested: u64,
     /// Narrow-phase parry queries run (after the bounding-box broad phase).
     pub narrow_tests: u64,
+    /// Off-grid boxes tested by [`JointRegions::box_free`].
+    pub direct_tests: u64,
 }
 
 /// An equal-cell grid over one joint's limits.
@@ -90,8 +92,8 @@ impl Axis {
 /// A box is legal when links 1–4 (every shape moved by joints 1–3: links 1–3 and the forearm
 /// link 4, whose shapes are tested at joint 4 = 0 and, unless symmetric about the joint-4
 /// axis, inflated to cover every joint-4 angle) at the box centre keep a clearance of `δ` from
-/// every obstacle, where `δ` bounds how far any point of the link moves within the box
-/// (`Σ_j (box half-width_j) · reach_j`, the reach measured from joint `j`'s pivot). So a legal
+/// every obstacle, where `δ` bounds how far any point of the shape moves within the box
+/// (`Σ_j (box half-width_j) · (distance of the shape from joint j's axis)`). So a legal
 /// box is **conservative**: every configuration inside it is collision-free and within the
 /// joint limits. Illegal boxes may contain free configurations (the miss is about `δ` of
 /// clearance, a few centimetres at 2° cells).
@@ -321,6 +323,62 @@ impl JointRegions {
         true
     }
 
+    /// Direct conservative test of one arbitrary joint-space box `[lo, hi]` (not on the grid,
+    /// not cached): links 1–4 at its centre clear the obstacles by the margin of its
+    /// half-widths. `false` when the box leaves the joint limits.
+    pub fn box_free(&mut self, lo: [f64; 3], hi: [f64; 3]) -> bool {
+        self.box_free_impl(lo, hi, None)
+    }
+
+    /// Like [`box_free`](Self::box_free) with, in addition, the range `[s_lo, s_hi]` of the
+    /// arm-plane angle `s = q2 + σ·q3` over the set tested (σ = ±1 by the directions of the
+    /// parallel joint-2 and joint-3 axes, see [`arm_plane_sign`](Self::arm_plane_sign)): a
+    /// tighter margin for links 3–4 when joints 2 and 3 move in opposite senses. The set tested
+    /// is every configuration with joints in `[lo, hi]` and `s` in `[s_lo, s_hi]`. Falls back to
+    /// [`box_free`](Self::box_free) when the axes are not parallel.
+    pub fn box_free_with_arm_angle(
+        &mut self,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        s_lo: f64,
+        s_hi: f64,
+    ) -> bool {
+        self.box_free_impl(lo, hi, Some((s_lo, s_hi)))
+    }
+
+    /// `Some(σ)` when joints 2 and 3 have parallel axes (σ = +1 for the same direction, −1 for
+    /// opposite): links 3–4 then turn in the arm plane by `q2 + σ·q3`.
+    pub fn arm_plane_sign(&self) -> Option<f64> {
+        self.arm.sum_sign
+    }
+
+    fn box_free_impl(&mut self, lo: [f64; 3], hi: [f64; 3], sum: Option<(f64, f64)>) -> bool {
+        if (0..3).any(|k| {
+            !(lo[k] <= hi[k])
+                || self.axes[k].index(lo[k]).is_none()
+                || self.axes[k].index(hi[k]).is_none()
+        }) {
+            return false;
+        }
+        let mut centre: [f64; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+        let half: [f64; 3] = std::array::from_fn(|k| 0.5 * (hi[k] - lo[k]));
+        self.stats.direct_tests += 1;
+        let margin = match (sum, self.arm.sum_sign) {
+            (Some((s_lo, s_hi)), Some(sign)) if s_lo <= s_hi => {
+                // Centre configuration: joint 2 at its middle, s at its middle.
+                centre[2] = sign * (0.5 * (s_lo + s_hi) - centre[1]);
+                BoxHalf::Planar {
+                    h1: half[0],
+                    h2: half[1],
+                    hs: 0.5 * (s_hi - s_lo),
+                }
+            }
+            _ => BoxHalf::Axis(half),
+        };
+        let poses = self.arm.link_poses(centre);
+        self.links_clear(&poses, 1..=4, Some(margin))
+    }
+
     /// The cells with complete intervals and some legal joint 3, as a region over
     /// `(i1, i2)` = (joint-1 cell, joint-2 cell) (width = joint-1 cells; for figures).
     pub fn legal_map(&self) -> Region {
@@ -352,7 +410,7 @@ impl JointRegions {
             return false;
         }
         let poses = self.arm.link_poses(q);
-        self.links_clear(&poses, 1..=4, &[0.0; 5])
+        self.links_clear(&poses, 1..=4, None)
     }
 
     /// The wrist centre in the robot's base frame at joints 1–3 = `q` (a point of the wrist
@@ -425,8 +483,7 @@ impl JointRegions {
         ];
         let half = self.axes.map(|a| 0.5 * a.step);
         let poses = self.arm.link_poses(q);
-        let margins = self.margins(half);
-        let legal = self.links_clear(&poses, 3..=4, &margins);
+        let legal = self.links_clear(&poses, 3..=4, Some(BoxHalf::Axis(half)));
         self.stats.boxes_tested += 1;
         let cell = self.cell(i1, i2);
         set_bit(&mut cell.evaluated, s);
@@ -438,12 +495,11 @@ impl JointRegions {
 
     fn test_base(&mut self, i1: usize, i2: usize) -> bool {
         let half = self.axes.map(|a| 0.5 * a.step);
-        let margins = self.margins(half);
         let link1 = match self.link1_free.get(i1).copied().flatten() {
             Some(v) => v,
             None => {
                 let poses = self.arm.link_poses([self.axes[0].centre(i1), 0.0, 0.0]);
-                let v = self.links_clear(&poses, 1..=1, &margins);
+                let v = self.links_clear(&poses, 1..=1, Some(BoxHalf::Axis(half)));
                 if let Some(slot) = self.link1_free.get_mut(i1) {
                     *slot = Some(v);
                 }
@@ -456,27 +512,17 @@ impl JointRegions {
         let poses = self
             .arm
             .link_poses([self.axes[0].centre(i1), self.axes[1].centre(i2), 0.0]);
-        self.links_clear(&poses, 2..=2, &margins)
-    }
-
-    /// Clearance margins per link index (0..=4) for joint boxes of half-widths `half`.
-    fn margins(&self, half: [f64; 3]) -> [f64; 5] {
-        std::array::from_fn(|link| {
-            if link == 0 {
-                0.0
-            } else {
-                self.arm.displacement_bound(link, half)
-            }
-        })
+        self.links_clear(&poses, 2..=2, Some(BoxHalf::Axis(half)))
     }
 
     /// True when every shape of the links in `links` at `poses` clears the obstacles by its
-    /// margin (`margins[link]` plus its joint-4 margin).
+    /// margin for a joint box of half-widths `half` ([`ArmModel::shape_margin`]), or touches
+    /// none (margin 0, joint 4 as posed) for `None`.
     fn links_clear(
         &mut self,
         poses: &[DAffine3; 7],
         links: std::ops::RangeInclusive<usize>,
-        margins: &[f64; 5],
+        half: Option<BoxHalf>,
     ) -> bool {
         for s in &self.arm.shapes {
             if !links.contains(&s.link) {
@@ -489,7 +535,7 @@ impl JointRegions {
             if self.obstacles.hits(
                 s.shape.as_ref(),
                 &pose,
-                margins.get(s.link).copied().unwrap_or(0.0) + s.q4_margin,
+                half.map_or(0.0, |h| self.arm.shape_margin(s, poses, h)),
             ) {
                 return false;
             }

@@ -21,15 +21,20 @@ pub struct ArmResolution {
     /// Largest change of any of joints 1–3 (radians) across one wrist-plane cell; cells with a
     /// larger change are near a singular configuration and are marked illegal.
     pub max_joint_span: f64,
+    /// When the joint-grid boxes covering a wrist cell are not all legal, also test the wrist
+    /// cell's own joint box directly ([`JointRegions::box_free`]: tighter, not cached); the
+    /// cell is legal if either test passes.
+    pub refine: bool,
 }
 
 impl Default for ArmResolution {
-    /// 2° joint cells, 1 cm wrist cells, 0.35 rad largest joint span per wrist cell.
+    /// 2° joint cells, 1 cm wrist cells, 0.35 rad largest joint span per wrist cell, refined.
     fn default() -> Self {
         Self {
             joints: JointResolution::default(),
             wrist_cell: 0.01,
             max_joint_span: 0.35,
+            refine: true,
         }
     }
 }
@@ -280,6 +285,7 @@ impl ArmSpace {
         };
         let mut coarse = [(); 4].map(|_| vec![false; (cw * ch) as usize]);
         let span = self.resolution.max_joint_span;
+        let sign = self.regions.arm_plane_sign().unwrap_or(1.0);
         for cj in 0..ch as usize {
             for ci in 0..cw as usize {
                 let centre = (2 * cj + 1) * nw + 2 * ci + 1;
@@ -288,18 +294,23 @@ impl ArmSpace {
                         continue;
                     };
                     stats.wrist_cells += 1;
-                    let mut lo = [0.0f64; 3];
-                    let mut hi = [0.0f64; 3];
+                    let mut lo = [0.0f64; 4];
+                    let mut hi = [0.0f64; 4];
                     let mut ok = true;
                     'lattice: for db in 0..3 {
                         for da in 0..3 {
                             let node = (2 * cj + db) * nw + 2 * ci + da;
                             match nodes.get(node).map(|n| n[f]) {
                                 Some(Some((q, b))) if b == branch => {
+                                    let mut d = [0.0; 4];
                                     for i in 0..3 {
-                                        let d = wrap_pi(q[i] - qc[i]);
-                                        lo[i] = lo[i].min(d);
-                                        hi[i] = hi[i].max(d);
+                                        d[i] = wrap_pi(q[i] - qc[i]);
+                                    }
+                                    // The arm-plane angle q2 + σ·q3 (relative to the centre).
+                                    d[3] = d[1] + sign * d[2];
+                                    for i in 0..4 {
+                                        lo[i] = lo[i].min(d[i]);
+                                        hi[i] = hi[i].max(d[i]);
                                     }
                                 }
                                 _ => {
@@ -319,7 +330,13 @@ impl ArmSpace {
                         qlo[i] = qc[i] + lo[i] - pad;
                         qhi[i] = qc[i] + hi[i] + pad;
                     }
-                    if self.regions.range_legal(qlo, qhi)
+                    let pad = 0.25 * (hi[3] - lo[3]) + 1e-6;
+                    let s_c = qc[1] + sign * qc[2];
+                    let (s_lo, s_hi) = (s_c + lo[3] - pad, s_c + hi[3] + pad);
+                    let legal = self.regions.range_legal(qlo, qhi)
+                        || (self.resolution.refine
+                            && self.regions.box_free_with_arm_angle(qlo, qhi, s_lo, s_hi));
+                    if legal
                         && let Some(slot) = coarse
                             .get_mut(branch.index())
                             .and_then(|c| c.get_mut(cj * cw as usize + ci))

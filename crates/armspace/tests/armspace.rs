@@ -141,14 +141,31 @@ fn build_fixture(
     frame: Frame,
     slices: usize,
 ) -> Fixture {
-    let robot = puma();
-    let mut space = ArmSpace::new(
-        &robot,
+    build_fixture_with(
+        name,
         pose_world_base,
-        &obstacles,
+        obstacles,
+        pose_world_grasp,
+        pose_flange_gripper,
+        frame,
+        slices,
         ArmResolution::default(),
     )
-    .unwrap();
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_fixture_with(
+    name: &'static str,
+    pose_world_base: DAffine3,
+    obstacles: Vec<Obstacle>,
+    pose_world_grasp: DAffine3,
+    pose_flange_gripper: DAffine3,
+    frame: Frame,
+    slices: usize,
+    resolution: ArmResolution,
+) -> Fixture {
+    let robot = puma();
+    let mut space = ArmSpace::new(&robot, pose_world_base, &obstacles, resolution).unwrap();
     let wrist = gripper_wrist_offset(&robot, &pose_flange_gripper);
     let constraint = space
         .arm_constraint(
@@ -592,4 +609,67 @@ fn errors_name_the_bad_input() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("θ slice 0"), "{e}");
+}
+
+/// Miss shares for several resolutions (run with `--ignored --nocapture`; for the notes).
+#[test]
+#[ignore]
+fn miss_share_survey() {
+    let base = code_horizontal();
+    let fig = fig6();
+    for (label, fx0) in [("code-horizontal", base), ("fig6-pickup", fig)] {
+        for slices in [16usize, 64] {
+            for (q, wc) in [
+                (2.0f64, 0.01),
+                (1.0, 0.01),
+                (2.0, 0.004),
+                (1.0, 0.004),
+                (0.5, 0.004),
+            ] {
+                let res = ArmResolution {
+                    joints: JointResolution {
+                        q12: q.to_radians(),
+                        q3: q.to_radians(),
+                    },
+                    wrist_cell: wc,
+                    ..ArmResolution::default()
+                };
+                let t = std::time::Instant::now();
+                let fx = build_fixture_with(
+                    "survey",
+                    fx0.pose_world_base,
+                    fx0.obstacles.clone(),
+                    fx0.pose_world_grasp,
+                    fx0.pose_flange_gripper,
+                    fx0.frame,
+                    slices,
+                    res,
+                );
+                let dt = t.elapsed();
+                let mut rng = SplitMix(1);
+                let (mut legal, mut missed) = (0u64, 0u64);
+                for _ in 0..600 {
+                    let i = (rng.next() * f64::from(fx.frame.width)) as i64;
+                    let j = (rng.next() * f64::from(fx.frame.height)) as i64;
+                    let k = (rng.next() * slices as f64) as usize;
+                    let (t0, t1) = fx.constraint.theta_slices[k];
+                    let theta = t0 + rng.next() * (t1 - t0);
+                    let [x, y] = fx.frame.cell_center(i, j);
+                    let exact = exact_placement(&fx, x, y, theta);
+                    for arm in ArmBranch::ALL {
+                        if exact[arm.index()] {
+                            legal += 1;
+                            if fx.constraint.forbidden_arm(k, arm).unwrap().contains(i, j) {
+                                missed += 1;
+                            }
+                        }
+                    }
+                }
+                eprintln!(
+                    "{label}: {slices} slices, joints {q}°, wrist cell {wc} m: miss {:.1}% of {legal} ({dt:?} debug-free build time incl. test robot)",
+                    100.0 * missed as f64 / legal.max(1) as f64
+                );
+            }
+        }
+    }
 }
