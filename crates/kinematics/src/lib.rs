@@ -13,6 +13,9 @@
 //!   `cargo xtask tables`), stored atomically and refused when built for another robot or
 //!   gripper ([`Table::load`]), queried in world frames through [`Table::with_base`].
 //!
+//! The public API uses glam 0.33 (as parry3d-f64 does); rs-opw-kinematics 3 uses glam 0.32, so
+//! poses cross that boundary inside [`Robot`] as plain arrays (translation, quaternion).
+//!
 //! Frames: `pose_a_b` maps b-frame coordinates to a-frame (a ← b). The flange is the URDF's
 //! last link (z out of the flange); the tool transform is flange ← gripper.
 //!

@@ -1,20 +1,4 @@
-//! Orientation-range tables: the paper's "very simple pre-computed approximation" of the
-//! gripper rotations θ about a grasp-plane normal for which the arm has an IK solution.
-//!
-//! Layout: the region box (robot base frame) is cut into cubic cells of side `region_cell`
-//! (the last cell along an axis is clipped at the box). For every cell, its 8 corners and its
-//! centre are the sample points; for every tabulated normal `n` (a Fibonacci lattice of
-//! `normals` directions) with its reference axis `r(n)` ([`reference_axis`]) and every θ sample
-//! `θ_j = j · 2π / theta_samples`, the gripper is put with its reference point at the sample
-//! point, its x axis along `n` and its "towards the flange" direction (−z) at
-//! `cos θ · r + sin θ · (n × r)`, and the fast IK ([`Robot::feasible_branches`]) says which
-//! branches reach it within the joint limits. Per branch, the feasible θ samples of the nine
-//! points are intersected, maximal circular runs of feasible samples become ranges
-//! `[θ_first, θ_last]`, and ranges narrower than `min_width` are dropped.
-//!
-//! The result is conservative **only at the sampled points and θ samples**: between samples a
-//! θ in a range is very likely, but not proven, feasible; a nearby normal is only an
-//! approximation. Callers verify final plans with exact IK.
+//! Orientation-range tables: the paper's pre-computed θ ranges per region, normal and branch.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -233,7 +217,24 @@ impl ThetaRanges {
     }
 }
 
-/// An orientation-range table for one robot and gripper. Immutable once built or loaded.
+/// An orientation-range table for one robot and gripper: the paper's "very simple
+/// pre-computed approximation" of the gripper rotations θ about a grasp-plane normal for which
+/// the arm has an IK solution. Immutable once built or loaded.
+///
+/// Layout: the region box (robot base frame) is cut into cubic cells of side `region_cell`
+/// (the last cell along an axis is clipped at the box). For every cell, its 8 corners and its
+/// centre are the sample points; for every tabulated normal `n` (a Fibonacci lattice of
+/// `normals` directions) with its reference axis `r(n)` ([`reference_axis`]) and every θ sample
+/// `θ_j = j · 2π / theta_samples`, the gripper is put with its reference point at the sample
+/// point, its x axis along `n` and its "towards the flange" direction (−z) at
+/// `cos θ · r + sin θ · (n × r)`, and the fast IK ([`Robot::feasible_branches`]) says which
+/// branches reach it within the joint limits. Per branch, the feasible θ samples of the nine
+/// points are intersected, maximal circular runs of feasible samples become ranges
+/// `[θ_first, θ_last]`, and ranges narrower than `min_width` are dropped.
+///
+/// The result is conservative **only at the sampled points and θ samples**: between samples a
+/// θ in a range is very likely, but not proven, feasible; a nearby normal is only an
+/// approximation. Callers verify final plans with exact IK.
 #[derive(Clone, Debug)]
 pub struct Table {
     header: TableHeader,
