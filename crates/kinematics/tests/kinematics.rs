@@ -259,6 +259,17 @@ mod bad_input {
     }
 
     #[test]
+    fn seven_joints_are_refused() {
+        let text = puma_text().replacen(
+            "</robot>",
+            r#"<link name="link7"/><joint name="joint7" type="revolute"><parent link="link6"/><child link="link7"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+            1,
+        );
+        let err = load(&text).unwrap_err();
+        assert!(err.to_string().contains("joint7"), "{err}");
+    }
+
+    #[test]
     fn missing_link_is_refused() {
         let text = puma_text().replacen(r#"<child link="link4"/>"#, r#"<child link="link4x"/>"#, 1);
         let err = load(&text).unwrap_err();
