@@ -330,11 +330,30 @@ mod bad_input {
 mod fast_path {
     use super::*;
 
+    /// The IRB 120 with joints 4 and 6 restricted to less than a full turn.
+    fn narrow_irb120() -> Robot {
+        let urdf = std::fs::read_to_string(fixture("irb120.urdf")).unwrap();
+        let urdf = urdf
+            .replacen(
+                r#"lower="-6.981317007977318" upper="6.981317007977318""#,
+                r#"lower="-2.0" upper="1.5""#,
+                1,
+            )
+            .replacen(
+                r#"lower="-2.792526803190927" upper="2.792526803190927""#,
+                r#"lower="-1.0" upper="2.5""#,
+                1,
+            );
+        assert!(urdf.contains(r#"lower="-2.0" upper="1.5""#));
+        let opw = std::fs::read_to_string(fixture("irb120.opw.ron")).unwrap();
+        Robot::from_urdf_str(&urdf, "narrow-irb120.urdf", &opw, "irb120.opw.ron").unwrap()
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(128))]
         #[test]
         fn feasible_branches_equals_ik_branches(u in prop::array::uniform6(0.0f64..1.0), v in prop::array::uniform6(-1.0f64..1.0)) {
-            for robot in robots() {
+            for robot in [puma(), irb120(), narrow_irb120()] {
                 // A reachable pose, and a perturbed one that may be out of reach or limits.
                 let q = within_limits(&robot, &u);
                 for pose in [robot.fk(&q), robot.fk(&q) * DAffine3::from_rotation_translation(
