@@ -11,8 +11,8 @@ pub struct CspaceStats {
     pub run_pairs: u64,
     /// Number of runs in the output region (set by `finish`).
     pub output_runs: u64,
-    /// (Obstacle row, shape row) combinations skipped because their output row was already
-    /// full.
+    /// Output rows skipped by `add_obstacle` calls because they were already full when the call
+    /// began (summed over calls).
     pub rows_skipped_full: u64,
     /// Number of `add_obstacle` calls skipped entirely because the slice was full.
     pub adds_skipped_full: u64,
@@ -36,8 +36,11 @@ impl std::ops::AddAssign for CspaceStats {
 ///
 /// Algorithm (the paper's Figure 13): an obstacle run `[a, b)` in row `yo` and a shape run
 /// `[c, d)` in shape row `dy` forbid, in row `yo − dy`, the reference cells `a − d < p < b − c`,
-/// i.e. the run `[a − d + 1, b − c)`. Intervals are merged per output row in a reusable bit row
-/// (one `u64` per 64 cells) and turned back into runs by [`CspaceSlice::finish`]. Rows already
+/// i.e. the run `[a − d + 1, b − c)`. Intervals are merged in the slice's bit rows (one `u64`
+/// per 64 cells): on grids narrower than 768 cells each interval is OR-ed in directly; on wider
+/// grids the intervals of one output row first go through a reused difference array (+1 at each
+/// start, −1 at each end; a sweep that skips blocks of zeros yields the union). `finish` turns
+/// the bit rows back into runs. Rows already
 /// full are skipped, and an `add_obstacle` on a full slice returns at once.
 ///
 /// ```
@@ -60,6 +63,42 @@ pub struct CspaceSlice {
     row_full: Vec<bool>,
     full_rows: u32,
     stats: CspaceStats,
+    /// Per-row scratch difference array, `width + 1` entries rounded up to a multiple of
+    /// [`SWEEP_BLOCK`]; all zero between rows.
+    diff: Vec<i32>,
+    /// Which merge to use (by width, see [`DIFF_MIN_WIDTH`]).
+    use_diff: bool,
+}
+
+/// Grids at least this wide merge through the difference array (measured crossover).
+const DIFF_MIN_WIDTH: u32 = 768;
+
+/// Block length of the difference-array sweep (blocks of zeros are skipped).
+const SWEEP_BLOCK: usize = 16;
+
+/// Turns the difference array `diff` (entries `0..=width` used) into runs OR-ed into the bit row,
+/// and zeroes it again. Blocks of zeros are skipped.
+fn sweep_diff(diff: &mut [i32], width: usize, row: &mut [u64]) {
+    let mut sum = 0i32;
+    let mut start = 0usize;
+    for (b, block) in diff.chunks_exact_mut(SWEEP_BLOCK).enumerate() {
+        if block.iter().all(|&v| v == 0) {
+            continue;
+        }
+        for (k, v) in block.iter_mut().enumerate() {
+            if *v != 0 {
+                let x = b * SWEEP_BLOCK + k;
+                let next = sum + *v;
+                if sum == 0 && next > 0 {
+                    start = x;
+                } else if sum > 0 && next == 0 && x > start {
+                    set_bits(row, start, x.min(width));
+                }
+                sum = next;
+                *v = 0;
+            }
+        }
+    }
 }
 
 impl CspaceSlice {
@@ -77,6 +116,8 @@ impl CspaceSlice {
             row_full: vec![false; height as usize],
             full_rows: 0,
             stats: CspaceStats::default(),
+            diff: vec![0; (width as usize + 1).div_ceil(SWEEP_BLOCK) * SWEEP_BLOCK],
+            use_diff: width >= DIFF_MIN_WIDTH,
         }
     }
 
@@ -117,14 +158,36 @@ impl CspaceSlice {
         if obstacles.is_empty() || shape.is_empty() {
             return;
         }
-        let width = self.width as i32;
-        let words = self.words;
-        let oh = obstacles.height() as i32;
         let srows: Vec<(i32, &[Run])> = shape.rows().filter(|r| !r.1.is_empty()).collect();
         let (sy_lo, sy_hi) = match (srows.first(), srows.last()) {
             (Some(a), Some(b)) => (a.0, b.0),
             _ => return,
         };
+        // Rows full before this call are skipped by both merges (and counted once here).
+        let oh = obstacles.height() as i32;
+        let already_full = (0..self.height as i32)
+            .filter(|&y| self.row_full[y as usize] && y + sy_hi >= 0 && y + sy_lo < oh)
+            .count();
+        self.stats.rows_skipped_full += already_full as u64;
+        let pairs = if self.use_diff {
+            self.add_rows_diff(obstacles, &srows, (sy_lo, sy_hi))
+        } else {
+            self.add_rows_bits(obstacles, &srows, (sy_lo, sy_hi))
+        };
+        self.stats.run_pairs += pairs;
+    }
+
+    /// Merge by OR-ing every interval straight into the bit rows (obstacle-row-major, so consecutive
+    /// writes go to different rows); fastest on narrow grids.
+    fn add_rows_bits(
+        &mut self,
+        obstacles: &Region,
+        srows: &[(i32, &[Run])],
+        (sy_lo, sy_hi): (i32, i32),
+    ) -> u64 {
+        let width = self.width as i32;
+        let words = self.words;
+        let oh = obstacles.height() as i32;
         let mut pairs = 0u64;
         let h = self.height as i32;
         // Obstacle rows that reach some output row: yo - dy in 0..h for some shape row dy.
@@ -137,14 +200,13 @@ impl CspaceSlice {
             if orow.is_empty() {
                 continue;
             }
-            for &(dy, sruns) in &srows {
+            for &(dy, sruns) in srows {
                 let y = yo - dy;
                 if y < 0 || y >= h {
                     continue;
                 }
                 let yi = y as usize;
                 if self.row_full[yi] {
-                    self.stats.rows_skipped_full += 1;
                     continue;
                 }
                 let row = &mut self.bits[yi * words..(yi + 1) * words];
@@ -172,7 +234,65 @@ impl CspaceSlice {
                 self.full_rows += 1;
             }
         }
-        self.stats.run_pairs += pairs;
+        pairs
+    }
+
+    /// Merge per output row in the difference array, then OR the union into the bit row; fastest
+    /// on wide grids, where intervals span many words.
+    fn add_rows_diff(
+        &mut self,
+        obstacles: &Region,
+        srows: &[(i32, &[Run])],
+        (sy_lo, sy_hi): (i32, i32),
+    ) -> u64 {
+        let width = self.width as i32;
+        let words = self.words;
+        let oh = obstacles.height() as i32;
+        let mut pairs = 0u64;
+        let h = self.height as i32;
+        let w = width as usize;
+        let diff = &mut self.diff;
+        for y in 0..h {
+            // Shape rows whose obstacle row y + dy exists.
+            if y + sy_hi < 0 || y + sy_lo >= oh {
+                continue;
+            }
+            let yi = y as usize;
+            if self.row_full[yi] {
+                continue;
+            }
+            // Difference array of interval counts over 0..=width: +1 at each forbidden run's
+            // start, -1 at its end. Empty intervals get both at one index and cancel, so the
+            // inner loop has no branch.
+            let mut touched = false;
+            for &(dy, sruns) in srows {
+                let orow = obstacles.row(y + dy);
+                if orow.is_empty() {
+                    continue;
+                }
+                touched = true;
+                for s in sruns {
+                    let (lo_off, hi_off) = (1 - s.end, -s.start);
+                    for o in orow {
+                        let lo = (o.start + lo_off).clamp(0, width);
+                        let hi = (o.end + hi_off).clamp(lo, width);
+                        diff[lo as usize] += 1;
+                        diff[hi as usize] -= 1;
+                    }
+                }
+                pairs += (orow.len() * sruns.len()) as u64;
+            }
+            if !touched {
+                continue;
+            }
+            let row = &mut self.bits[yi * words..(yi + 1) * words];
+            sweep_diff(&mut diff[..], w, row);
+            if row_is_full(row, self.width) {
+                self.row_full[yi] = true;
+                self.full_rows += 1;
+            }
+        }
+        pairs
     }
 
     /// Marks every cell of `region` as forbidden (e.g. constraints from other sources).
@@ -246,6 +366,49 @@ pub fn cspace_obstacle(obstacles: &Region, shape: &Shape) -> (Region, CspaceStat
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+    use crate::dense::Bitmap;
+
+    #[test]
+    fn both_merges_agree() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move |n: u64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x % n) as i64
+        };
+        for (w, h) in [(1u32, 1u32), (13, 9), (64, 20), (200, 30), (129, 7)] {
+            let mut b = crate::RegionBuilder::new(w, h);
+            for _ in 0..80 {
+                let (j, s) = (rnd(u64::from(h)), rnd(u64::from(w) + 10) - 5);
+                b.push(j, s, s + rnd(90));
+            }
+            let o = b.build();
+            let cells: Vec<(i32, i32)> = (0..25)
+                .map(|_| (rnd(41) as i32 - 20, rnd(21) as i32 - 10))
+                .collect();
+            let shape = Shape::from_offsets(&cells);
+            let run = |diff: bool| {
+                let mut s = CspaceSlice::new(w, h);
+                s.use_diff = diff;
+                s.add_obstacle(&o, &shape);
+                s.add_obstacle(&o, &Shape::disk(2.0));
+                s.finish_with_stats()
+            };
+            // (Pair counts may differ: the direct merge notices rows filled by a single interval
+            // earlier and skips the rest of them.)
+            let (a, sa) = run(false);
+            let (b, sb) = run(true);
+            assert_eq!(a, b, "{w}x{h}");
+            assert!(sa.run_pairs > 0 && sb.run_pairs > 0);
+            assert_eq!(
+                Bitmap::from_region(&a),
+                Bitmap::from_region(&o)
+                    .cspace(&shape)
+                    .union(&Bitmap::from_region(&o).dilate_disk(2.0))
+            );
+        }
+    }
 
     #[test]
     fn full_slice_reported_and_skipped() {

@@ -350,8 +350,8 @@ mod cspace {
         let mut s = CspaceSlice::new(8, 8);
         s.add_obstacle(&Region::rect(8, 8, 0, 2, 8, 3), &Shape::disk(0.0));
         s.add_obstacle(&o, &Shape::from_offsets(&[(0, -2), (0, 5)]));
-        // Output row 2 is full: both (obstacle row, shape row) combinations landing there are skipped.
-        assert_eq!(s.stats().rows_skipped_full, 2);
+        // Output row 2 is already full: skipped.
+        assert_eq!(s.stats().rows_skipped_full, 1);
         let (r, stats) = s.finish_with_stats();
         assert_eq!(stats.output_runs, r.run_count() as u64);
     }
