@@ -1,2 +1,43 @@
-//! The `handey` command line (under construction).
-fn main() {}
+//! `handey`: plan two-fingered grasps for pick-and-place on polyhedra.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use handey_cli::commands::{self, CspaceArgs, PlanArgs};
+use handey_cli::tables::{self, TablesArgs};
+
+/// Plan two-fingered grasps for pick-and-place on polyhedra (the HANDEY grasp planner).
+///
+/// Exit codes: 0 plan found, 1 no plan exists, 2 bad input.
+#[derive(Parser)]
+#[command(name = "handey", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a grasp: approach, grasp and departure, verified; writes plan.json and figures.
+    Plan(PlanArgs),
+    /// Dump the C-space stages of one feature pair (PBM images and meta.json).
+    Cspace(CspaceArgs),
+    /// Build an orientation-range table for a robot and a gripper (as `cargo xtask tables`).
+    Tables(TablesArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Plan(a) => commands::plan(a).map(|found| if found { 0 } else { 1 }),
+        Command::Cspace(a) => commands::cspace(a).map(|()| 0),
+        Command::Tables(a) => tables::build_tables(a).map(|()| 0),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

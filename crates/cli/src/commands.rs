@@ -1,0 +1,317 @@
+//! `handey plan` and `handey cspace`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::Args;
+use handey_kinematics::Robot;
+use handey_planner::{ArmInputs, PlanOptions, PlanOutcome, Planner, to_json};
+use handey_scanline::Region;
+use handey_scene::{GripperPart, Scene};
+
+use crate::error::CliError;
+use crate::figures::figures;
+use crate::output::Outputs;
+use crate::tables::default_table;
+
+/// Options shared by `plan` and `cspace`.
+#[derive(Args, Debug, Clone)]
+pub struct ProblemArgs {
+    /// The scene file (RON).
+    pub scene: PathBuf,
+    /// Override the scene's number of θ slices.
+    #[arg(long = "slices", value_name = "K")]
+    pub slices: Option<u32>,
+    /// Plan for the gripper alone: no robot kinematics, no arm collisions.
+    #[arg(long)]
+    pub gripper_only: bool,
+    /// Skip the arm-collision constraint (joint 1-3 regions); the verification still checks links 1-3.
+    #[arg(long)]
+    pub no_arm_collisions: bool,
+    /// The orientation-range table to use (default: the cached default table, built on first use).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// Where default tables are cached (default: $HANDEY_TABLES, else ~/.cache/handey).
+    #[arg(long)]
+    pub table_dir: Option<PathBuf>,
+}
+
+/// Options of `handey plan`.
+#[derive(Args, Debug, Clone)]
+pub struct PlanArgs {
+    #[command(flatten)]
+    /// The problem.
+    pub problem: ProblemArgs,
+    /// Output directory for plan.json and the figures.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Print plan.json to standard output as well.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Options of `handey cspace`.
+#[derive(Args, Debug, Clone)]
+pub struct CspaceArgs {
+    #[command(flatten)]
+    /// The problem.
+    pub problem: ProblemArgs,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Only this phase (default: both).
+    #[arg(long, value_parser = ["pickup", "putdown"])]
+    pub phase: Option<String>,
+    /// Index of the feature pair in the planner's order (default 0, the first tried).
+    #[arg(long, default_value_t = 0)]
+    pub pair: usize,
+}
+
+/// A loaded problem.
+struct Loaded {
+    scene: Scene,
+    robot: Option<Robot>,
+    table: Option<handey_kinematics::Table>,
+}
+
+fn load(args: &ProblemArgs) -> Result<Loaded, CliError> {
+    let mut scene = Scene::load(&args.scene)?;
+    if let Some(k) = args.slices {
+        if !(1..=handey_scene::MAX_THETA_SLICES).contains(&k) {
+            return Err(CliError::Usage(format!(
+                "--slices {k}: expected 1 ..= {}",
+                handey_scene::MAX_THETA_SLICES
+            )));
+        }
+        scene.resolution.theta_slices = k;
+    }
+    if args.gripper_only {
+        return Ok(Loaded {
+            scene,
+            robot: None,
+            table: None,
+        });
+    }
+    let robot = Robot::from_urdf_file(&scene.robot.urdf)?;
+    let source = args.scene.display().to_string();
+    let table = match &args.table {
+        Some(path) => {
+            let tool = crate::tables::tool_spec(&scene.gripper, &source);
+            handey_kinematics::Table::load(path, &robot, &tool, None)?
+        }
+        None => {
+            let dir = args
+                .table_dir
+                .clone()
+                .unwrap_or_else(crate::tables::default_table_dir);
+            default_table(&dir, &robot, &scene.gripper, &source)?.0
+        }
+    };
+    Ok(Loaded {
+        scene,
+        robot: Some(robot),
+        table: Some(table),
+    })
+}
+
+fn arm_inputs<'a>(l: &'a Loaded, args: &ProblemArgs) -> Option<ArmInputs<'a>> {
+    l.robot.as_ref().map(|robot| ArmInputs {
+        robot,
+        table: l.table.as_ref(),
+        arm_collisions: !args.no_arm_collisions,
+    })
+}
+
+/// `handey plan`: plans, writes plan.json and the figures, prints a summary. Returns whether a
+/// plan was found.
+///
+/// # Errors
+/// Bad input (scene, robot, table) or IO.
+pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
+    let t = Instant::now();
+    let loaded = load(&args.problem)?;
+    let load_ms = t.elapsed().as_secs_f64() * 1e3;
+    let planner = Planner::new(
+        &loaded.scene,
+        arm_inputs(&loaded, &args.problem),
+        PlanOptions::default(),
+    );
+    let outcome = planner.plan()?;
+    let json = to_json(&outcome.report)
+        .map_err(|e| CliError::Usage(format!("cannot format plan.json: {e}")))?;
+    let mut outputs = Outputs::default();
+    outputs.add("plan.json", format!("{json}\n"));
+    for (name, svg) in figures(&outcome, loaded.scene.resolution.theta_slices as usize) {
+        outputs.add(name, svg);
+    }
+    outputs.write_all(&args.out)?;
+    if args.json {
+        println!("{json}");
+    }
+    print_summary(&outcome, &args.out, &outputs, load_ms);
+    Ok(outcome.report.feasible)
+}
+
+fn print_summary(outcome: &PlanOutcome, out: &Path, outputs: &Outputs, load_ms: f64) {
+    let r = &outcome.report;
+    println!(
+        "scene {}: {}",
+        r.scene,
+        if r.feasible { "plan found" } else { "no plan" }
+    );
+    if let (Some(p), Some(g), Some(b)) = (&r.feature_pair, &r.grasp, &r.branch) {
+        println!(
+            "  grasp: faces {}-{} (rank {}), x = {:.4} m, y = {:.4} m, θ = {:.4} rad; branch {} at pickup, {} at putdown",
+            p.face_a, p.face_b, p.rank, g.x, g.y, g.theta, b.pickup, b.putdown
+        );
+        println!(
+            "  approach: {} waypoints; departure: {} waypoints",
+            r.approach.len(),
+            r.departure.len()
+        );
+        if let Some(v) = &r.verification {
+            let samples: usize = v.paths.iter().map(|p| p.samples).sum();
+            println!(
+                "  verification: {} ({samples} configurations at ≤ {:.1} mm, ≤ {:.2}°; transit {})",
+                if v.passed { "passed" } else { "FAILED" },
+                v.options.max_step_m * 1e3,
+                v.options.max_step_rad.to_degrees(),
+                v.transit.replace('_', " ")
+            );
+        }
+    }
+    for rej in &r.rejected {
+        println!(
+            "  rejected faces {}-{}: {}",
+            rej.face_a, rej.face_b, rej.reason
+        );
+    }
+    let t = &r.timing;
+    println!(
+        "  time: {:.2} ms planning (projection {:.2}, slices {:.2}, search {:.2}, verification {:.2}); {:.0} ms loading",
+        t.total_ms, t.projection_ms, t.slices_ms, t.search_ms, t.verification_ms, load_ms
+    );
+    let c = &r.counts;
+    println!(
+        "  counts: {} pairs, {} slices built ({} full), {} branch slices, {} run pairs, {} candidates verified",
+        c.pairs_tried,
+        c.slices_built,
+        c.slices_full,
+        c.branch_slices_built,
+        c.runs_processed,
+        c.candidates_verified
+    );
+    println!("  wrote {} files to {}", outputs.len(), out.display());
+}
+
+/// `handey cspace`: dumps the stages of one pair's C-space as binary PBM files and meta.json.
+///
+/// # Errors
+/// Bad input or IO.
+pub fn cspace(args: &CspaceArgs) -> Result<(), CliError> {
+    let loaded = load(&args.problem)?;
+    let planner = Planner::new(
+        &loaded.scene,
+        arm_inputs(&loaded, &args.problem),
+        PlanOptions::default(),
+    );
+    let pairs = planner.feature_pairs()?;
+    let pair = pairs.get(args.pair).ok_or_else(|| {
+        CliError::Usage(format!(
+            "--pair {}: the part has {} graspable feature pairs (0 ..= {})",
+            args.pair,
+            pairs.len(),
+            pairs.len().saturating_sub(1)
+        ))
+    })?;
+    let dump = planner.cspace_dump(pair)?;
+    let frame = dump.projection.frame;
+    let n = dump.part_shapes.len();
+    let mut outputs = Outputs::default();
+    let mut parts_meta = serde_json::Map::new();
+    for (pi, part) in GripperPart::ALL.iter().enumerate() {
+        let mut entries = Vec::new();
+        for (k, shapes) in dump.part_shapes.iter().enumerate() {
+            let Some(shape) = shapes.get(pi) else {
+                continue;
+            };
+            let ((x0, y0), (x1, y1)) = shape.bbox().unwrap_or(((0, 0), (0, 0)));
+            let (w, h) = ((x1 - x0 + 1).max(1) as u32, (y1 - y0 + 1).max(1) as u32);
+            let reference = (-i64::from(x0), -i64::from(y0));
+            let file = format!("parts/{}-{k}.pbm", part.name());
+            outputs.add(&file, pbm(&shape.to_region(w, h, reference)));
+            entries.push(serde_json::json!({"slice": k, "file": file, "reference_cell": [reference.0, reference.1]}));
+        }
+        parts_meta.insert(part.name().to_string(), serde_json::Value::Array(entries));
+    }
+    for (pi, phase) in ["pickup", "putdown"].iter().enumerate() {
+        if args.phase.as_deref().is_some_and(|p| p != *phase) {
+            continue;
+        }
+        let obstacles = if pi == 0 {
+            &dump.projection.pickup
+        } else {
+            &dump.projection.putdown
+        };
+        for part in GripperPart::ALL {
+            outputs.add(
+                format!("{phase}/obstacles-{}.pbm", part.name()),
+                pbm(obstacles.part(part)),
+            );
+        }
+        for k in 0..n {
+            if let Some(r) = dump.gripper[pi].get(k) {
+                outputs.add(format!("{phase}/cspace-gripper-{k}.pbm"), pbm(r));
+            }
+            if let Some(r) = dump.full[pi].get(k) {
+                outputs.add(format!("{phase}/cspace-{k}.pbm"), pbm(r));
+            }
+        }
+    }
+    let thetas: Vec<[f64; 2]> = (0..n)
+        .map(|k| {
+            let (a, b) = handey_planner::slice_range(k, n);
+            [a, b]
+        })
+        .collect();
+    let meta = serde_json::json!({
+        "frame": {"origin": frame.origin, "cell": frame.cell, "width": frame.width, "height": frame.height},
+        "theta_slices": thetas,
+        "parts": parts_meta,
+        "feature_pair": {"face_a": pair.face_a, "face_b": pair.face_b},
+        "notes": "cspace-gripper-<k>: cell p set iff some part cell q has an obstacle of that part at p + q - reference (outside the frame free); cspace-<k>: cells free in no configuration branch once the window border, kinematic and arm constraints are added",
+    });
+    let text = serde_json::to_string_pretty(&meta)
+        .map_err(|e| CliError::Usage(format!("cannot format meta.json: {e}")))?;
+    outputs.add("meta.json", format!("{text}\n"));
+    outputs.write_all(&args.out)?;
+    println!(
+        "wrote {} files to {} ({} θ slices, {} × {} cells of {} m)",
+        outputs.len(),
+        args.out.display(),
+        n,
+        frame.width,
+        frame.height,
+        frame.cell
+    );
+    Ok(())
+}
+
+/// A region as a binary PBM (P4): width × height bits, row j of the file = row j of the region,
+/// set bits = cells in the region.
+pub fn pbm(region: &Region) -> Vec<u8> {
+    let (w, h) = (region.width() as usize, region.height() as usize);
+    let stride = w.div_ceil(8);
+    let mut out = format!("P4\n{w} {h}\n").into_bytes();
+    let header = out.len();
+    out.resize(header + stride * h, 0);
+    for (j, a, b) in region.runs() {
+        let row = header + j as usize * stride;
+        for i in a.max(0) as usize..(b.max(0) as usize).min(w) {
+            if let Some(byte) = out.get_mut(row + i / 8) {
+                *byte |= 0x80 >> (i % 8);
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,41 @@
+//! The command line's error type: every failure is bad input (exit code 2) and says what to fix.
+
+use std::path::{Path, PathBuf};
+
+/// A failure of a `handey` command.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CliError {
+    /// The scene file is unreadable or invalid.
+    #[error(transparent)]
+    Scene(#[from] handey_scene::SceneError),
+    /// The robot or its table is unusable.
+    #[error(transparent)]
+    Kinematics(#[from] handey_kinematics::KinematicsError),
+    /// Planning failed (malformed geometry, not the absence of a plan).
+    #[error(transparent)]
+    Planner(#[from] handey_planner::PlannerError),
+    /// A file could not be written.
+    #[error("cannot {action} {}: {source}", path.display())]
+    Io {
+        /// What was being done.
+        action: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// A command-line value is out of range.
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl CliError {
+    pub(crate) fn io(action: &'static str, path: &Path, source: std::io::Error) -> CliError {
+        CliError::Io {
+            action,
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}

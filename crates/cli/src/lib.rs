@@ -1,0 +1,23 @@
+//! The `handey` command line as a library: `plan` (plan.json and figures), `cspace` (the
+//! C-space stages as PBM files), `tables` (orientation-range tables). `cargo xtask tables`
+//! reuses [`tables::build_tables`].
+//!
+//! Exit codes of the binary: 0 a plan was found (or the command succeeded), 1 no plan exists,
+//! 2 bad input (the message names the file and what to fix).
+//!
+//! ```
+//! use handey_cli::commands::pbm;
+//! use handey_scanline::Region;
+//! let bytes = pbm(&Region::rect(10, 2, 0, 0, 1, 1));
+//! assert_eq!(&bytes[..8], b"P4\n10 2\n");
+//! assert_eq!(bytes[8], 0x80);
+//! ```
+
+pub mod commands;
+mod error;
+mod figures;
+pub mod output;
+pub mod tables;
+
+pub use error::CliError;
+pub use figures::figures;

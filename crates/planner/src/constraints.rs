@@ -1,0 +1,249 @@
+//! The robot's constraints in the grasp plane: kinematic limits from the orientation-range
+//! table and arm collisions from the wrist circles, per phase, θ slice and branch.
+
+use glam::{DAffine3, DVec3};
+use handey_kinematics::{Branch, ThetaRanges};
+use handey_projection::GraspPlaneProjection;
+use handey_scanline::{Frame, Region, RegionBuilder};
+use handey_scene::Scene;
+
+use crate::cspace::{BranchConstraint, GraspPlaneConstraints, slice_range};
+use crate::error::PlannerError;
+use crate::plan::ArmInputs;
+use crate::world::Phase;
+
+/// Side of the square tiles (cells) at whose centres the orientation table is queried. The
+/// table's own regions are several centimetres wide, so a tile of a few millimetres loses
+/// nothing.
+pub const KINEMATIC_TILE_CELLS: u32 = 8;
+
+/// Whether the closed θ interval `[t0, t1]` lies inside one of `ranges` (each `(lo, hi)`
+/// covering `lo..=hi` modulo 2π).
+pub fn interval_inside(ranges: &[(f64, f64)], t0: f64, t1: f64) -> bool {
+    ranges.iter().any(|&(lo, hi)| {
+        let start = (t0 - lo).rem_euclid(std::f64::consts::TAU);
+        start + (t1 - t0) <= hi - lo + 1e-12
+    })
+}
+
+/// Kinematic tiles of one phase: the table's θ ranges at each tile centre.
+#[derive(Debug, Clone)]
+struct KinematicTiles {
+    tiles_x: u32,
+    tiles_y: u32,
+    ranges: Vec<Option<ThetaRanges>>,
+}
+
+impl KinematicTiles {
+    fn new(
+        table: &handey_kinematics::Table,
+        pose_world_base: DAffine3,
+        pose_world_grasp: &DAffine3,
+        frame: &Frame,
+    ) -> KinematicTiles {
+        let placed = table.with_base(pose_world_base);
+        let t = KINEMATIC_TILE_CELLS;
+        let tiles_x = frame.width.div_ceil(t);
+        let tiles_y = frame.height.div_ceil(t);
+        let mut ranges = Vec::with_capacity((tiles_x * tiles_y) as usize);
+        for ty in 0..tiles_y {
+            for tx in 0..tiles_x {
+                let x = frame.origin[0] + (f64::from(tx * t) + 0.5 * f64::from(t)) * frame.cell;
+                let y = frame.origin[1] + (f64::from(ty * t) + 0.5 * f64::from(t)) * frame.cell;
+                ranges.push(placed.query(pose_world_grasp, x, y));
+            }
+        }
+        KinematicTiles {
+            tiles_x,
+            tiles_y,
+            ranges,
+        }
+    }
+
+    /// Cells of tiles where slice `[t0, t1]` is not inside a legal range of `branch`.
+    fn forbidden(&self, frame: &Frame, branch: usize, t0: f64, t1: f64) -> Region {
+        let t = i64::from(KINEMATIC_TILE_CELLS);
+        let mut b = RegionBuilder::new(frame.width, frame.height);
+        for ty in 0..self.tiles_y {
+            for tx in 0..self.tiles_x {
+                let idx = (ty * self.tiles_x + tx) as usize;
+                let ok = self
+                    .ranges
+                    .get(idx)
+                    .and_then(Option::as_ref)
+                    .and_then(|r| r.per_branch.get(branch))
+                    .is_some_and(|r| interval_inside(r, t0, t1));
+                if !ok {
+                    let (x0, y0) = (i64::from(tx) * t, i64::from(ty) * t);
+                    for j in y0..(y0 + t).min(i64::from(frame.height)) {
+                        b.push(j, x0, x0 + t);
+                    }
+                }
+            }
+        }
+        b.build()
+    }
+}
+
+/// Kinematic and arm constraints of one feature pair for a 6-DOF arm (8 branches), computed
+/// per phase on first use (a pair that fails on gripper collisions costs nothing here).
+pub struct RobotConstraints<'s> {
+    frame: Frame,
+    num_slices: usize,
+    pose_world_base: DAffine3,
+    poses_world_grasp: [DAffine3; 2],
+    table: Option<&'s handey_kinematics::Table>,
+    kinematic: [Option<KinematicTiles>; 2],
+    kin_cache: Vec<Option<Region>>,
+    arm_spaces: Option<&'s mut [handey_armspace::ArmSpace; 2]>,
+    p_gripper_wrist: DVec3,
+    arm: [Option<handey_armspace::ArmConstraint>; 2],
+}
+
+impl std::fmt::Debug for RobotConstraints<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RobotConstraints")
+            .field("frame", &self.frame)
+            .field("num_slices", &self.num_slices)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'s> RobotConstraints<'s> {
+    /// The constraints of `projection`'s window with the grasp frames world ← grasp at pickup
+    /// and putdown; `arm_spaces` (pickup, putdown) adds the arm collisions.
+    pub fn new(
+        scene: &Scene,
+        arm: &ArmInputs<'s>,
+        projection: &GraspPlaneProjection,
+        poses_world_grasp: [DAffine3; 2],
+        num_slices: usize,
+        arm_spaces: Option<&'s mut [handey_armspace::ArmSpace; 2]>,
+    ) -> RobotConstraints<'s> {
+        RobotConstraints {
+            frame: projection.frame,
+            num_slices,
+            pose_world_base: scene.robot.base.to_affine(),
+            poses_world_grasp,
+            table: arm.table,
+            kinematic: [None, None],
+            kin_cache: vec![None; 2 * num_slices * 8],
+            arm_spaces,
+            p_gripper_wrist: handey_armspace::gripper_wrist_offset(
+                arm.robot,
+                &scene.gripper.pose_flange_gripper(),
+            ),
+            arm: [None, None],
+        }
+    }
+
+    fn arm_constraint(
+        &mut self,
+        pi: usize,
+    ) -> Result<Option<&handey_armspace::ArmConstraint>, PlannerError> {
+        let Some(spaces) = self.arm_spaces.as_deref_mut() else {
+            return Ok(None);
+        };
+        if self.arm[pi].is_none() {
+            let thetas: Vec<(f64, f64)> = (0..self.num_slices)
+                .map(|k| slice_range(k, self.num_slices))
+                .collect();
+            let (Some(space), Some(pose)) = (spaces.get_mut(pi), self.poses_world_grasp.get(pi))
+            else {
+                return Err(PlannerError::Internal {
+                    what: "phase index",
+                });
+            };
+            let c = space
+                .arm_constraint(pose, &self.frame, self.p_gripper_wrist, &thetas)
+                .map_err(|e| PlannerError::Constraint {
+                    what: "arm constraint",
+                    message: e.to_string(),
+                })?;
+            self.arm[pi] = Some(c);
+        }
+        Ok(self.arm[pi].as_ref())
+    }
+}
+
+fn phase_index(p: Phase) -> usize {
+    match p {
+        Phase::Pickup => 0,
+        Phase::Putdown => 1,
+    }
+}
+
+impl GraspPlaneConstraints for RobotConstraints<'_> {
+    fn branches(&self) -> usize {
+        8
+    }
+
+    fn branch_name(&self, b: usize) -> String {
+        u8::try_from(b)
+            .ok()
+            .and_then(Branch::from_index)
+            .map_or_else(|| format!("branch {b}"), |b| b.name().to_string())
+    }
+
+    fn forbidden(
+        &mut self,
+        phase: Phase,
+        k: usize,
+        b: usize,
+    ) -> Result<BranchConstraint, PlannerError> {
+        let pi = phase_index(phase);
+        let kinematic = match self.table {
+            None => None,
+            Some(table) => {
+                if self.kinematic[pi].is_none() {
+                    self.kinematic[pi] = Some(KinematicTiles::new(
+                        table,
+                        self.pose_world_base,
+                        &self.poses_world_grasp[pi],
+                        &self.frame,
+                    ));
+                }
+                let idx = (pi * self.num_slices + k) * 8 + b;
+                if self.kin_cache.get(idx).is_some_and(Option::is_none)
+                    && let Some(tiles) = &self.kinematic[pi]
+                {
+                    let (t0, t1) = slice_range(k, self.num_slices);
+                    let r = tiles.forbidden(&self.frame, b, t0, t1);
+                    if let Some(slot) = self.kin_cache.get_mut(idx) {
+                        *slot = Some(r);
+                    }
+                }
+                self.kin_cache.get(idx).cloned().flatten()
+            }
+        };
+        let branch =
+            u8::try_from(b)
+                .ok()
+                .and_then(Branch::from_index)
+                .ok_or(PlannerError::Internal {
+                    what: "branch index",
+                })?;
+        let arm = self
+            .arm_constraint(pi)?
+            .and_then(|a| a.forbidden(k, branch).cloned());
+        Ok(BranchConstraint { kinematic, arm })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interval_inside_handles_wrap() {
+        let tau = std::f64::consts::TAU;
+        assert!(interval_inside(&[(0.0, 1.0)], 0.2, 0.8));
+        assert!(!interval_inside(&[(0.0, 1.0)], 0.8, 1.2));
+        // A range crossing 2π.
+        assert!(interval_inside(&[(6.0, 6.6)], 6.1, 6.5));
+        assert!(interval_inside(&[(6.0, 6.6)], 6.1 - tau, 6.5 - tau));
+        assert!(interval_inside(&[(6.0, 6.6)], 0.0, 0.3));
+        // The whole circle.
+        assert!(interval_inside(&[(0.0, tau)], -3.0, -2.5));
+    }
+}

@@ -1,0 +1,575 @@
+//! The search of one feature pair: grasp points free at pickup and putdown, connected through
+//! free space to an approach point (pickup C-space) and to a departure point (putdown C-space).
+
+use handey_projection::GraspPlaneProjection;
+use handey_scanline::{Frame, Region, StackSearch, StackStep};
+use handey_scene::FeaturePair;
+
+use crate::cspace::{GraspPlaneConstraints, PhaseCspace, SliceShapes, slice_centre, slice_of};
+use crate::error::PlannerError;
+use crate::world::Phase;
+
+/// How far a pair got before it failed; later stages are better. Ordered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// No reference point whose inscribed finger circle lies inside both features.
+    NoGraspRegion,
+    /// Every candidate grasp point collides with the gripper at pickup.
+    GripperCollisionAtPickup,
+    /// Every candidate grasp point collides with the gripper at putdown.
+    GripperCollisionAtPutdown,
+    /// No branch reaches a collision-free grasp at pickup within the joint limits.
+    KinematicallyInfeasibleAtPickup,
+    /// No branch reaches a collision-free grasp at putdown within the joint limits.
+    KinematicallyInfeasibleAtPutdown,
+    /// The arm (links 1-3) collides at every remaining grasp.
+    ArmCollision,
+    /// No remaining grasp is connected to an approach point at pickup.
+    NoApproachConnection,
+    /// No remaining grasp is connected to a departure point at putdown.
+    NoDepartureConnection,
+    /// Candidate plans were found but none passed the exact verification.
+    VerificationFailed,
+    /// A verified plan.
+    Planned,
+}
+
+impl Stage {
+    /// A sentence for reports.
+    pub fn explain(self) -> &'static str {
+        match self {
+            Stage::NoGraspRegion => {
+                "no grasp region: the inscribed finger circle fits inside the overlap of the two faces nowhere"
+            }
+            Stage::GripperCollisionAtPickup => {
+                "every candidate grasp puts the gripper in collision at pickup"
+            }
+            Stage::GripperCollisionAtPutdown => {
+                "every candidate grasp free at pickup puts the gripper in collision at putdown"
+            }
+            Stage::KinematicallyInfeasibleAtPickup => {
+                "kinematically infeasible at pickup: no collision-free grasp is reachable within the joint limits"
+            }
+            Stage::KinematicallyInfeasibleAtPutdown => {
+                "kinematically infeasible at putdown: no grasp reachable at pickup is reachable at putdown"
+            }
+            Stage::ArmCollision => {
+                "arm collision: links 1-3 hit an obstacle at every remaining grasp"
+            }
+            Stage::NoApproachConnection => {
+                "no approach connection: no grasp is connected through free space to an approach point at pickup"
+            }
+            Stage::NoDepartureConnection => {
+                "no departure connection: no grasp reachable from an approach point is connected to a departure point at putdown"
+            }
+            Stage::VerificationFailed => "candidate plans failed the exact verification",
+            Stage::Planned => "planned",
+        }
+    }
+}
+
+/// A grasp-plane configuration: reference point `(x, y)` (metres, grasp frame) and θ (radians).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Config {
+    /// x along `u`, metres.
+    pub x: f64,
+    /// y along `v`, metres.
+    pub y: f64,
+    /// θ about `n` from `u`, radians.
+    pub theta: f64,
+}
+
+/// A candidate plan of one pair from the rasters, before exact verification.
+#[derive(Debug, Clone)]
+pub struct Candidate {
+    /// The grasp configuration (a cell centre at a slice centre).
+    pub grasp: Config,
+    /// Pickup branch index.
+    pub branch_pickup: usize,
+    /// Putdown branch index.
+    pub branch_putdown: usize,
+    /// Approach point → grasp point, simplified waypoints.
+    pub approach: Vec<Config>,
+    /// Grasp point → departure point, simplified waypoints.
+    pub departure: Vec<Config>,
+    /// Raw cell paths (slice, i, j), for figures: approach → grasp and grasp → departure.
+    pub approach_cells: Vec<StackStep>,
+    /// See `approach_cells`.
+    pub departure_cells: Vec<StackStep>,
+}
+
+/// Tunables of the search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchOptions {
+    /// At most this many candidate grasps are handed to verification per pair.
+    pub max_candidates: usize,
+    /// At most this many pickup searches per (slice, branch) before giving up on it.
+    pub max_retries: usize,
+}
+
+impl Default for SearchOptions {
+    fn default() -> Self {
+        SearchOptions {
+            max_candidates: 8,
+            max_retries: 6,
+        }
+    }
+}
+
+/// Everything the search of one pair needs, borrowed.
+pub struct PairSearch<'p, 'c> {
+    /// The pair.
+    pub pair: &'p FeaturePair,
+    /// Its projection.
+    pub projection: &'p GraspPlaneProjection,
+    /// Pickup C-space.
+    pub pickup: PhaseCspace<'p>,
+    /// Putdown C-space.
+    pub putdown: PhaseCspace<'p>,
+    /// Footprint shapes per slice.
+    pub shapes: &'c mut SliceShapes,
+    /// Kinematic and arm constraints.
+    pub constraints: &'c mut dyn GraspPlaneConstraints,
+    /// The θ slice to try first (e.g. flange pointing up); then neighbours alternately.
+    pub preferred_theta: f64,
+    /// Tunables.
+    pub options: SearchOptions,
+    /// Furthest stage reached.
+    pub stage: Stage,
+}
+
+impl<'p, 'c> PairSearch<'p, 'c> {
+    fn num_slices(&self) -> usize {
+        self.shapes.num_slices()
+    }
+
+    fn frame(&self) -> &Frame {
+        &self.projection.frame
+    }
+
+    fn advance(&mut self, s: Stage) {
+        if s > self.stage {
+            self.stage = s;
+        }
+    }
+
+    /// Slices in search order: the preferred one, then alternately its neighbours.
+    fn slice_order(&self) -> Vec<usize> {
+        let n = self.num_slices();
+        let k0 = slice_of(self.preferred_theta, n);
+        let mut out = Vec::with_capacity(n);
+        out.push(k0);
+        for d in 1..=n / 2 {
+            out.push((k0 + d) % n);
+            let down = (k0 + n - d % n) % n;
+            if !out.contains(&down) {
+                out.push(down);
+            }
+        }
+        out.truncate(n);
+        out
+    }
+
+    /// Runs the search and calls `accept` on each candidate (the exact verification) until it
+    /// returns true. Returns the accepted candidate, if any; `self.stage` says how far it got.
+    ///
+    /// # Errors
+    /// Errors from building slices or constraints.
+    pub fn run(
+        &mut self,
+        mut accept: impl FnMut(&Candidate) -> Result<bool, PlannerError>,
+    ) -> Result<Option<Candidate>, PlannerError> {
+        let grasp_candidates = &self.projection.grasp_candidates;
+        if grasp_candidates.is_empty() {
+            self.advance(Stage::NoGraspRegion);
+            return Ok(None);
+        }
+        let nb = self.constraints.branches();
+        let mut tried = 0usize;
+        for k in self.slice_order() {
+            // Grasp points free for the gripper at both ends.
+            let at_pickup =
+                grasp_candidates.difference(self.pickup.gripper_blocked(k, self.shapes)?);
+            if at_pickup.is_empty() {
+                self.advance(Stage::GripperCollisionAtPickup);
+                continue;
+            }
+            let both = at_pickup.difference(self.putdown.gripper_blocked(k, self.shapes)?);
+            if both.is_empty() {
+                self.advance(Stage::GripperCollisionAtPutdown);
+                continue;
+            }
+            self.advance(Stage::GripperCollisionAtPutdown);
+            // Per branch: reachable grasps at putdown (any branch) and at pickup (branch bp).
+            let mut put_any = Region::empty(both.width(), both.height());
+            let mut put_kin_any = Region::empty(both.width(), both.height());
+            for bd in 0..nb {
+                let c = self.constraints.forbidden(Phase::Putdown, k, bd)?;
+                let mut kin_ok = both.clone();
+                if let Some(kin) = &c.kinematic {
+                    kin_ok.subtract(kin);
+                }
+                put_kin_any.union_with(&kin_ok);
+                let free = self.putdown.free(k, bd, self.shapes, self.constraints)?;
+                put_any.union_with(&both.intersection(free));
+            }
+            for bp in 0..nb {
+                let c = self.constraints.forbidden(Phase::Pickup, k, bp)?;
+                let mut kin_ok = both.clone();
+                if let Some(kin) = &c.kinematic {
+                    kin_ok.subtract(kin);
+                }
+                if kin_ok.is_empty() {
+                    self.advance(Stage::GripperCollisionAtPutdown);
+                    continue;
+                }
+                self.advance(Stage::KinematicallyInfeasibleAtPickup);
+                if kin_ok.intersection(&put_kin_any).is_empty() {
+                    continue;
+                }
+                self.advance(Stage::KinematicallyInfeasibleAtPutdown);
+                let free_p = self
+                    .pickup
+                    .free(k, bp, self.shapes, self.constraints)?
+                    .clone();
+                let mut seeds = both.intersection(&free_p).intersection(&put_any);
+                if seeds.is_empty() {
+                    continue;
+                }
+                self.advance(Stage::ArmCollision);
+                for _ in 0..self.options.max_retries {
+                    if seeds.is_empty() {
+                        break;
+                    }
+                    let tiered = self.stable_tier(&seeds);
+                    let Some((grasp_cell, approach_cells)) = self.pickup_search(k, bp, &tiered)?
+                    else {
+                        if tiered == seeds {
+                            break;
+                        }
+                        // The most stable tier has no approach; widen to all seeds.
+                        seeds.subtract(&tiered);
+                        continue;
+                    };
+                    self.advance(Stage::NoApproachConnection);
+                    let (gi, gj) = (grasp_cell.i, grasp_cell.j);
+                    let mut found = None;
+                    let mut dead = Region::full(seeds.width(), seeds.height());
+                    for bd in 0..nb {
+                        if !self
+                            .putdown
+                            .free(k, bd, self.shapes, self.constraints)?
+                            .contains(i64::from(gi), i64::from(gj))
+                        {
+                            continue;
+                        }
+                        match self.putdown_search(k, bd, gi, gj)? {
+                            Ok(path) => {
+                                found = Some((bd, path));
+                                break;
+                            }
+                            Err(reached) => dead.intersect_with(&reached),
+                        }
+                    }
+                    let Some((bd, departure_cells)) = found else {
+                        // Every grasp in the same putdown components fails the same way.
+                        dead.union_with(&Region::rect(
+                            seeds.width(),
+                            seeds.height(),
+                            i64::from(gi),
+                            i64::from(gj),
+                            i64::from(gi) + 1,
+                            i64::from(gj) + 1,
+                        ));
+                        seeds.subtract(&dead);
+                        continue;
+                    };
+                    self.advance(Stage::NoDepartureConnection);
+                    let candidate = self.candidate(k, bp, bd, approach_cells, departure_cells)?;
+                    tried += 1;
+                    if accept(&candidate)? {
+                        self.advance(Stage::Planned);
+                        return Ok(Some(candidate));
+                    }
+                    self.advance(Stage::VerificationFailed);
+                    if tried >= self.options.max_candidates {
+                        return Ok(None);
+                    }
+                    // Drop this grasp and its neighbourhood; try again.
+                    let r = 2;
+                    seeds.subtract(&Region::rect(
+                        seeds.width(),
+                        seeds.height(),
+                        i64::from(gi - r),
+                        i64::from(gj - r),
+                        i64::from(gi + r + 1),
+                        i64::from(gj + r + 1),
+                    ));
+                }
+            }
+        }
+        Ok(None)
+    }
+
+    /// The seeds within the best stability tier: within two cells of the most stable seed's
+    /// distance to the projected centre of mass.
+    fn stable_tier(&self, seeds: &Region) -> Region {
+        let frame = *self.frame();
+        let score = |i: i32, j: i32| {
+            let c = frame.cell_center(i64::from(i), j64(j));
+            self.pair.stability(glam::DVec2::new(c[0], c[1]))
+        };
+        // The best score over seed cells (scan runs; a run's best cell is its nearest to x = 0).
+        let mut best = f64::NEG_INFINITY;
+        for (j, a, b) in seeds.runs() {
+            for i in a..b {
+                best = best.max(score(i, j));
+            }
+        }
+        let slack = 2.0 * frame.cell;
+        let mut out = handey_scanline::RegionBuilder::new(seeds.width(), seeds.height());
+        for (j, a, b) in seeds.runs() {
+            for i in a..b {
+                if score(i, j) >= best - slack {
+                    out.push_cell(i64::from(i), i64::from(j));
+                }
+            }
+        }
+        out.build()
+    }
+
+    /// Breadth-first search in the pickup C-space of branch `bp` from the seeds in slice `k` to
+    /// an approach point. Returns the grasp cell and the path approach → grasp.
+    fn pickup_search(
+        &mut self,
+        k: usize,
+        bp: usize,
+        seeds: &Region,
+    ) -> Result<Option<(StackStep, Vec<StackStep>)>, PlannerError> {
+        let n = self.num_slices();
+        let mut search = StackSearch::new(n, true);
+        search.add_seeds(k, seeds);
+        let goal_region = &self.projection.approach_candidates;
+        let (pickup, shapes, constraints) =
+            (&mut self.pickup, &mut *self.shapes, &mut *self.constraints);
+        let hit = search.run(
+            |s| pickup.free(s, bp, shapes, constraints).cloned(),
+            |_s, j, a, b| first_in(goal_region, j, a, b),
+        )?;
+        let Some(hit) = hit else { return Ok(None) };
+        let Some(mut path) = search.path_to(hit.slice, hit.i, hit.j) else {
+            return Err(PlannerError::Internal {
+                what: "search hit without a path",
+            });
+        };
+        let Some(&grasp) = path.first() else {
+            return Err(PlannerError::Internal {
+                what: "empty search path",
+            });
+        };
+        path.reverse();
+        Ok(Some((grasp, path)))
+    }
+
+    /// Search in the putdown C-space of branch `bd` from the grasp cell to a departure point:
+    /// the path grasp → departure, or the reached cells of slice `k` when none is reachable.
+    fn putdown_search(
+        &mut self,
+        k: usize,
+        bd: usize,
+        gi: i32,
+        gj: i32,
+    ) -> Result<Result<Vec<StackStep>, Region>, PlannerError> {
+        let n = self.num_slices();
+        let (w, h) = (self.frame().width, self.frame().height);
+        let mut search = StackSearch::new(n, true);
+        search.add_seeds(
+            k,
+            &Region::rect(
+                w,
+                h,
+                i64::from(gi),
+                i64::from(gj),
+                i64::from(gi) + 1,
+                i64::from(gj) + 1,
+            ),
+        );
+        let goal_region = &self.projection.departure_candidates;
+        let (putdown, shapes, constraints) =
+            (&mut self.putdown, &mut *self.shapes, &mut *self.constraints);
+        let hit = search.run(
+            |s| putdown.free(s, bd, shapes, constraints).cloned(),
+            |_s, j, a, b| first_in(goal_region, j, a, b),
+        )?;
+        match hit {
+            Some(hit) => {
+                search
+                    .path_to(hit.slice, hit.i, hit.j)
+                    .map(Ok)
+                    .ok_or(PlannerError::Internal {
+                        what: "search hit without a path",
+                    })
+            }
+            None => Ok(Err(search.reached(k))),
+        }
+    }
+
+    fn candidate(
+        &mut self,
+        k: usize,
+        bp: usize,
+        bd: usize,
+        approach_cells: Vec<StackStep>,
+        departure_cells: Vec<StackStep>,
+    ) -> Result<Candidate, PlannerError> {
+        let n = self.num_slices();
+        let frame = *self.frame();
+        let grasp_step = departure_cells
+            .first()
+            .copied()
+            .ok_or(PlannerError::Internal {
+                what: "empty departure path",
+            })?;
+        let c = frame.cell_center(i64::from(grasp_step.i), i64::from(grasp_step.j));
+        let grasp = Config {
+            x: c[0],
+            y: c[1],
+            theta: slice_centre(k, n),
+        };
+        let approach = self.simplify(Phase::Pickup, bp, &approach_cells)?;
+        let departure = self.simplify(Phase::Putdown, bd, &departure_cells)?;
+        Ok(Candidate {
+            grasp,
+            branch_pickup: bp,
+            branch_putdown: bd,
+            approach,
+            departure,
+            approach_cells,
+            departure_cells,
+        })
+    }
+
+    /// Few straight segments through free cells: from each kept step, the farthest later step
+    /// whose straight (x, y, θ) segment stays in free cells of the branch's slices.
+    fn simplify(
+        &mut self,
+        phase: Phase,
+        b: usize,
+        steps: &[StackStep],
+    ) -> Result<Vec<Config>, PlannerError> {
+        let n = self.num_slices();
+        let frame = *self.frame();
+        let conf = |s: &StackStep| {
+            let c = frame.cell_center(i64::from(s.i), i64::from(s.j));
+            (c[0], c[1], s.slice)
+        };
+        let mut out = Vec::new();
+        let Some(first) = steps.first() else {
+            return Ok(out);
+        };
+        let mut i = 0usize;
+        let (x, y, s) = conf(first);
+        out.push(Config {
+            x,
+            y,
+            theta: slice_centre(s, n),
+        });
+        // Unwrapped slice coordinate along the path, so θ interpolation follows the path.
+        let mut unwrapped = vec![0i64; steps.len()];
+        for w in 1..steps.len() {
+            let d = steps[w].slice as i64 - steps[w - 1].slice as i64;
+            let d = if d > 1 {
+                d - n as i64
+            } else if d < -1 {
+                d + n as i64
+            } else {
+                d
+            };
+            unwrapped[w] = unwrapped[w - 1] + d;
+        }
+        while i + 1 < steps.len() {
+            let mut best = i + 1;
+            // Binary-ish scan from the far end keeps segment count low; linear is fine for
+            // the short paths the breadth-first search gives.
+            for j in (i + 2..steps.len()).rev() {
+                if self.segment_free(phase, b, &steps[i], &steps[j], unwrapped[i], unwrapped[j])? {
+                    best = j;
+                    break;
+                }
+            }
+            let (x, y, s) = conf(&steps[best]);
+            let theta = slice_centre(steps[0].slice, n)
+                + (unwrapped[best]) as f64 * std::f64::consts::TAU / n as f64;
+            let _ = s;
+            out.push(Config { x, y, theta });
+            i = best;
+        }
+        Ok(out)
+    }
+
+    /// True when the straight segment between two path steps stays in free cells, sampled at
+    /// a tenth of a cell in (x, y) and a tenth of a slice in θ.
+    fn segment_free(
+        &mut self,
+        phase: Phase,
+        b: usize,
+        a: &StackStep,
+        c: &StackStep,
+        ua: i64,
+        uc: i64,
+    ) -> Result<bool, PlannerError> {
+        let n = self.num_slices() as i64;
+        let di = f64::from(c.i - a.i);
+        let dj = f64::from(c.j - a.j);
+        let ds = (uc - ua) as f64;
+        let samples = ((di.abs().max(dj.abs()).max(ds.abs())) * 10.0)
+            .ceil()
+            .max(1.0) as usize;
+        for t in 0..=samples {
+            let f = t as f64 / samples as f64;
+            let ci = (f64::from(a.i) + 0.5 + f * di).floor() as i64;
+            let cj = (f64::from(a.j) + 0.5 + f * dj).floor() as i64;
+            let us = ua as f64 + f * ds;
+            // The slice of the interpolated θ (slice index along the unwrapped path).
+            let s_rel = us.round() as i64;
+            let s = (a.slice as i64 + (s_rel - ua)).rem_euclid(n) as usize;
+            // At exact half-slice points θ lies on a boundary; both neighbours must be free.
+            let boundary = (us - us.floor() - 0.5).abs() < 1e-9;
+            let cs = match phase {
+                Phase::Pickup => &mut self.pickup,
+                Phase::Putdown => &mut self.putdown,
+            };
+            if !cs
+                .free(s, b, self.shapes, self.constraints)?
+                .contains(ci, cj)
+            {
+                return Ok(false);
+            }
+            if boundary {
+                let s2 = (a.slice as i64 + (us.floor() as i64 - ua)).rem_euclid(n) as usize;
+                if !cs
+                    .free(s2, b, self.shapes, self.constraints)?
+                    .contains(ci, cj)
+                {
+                    return Ok(false);
+                }
+            }
+        }
+        Ok(true)
+    }
+}
+
+#[inline]
+fn j64(j: i32) -> i64 {
+    i64::from(j)
+}
+
+/// The first cell of `region` in row `j` within `[a, b)`, if any.
+fn first_in(region: &Region, j: i32, a: i32, b: i32) -> Option<i32> {
+    region
+        .row(j)
+        .iter()
+        .find(|r| r.end > a && r.start < b)
+        .map(|r| r.start.max(a))
+}

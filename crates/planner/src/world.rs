@@ -1,0 +1,259 @@
+//! The exact collision model of one phase: the scene's solids as parry3d-f64 meshes, tested
+//! against gripper boxes and robot link shapes (surfaces and containment, so solid ∩ solid).
+
+use glam::{DAffine3, DVec3};
+use handey_scene::{Scene, affine_to_parry};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::query::intersection_test;
+use parry3d_f64::shape::{Cuboid, Shape, TriMesh};
+
+use crate::error::PlannerError;
+
+/// Which end of the pick-and-place the obstacles describe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Phase {
+    /// The part at its pickup pose.
+    Pickup,
+    /// The part at its putdown pose.
+    Putdown,
+}
+
+impl Phase {
+    /// Both phases, pickup first.
+    pub const BOTH: [Phase; 2] = [Phase::Pickup, Phase::Putdown];
+
+    /// `"pickup"` or `"putdown"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Pickup => "pickup",
+            Phase::Putdown => "putdown",
+        }
+    }
+}
+
+/// One closed solid of the world: its mesh, pose and world bounding box.
+#[derive(Clone)]
+pub struct Solid {
+    /// The object's name in the scene.
+    pub name: String,
+    mesh: TriMesh,
+    pose: parry3d_f64::math::Pose,
+    /// World-frame vertices (for containment tests and ray parity).
+    vertices_world: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+    aabb: Aabb,
+}
+
+impl std::fmt::Debug for Solid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Solid")
+            .field("name", &self.name)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Solid {
+    fn new(
+        name: &str,
+        poly: &handey_scene::Polyhedron,
+        pose_world_object: &DAffine3,
+    ) -> Result<Solid, PlannerError> {
+        let mesh = poly.to_trimesh().map_err(|e| PlannerError::Scene {
+            object: name.to_string(),
+            message: e.to_string(),
+        })?;
+        let vertices_world = poly.vertices_world(pose_world_object);
+        let triangles: Vec<[u32; 3]> = poly
+            .triangles()
+            .iter()
+            .map(|t| t.map(|i| u32::try_from(i).unwrap_or(u32::MAX)))
+            .collect();
+        let (lo, hi) = vertices_world.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+        );
+        Ok(Solid {
+            name: name.to_string(),
+            mesh,
+            pose: affine_to_parry(pose_world_object),
+            vertices_world,
+            triangles,
+            aabb: Aabb::new(lo, hi),
+        })
+    }
+
+    /// True when the world point lies strictly inside the closed solid (ray parity along a
+    /// fixed generic direction; points on the surface may go either way, which the surface
+    /// intersection test covers).
+    pub fn contains_point(&self, p: DVec3) -> bool {
+        if !self.aabb.contains_local_point(p) {
+            return false;
+        }
+        // A direction with irrational-looking components avoids edges and vertices in practice.
+        let d = DVec3::new(0.573_804_2, 0.436_193_1, 0.693_146_7).normalize();
+        let mut crossings = 0u32;
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.vertices_world.get(i as usize).copied());
+            let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+                continue;
+            };
+            if ray_hits_triangle(p, d, a, b, c) {
+                crossings += 1;
+            }
+        }
+        crossings % 2 == 1
+    }
+
+    /// True when `shape` at world pose `pose` overlaps the solid (touching counts).
+    fn overlaps(&self, shape: &dyn Shape, pose: &parry3d_f64::math::Pose, aabb: &Aabb) -> bool {
+        if !self.aabb.intersects(aabb) {
+            return false;
+        }
+        if intersection_test(pose, shape, &self.pose, &self.mesh).map_or(true, |r| r.intersecting) {
+            return true;
+        }
+        // No surface contact: either disjoint, or one solid inside the other.
+        if self.contains_point(pose.translation) {
+            return true;
+        }
+        self.vertices_world
+            .first()
+            .is_some_and(|v| shape.contains_point(pose, *v))
+    }
+}
+
+/// Möller–Trumbore ray/triangle test for the half-line `p + t·d`, `t > 0`.
+fn ray_hits_triangle(p: DVec3, d: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let e1 = b - a;
+    let e2 = c - a;
+    let h = d.cross(e2);
+    let det = e1.dot(h);
+    if det.abs() < 1e-300 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = p - a;
+    let u = s.dot(h) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    e2.dot(q) * inv > 0.0
+}
+
+/// The solids of one phase: every scene object (table included) and the part at that phase.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// The phase these solids describe.
+    pub phase: Phase,
+    solids: Vec<Solid>,
+}
+
+impl World {
+    /// The world of `scene` at `phase`.
+    ///
+    /// # Errors
+    /// [`PlannerError::Scene`] if a solid cannot be turned into a mesh.
+    pub fn new(scene: &Scene, phase: Phase) -> Result<World, PlannerError> {
+        let mut solids = Vec::with_capacity(scene.obstacles.len() + 1);
+        for o in &scene.obstacles {
+            solids.push(Solid::new(
+                &o.name,
+                &o.solid,
+                &o.pose_world_object.to_affine(),
+            )?);
+        }
+        let pose = match phase {
+            Phase::Pickup => scene.part.pickup.to_affine(),
+            Phase::Putdown => scene.part.putdown.to_affine(),
+        };
+        solids.push(Solid::new(&scene.part.name, &scene.part.solid, &pose)?);
+        Ok(World { phase, solids })
+    }
+
+    /// The solids.
+    pub fn solids(&self) -> &[Solid] {
+        &self.solids
+    }
+
+    /// The name of the first solid that a box (half extents, world ← box) overlaps.
+    pub fn box_hit(&self, pose_world_box: &DAffine3, half_extents: DVec3) -> Option<&str> {
+        let cuboid = Cuboid::new(half_extents);
+        self.shape_hit(&cuboid, &affine_to_parry(pose_world_box))
+    }
+
+    /// The name of the first solid that `shape` at world pose `pose` overlaps.
+    pub fn shape_hit(&self, shape: &dyn Shape, pose: &parry3d_f64::math::Pose) -> Option<&str> {
+        let aabb = shape.compute_aabb(pose).loosened(1e-9);
+        self.solids
+            .iter()
+            .find(|s| s.overlaps(shape, pose, &aabb))
+            .map(|s| s.name.as_str())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_parity_inside_and_outside_a_cube() {
+        let poly =
+            handey_scene::Polyhedron::cuboid([0.1, 0.1, 0.1], std::path::Path::new("t"), "cube")
+                .unwrap();
+        let s = Solid::new(
+            "cube",
+            &poly,
+            &DAffine3::from_translation(DVec3::new(1.0, 0.0, 0.0)),
+        )
+        .unwrap();
+        assert!(s.contains_point(DVec3::new(1.0, 0.0, 0.0)));
+        assert!(s.contains_point(DVec3::new(1.04, -0.04, 0.03)));
+        assert!(!s.contains_point(DVec3::new(1.06, 0.0, 0.0)));
+        assert!(!s.contains_point(DVec3::ZERO));
+    }
+
+    #[test]
+    fn boxes_inside_touching_and_apart() {
+        let poly =
+            handey_scene::Polyhedron::cuboid([0.2, 0.2, 0.2], std::path::Path::new("t"), "big")
+                .unwrap();
+        let world = World {
+            phase: Phase::Pickup,
+            solids: vec![Solid::new("big", &poly, &DAffine3::IDENTITY).unwrap()],
+        };
+        let small = DVec3::splat(0.01);
+        // Fully inside: no surface contact, still a collision.
+        assert_eq!(world.box_hit(&DAffine3::IDENTITY, small), Some("big"));
+        // Crossing the surface.
+        assert!(
+            world
+                .box_hit(
+                    &DAffine3::from_translation(DVec3::new(0.1, 0.0, 0.0)),
+                    small
+                )
+                .is_some()
+        );
+        // Apart.
+        assert!(
+            world
+                .box_hit(
+                    &DAffine3::from_translation(DVec3::new(0.2, 0.0, 0.0)),
+                    small
+                )
+                .is_none()
+        );
+        // The solid inside a huge box.
+        assert!(
+            world
+                .box_hit(&DAffine3::IDENTITY, DVec3::splat(1.0))
+                .is_some()
+        );
+    }
+}
