@@ -938,6 +938,45 @@ mod tests {
         );
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(256))]
+        #[test]
+        fn circular_runs_cover_exactly_the_set_bits_maximally(
+            n in 8usize..200,
+            seed in proptest::prelude::any::<u64>(),
+        ) {
+            let mut state = seed | 1;
+            let set: Vec<usize> = (0..n)
+                .filter(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    state % 3 != 0
+                })
+                .collect();
+            let bits = bits_of(&set, n);
+            let runs = circular_runs(&bits, n);
+            // Reference: membership by brute force.
+            let mut covered = vec![0usize; n];
+            for &(start, len) in &runs {
+                for t in 0..=len as usize {
+                    covered[(start as usize + t) % n] += 1;
+                }
+                if (len as usize) < n {
+                    // Maximal: the neighbours outside the run are clear.
+                    let before = (start as usize + n - 1) % n;
+                    let after = (start as usize + len as usize + 1) % n;
+                    proptest::prop_assert!(!set.contains(&before) && !set.contains(&after));
+                }
+            }
+            for i in 0..n {
+                let expected = usize::from(set.contains(&i));
+                let full = runs == vec![(0, n as u32)];
+                proptest::prop_assert!(covered[i] == expected || (full && covered[i] >= 1), "bit {i}");
+            }
+        }
+    }
+
     #[test]
     fn pack_round_trips() {
         for (b, s, l) in [(0u8, 0u32, 0u32), (7, 16383, 16384), (3, 100, 5)] {
