@@ -969,10 +969,10 @@ mod tests {
                     proptest::prop_assert!(!set.contains(&before) && !set.contains(&after));
                 }
             }
-            for i in 0..n {
+            let full = runs == vec![(0, n as u32)];
+            for (i, &c) in covered.iter().enumerate() {
                 let expected = usize::from(set.contains(&i));
-                let full = runs == vec![(0, n as u32)];
-                proptest::prop_assert!(covered[i] == expected || (full && covered[i] >= 1), "bit {i}");
+                proptest::prop_assert!(c == expected || (full && c >= 1), "bit {i}");
             }
         }
     }
