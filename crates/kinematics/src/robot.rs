@@ -409,6 +409,16 @@ impl Robot {
         pose_base_flange.translation - self.opw.c4 * pose_base_flange.matrix3.z_axis
     }
 
+    /// The wrist centre (base frame) when the gripper is at base ← gripper with the tool
+    /// transform flange ← gripper.
+    pub fn wrist_centre_of_gripper(
+        &self,
+        pose_base_gripper: &DAffine3,
+        pose_flange_gripper: &DAffine3,
+    ) -> DVec3 {
+        self.wrist_centre_of_flange(&(*pose_base_gripper * pose_flange_gripper.inverse()))
+    }
+
     /// Joints 1–3 solutions (up to four: shoulder × elbow) placing the wrist centre at
     /// `p_base_wrist`, within the limits of joints 1–3, ordered front-up, front-down, back-up,
     /// back-down. Joints 4–6 do not move the wrist centre, so

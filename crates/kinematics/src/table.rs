@@ -211,6 +211,35 @@ impl ThetaRanges {
         Branch::ALL.iter().any(|b| self.contains(*b, theta))
     }
 
+    /// The union over all branches, as sorted, disjoint, non-wrapping intervals within
+    /// `[0, 2π]` (a range crossing 2π is split in two).
+    pub fn union_all(&self) -> Vec<(f64, f64)> {
+        use std::f64::consts::TAU;
+        let mut pieces: Vec<(f64, f64)> = Vec::new();
+        for &(lo, hi) in self.per_branch.iter().flatten() {
+            if hi - lo >= TAU {
+                return vec![(0.0, TAU)];
+            }
+            let lo = lo.rem_euclid(TAU);
+            let hi = lo + (hi - lo);
+            if hi > TAU {
+                pieces.push((lo, TAU));
+                pieces.push((0.0, hi - TAU));
+            } else {
+                pieces.push((lo, hi));
+            }
+        }
+        pieces.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut merged: Vec<(f64, f64)> = Vec::with_capacity(pieces.len());
+        for (lo, hi) in pieces {
+            match merged.last_mut() {
+                Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
+                _ => merged.push((lo, hi)),
+            }
+        }
+        merged
+    }
+
     /// True when no branch has a range.
     pub fn is_empty(&self) -> bool {
         self.per_branch.iter().all(Vec::is_empty)
@@ -993,6 +1022,25 @@ mod tests {
         assert!(t.contains(b, 0.1));
         assert!(!t.contains(b, 0.3));
         assert!(!t.contains(Branch::from_index(1).unwrap(), 6.2));
+    }
+
+    #[test]
+    fn union_all_agrees_with_contains_any() {
+        let mut t = ThetaRanges::default();
+        t.per_branch[0].push((6.0, 6.9));
+        t.per_branch[3].push((0.5, 1.0));
+        t.per_branch[5].push((0.8, 1.5));
+        t.per_branch[7].push((3.0, 3.0));
+        let union = t.union_all();
+        for i in 0..10_000 {
+            let theta = i as f64 * std::f64::consts::TAU / 10_000.0;
+            let in_union = union.iter().any(|&(lo, hi)| theta >= lo && theta <= hi);
+            assert_eq!(in_union, t.contains_any(theta), "θ = {theta}");
+        }
+        assert!(union.windows(2).all(|w| w[0].1 < w[1].0));
+        let mut full = ThetaRanges::default();
+        full.per_branch[1].push((1.0, 1.0 + std::f64::consts::TAU));
+        assert_eq!(full.union_all(), vec![(0.0, std::f64::consts::TAU)]);
     }
 
     #[test]

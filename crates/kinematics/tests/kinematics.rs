@@ -710,6 +710,8 @@ mod arm {
                 let q = within_limits(&robot, &u);
                 let wrist = robot.wrist_centre(&q);
                 prop_assert!((robot.wrist_centre_of_flange(&robot.fk(&q)) - wrist).length() < 1e-12);
+                let tool = DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.085));
+                prop_assert!((robot.wrist_centre_of_gripper(&(robot.fk(&q) * tool), &tool) - wrist).length() < 1e-12);
                 let arms = robot.arm_ik(wrist);
                 let b = robot.branch_of(&q);
                 prop_assert!(arms.iter().any(|a| a.shoulder == b.shoulder() && a.elbow == b.elbow()
