@@ -40,21 +40,7 @@ pub struct TablesArgs {
     pub min_width: Option<f64>,
 }
 
-/// The tool description of a gripper for the tables: its transform and fingerprint. The name
-/// is the fingerprint's first characters, so the same gripper inline or in a file shares one
-/// table.
-pub fn tool_spec(gripper: &Gripper, source: &str) -> ToolSpec {
-    let fingerprint = gripper.fingerprint();
-    ToolSpec {
-        name: format!(
-            "gripper-{}",
-            fingerprint.chars().take(8).collect::<String>()
-        ),
-        fingerprint,
-        source: source.to_string(),
-        pose_flange_gripper: gripper.pose_flange_gripper(),
-    }
-}
+pub use handey_planner::tool_spec;
 
 /// A progress bar on standard error (hidden when it is not a terminal).
 pub fn progress_bar(len: u64, what: &str) -> ProgressBar {

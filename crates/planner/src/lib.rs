@@ -24,6 +24,7 @@
 //! assert!(outcome.report.verification.as_ref().unwrap().passed);
 //! ```
 
+pub mod baseline;
 mod constraints;
 mod cspace;
 mod error;
@@ -39,7 +40,7 @@ pub use cspace::{
     slice_centre, slice_of, slice_range,
 };
 pub use error::PlannerError;
-pub use plan::{ArmInputs, CspaceDump, PairDetail, PlanOptions, PlanOutcome, Planner};
+pub use plan::{ArmInputs, CspaceDump, PairDetail, PlanOptions, PlanOutcome, Planner, tool_spec};
 pub use report::{
     BranchOut, Counts, FeaturePairOut, GripperAt, PlanReport, PoseOut, Rejection, Timings,
     Waypoint, to_json,

@@ -476,6 +476,22 @@ pub struct CspaceDump {
     pub full: [Vec<handey_scanline::Region>; 2],
 }
 
+/// The tool description of a gripper for the orientation-range tables: its transform flange ←
+/// gripper and its fingerprint. The name is derived from the fingerprint, so the same gripper
+/// given inline or in a file shares one table.
+pub fn tool_spec(gripper: &handey_scene::Gripper, source: &str) -> handey_kinematics::ToolSpec {
+    let fingerprint = gripper.fingerprint();
+    handey_kinematics::ToolSpec {
+        name: format!(
+            "gripper-{}",
+            fingerprint.chars().take(8).collect::<String>()
+        ),
+        fingerprint,
+        source: source.to_string(),
+        pose_flange_gripper: gripper.pose_flange_gripper(),
+    }
+}
+
 fn branch(has_arm: bool, b: usize) -> Option<Branch> {
     if has_arm {
         u8::try_from(b).ok().and_then(Branch::from_index)

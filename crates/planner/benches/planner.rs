@@ -1,0 +1,164 @@
+//! End-to-end planning benchmarks on fig6-sample (2 mm cells, 64 θ slices): the plan with the
+//! robot and its table loaded, the full C-space (all slices, both phases), and the sampling
+//! baseline on the same grid, side by side. `cargo bench -p handey-planner --bench planner`.
+//! The table is built once (default settings) into `target/handey-bench-tables/`.
+#![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
+
+use std::sync::OnceLock;
+
+use handey_kinematics::{Robot, Table, TableSettings};
+use handey_planner::baseline::sampling_baseline;
+use handey_planner::{ArmInputs, ArmModel, Phase, PlanOptions, Planner, World, tool_spec};
+use handey_scene::Scene;
+
+struct Fixture {
+    scene: Scene,
+    robot: Robot,
+    table: Table,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        let mut scene = Scene::load(format!("{root}/fixtures/scenes/fig6-sample.ron")).unwrap();
+        scene.resolution.cell = 0.002;
+        scene.resolution.theta_slices = 64;
+        let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
+        let tool = tool_spec(&scene.gripper, "fig6-sample");
+        let settings = TableSettings::default();
+        let dir = std::path::PathBuf::from(format!("{root}/target/handey-bench-tables"));
+        let path = handey_kinematics::default_table_path(&dir, &robot, &tool, &settings);
+        let table = Table::load_or_build(&path, &robot, &tool, &settings, |_| {}).unwrap();
+        Fixture {
+            scene,
+            robot,
+            table,
+        }
+    })
+}
+
+fn arm(f: &Fixture, arm_collisions: bool) -> ArmInputs<'_> {
+    ArmInputs {
+        robot: &f.robot,
+        table: Some(&f.table),
+        arm_collisions,
+    }
+}
+
+fn main() {
+    let f = fixture();
+    // A one-off report of what each method finds, printed next to the timings.
+    let planner = Planner::new(&f.scene, Some(arm(f, true)), PlanOptions::default());
+    let out = planner.plan().unwrap();
+    let pair = planner.feature_pairs().unwrap().remove(0);
+    let dump = planner.cspace_dump(&pair).unwrap();
+    let n = f.scene.resolution.theta_slices as usize;
+    let grasps: u64 = (0..n)
+        .map(|k| {
+            dump.projection
+                .grasp_candidates
+                .difference(&dump.full[0][k])
+                .difference(&dump.full[1][k])
+                .area()
+        })
+        .sum();
+    let worlds = [
+        World::new(&f.scene, Phase::Pickup).unwrap(),
+        World::new(&f.scene, Phase::Putdown).unwrap(),
+    ];
+    let model = ArmModel {
+        robot: &f.robot,
+        pose_world_base: f.scene.robot.base.to_affine(),
+        pose_flange_gripper: f.scene.gripper.pose_flange_gripper(),
+    };
+    let b = sampling_baseline(
+        &f.scene,
+        &pair,
+        &dump.projection,
+        &worlds,
+        Some(&model),
+        n,
+        1,
+        0.05,
+    );
+    println!(
+        "fig6-sample, pair {}-{}: planner feasible = {}, grasp cells free at both ends in some branch = {grasps}; \
+         baseline sampled {} grasps, {} valid at both ends, {} with straight approach and departure",
+        pair.face_a, pair.face_b, out.report.feasible, b.sampled, b.grasp_ok, b.feasible
+    );
+    divan::main();
+}
+
+/// The whole plan with the robot, its table and arm collisions (the README's main job).
+#[divan::bench(sample_count = 20)]
+fn plan_end_to_end() -> bool {
+    let f = fixture();
+    Planner::new(&f.scene, Some(arm(f, true)), PlanOptions::default())
+        .plan()
+        .unwrap()
+        .report
+        .feasible
+}
+
+/// The plan without the arm-collision constraint (kinematic table only).
+#[divan::bench(sample_count = 20)]
+fn plan_without_arm_collisions() -> bool {
+    let f = fixture();
+    Planner::new(&f.scene, Some(arm(f, false)), PlanOptions::default())
+        .plan()
+        .unwrap()
+        .report
+        .feasible
+}
+
+/// The plan for the gripper alone.
+#[divan::bench(sample_count = 20)]
+fn plan_gripper_only() -> bool {
+    let f = fixture();
+    Planner::new(&f.scene, None, PlanOptions::default())
+        .plan()
+        .unwrap()
+        .report
+        .feasible
+}
+
+/// The full C-space of the best pair: all θ slices, both phases, every branch's constraints.
+#[divan::bench(sample_count = 10)]
+fn full_cspace() -> usize {
+    let f = fixture();
+    let planner = Planner::new(&f.scene, Some(arm(f, true)), PlanOptions::default());
+    let pair = planner.feature_pairs().unwrap().remove(0);
+    planner.cspace_dump(&pair).unwrap().full[0].len()
+}
+
+/// The sampling baseline on the same grid and slices (IK and parry at both ends, straight
+/// approach and departure of 5 cm checked every millimetre).
+#[divan::bench(sample_count = 3)]
+fn sampling_baseline_same_grid() -> usize {
+    let f = fixture();
+    let planner = Planner::new(&f.scene, None, PlanOptions::default());
+    let pair = planner.feature_pairs().unwrap().remove(0);
+    let projection = handey_projection::project(&f.scene, &pair).unwrap();
+    let worlds = [
+        World::new(&f.scene, Phase::Pickup).unwrap(),
+        World::new(&f.scene, Phase::Putdown).unwrap(),
+    ];
+    let model = ArmModel {
+        robot: &f.robot,
+        pose_world_base: f.scene.robot.base.to_affine(),
+        pose_flange_gripper: f.scene.gripper.pose_flange_gripper(),
+    };
+    let n = f.scene.resolution.theta_slices as usize;
+    sampling_baseline(
+        &f.scene,
+        &pair,
+        &projection,
+        &worlds,
+        Some(&model),
+        n,
+        1,
+        0.05,
+    )
+    .feasible
+}
