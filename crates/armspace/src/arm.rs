@@ -99,6 +99,8 @@ pub(crate) struct ArmModel {
     /// `Some(σ)` when the axes of joints 2 and 3 are parallel (σ = +1 same direction, −1
     /// opposite): links 3–4 then turn in the arm plane by `q2 + σ·q3`.
     pub(crate) sum_sign: Option<f64>,
+    /// OPW `ψ3 = atan2(a2, c3)`, the elbow offset angle.
+    psi3: f64,
 }
 
 /// The extent of a joint box around its centre configuration, for clearance margins.
@@ -177,6 +179,7 @@ impl ArmModel {
         Self {
             axis_local,
             sum_sign,
+            psi3: robot.opw_parameters().a2.atan2(robot.opw_parameters().c3),
             robot: robot.clone(),
             shapes,
             reach,
@@ -238,13 +241,18 @@ impl ArmModel {
         };
         let centre = pose_link.transform_point3(s.sphere_centre);
         let mut margin = 0.0;
-        for j in 0..s.link.min(3) {
-            let (Some(frame), Some(axis)) = (poses.get(j + 1), self.axis_local.get(j)) else {
+        for (j, (h, axis)) in half
+            .iter()
+            .zip(&self.axis_local)
+            .enumerate()
+            .take(s.link.min(3))
+        {
+            let Some(frame) = poses.get(j + 1) else {
                 continue;
             };
             let dir = frame.transform_vector3(*axis);
             let d = distance_to_axis(centre - frame.translation, dir) + s.sphere_radius;
-            margin += half[j] * d;
+            margin += h * d;
         }
         margin
     }
@@ -273,11 +281,12 @@ impl ArmModel {
     /// the joint 1–3 limits (joints are moved by multiples of 2π into their limits).
     pub(crate) fn position_ik(&self, p_base_wrist: DVec3) -> [Option<([f64; 3], ArmBranch)>; 4] {
         let mut out = [None; 4];
-        for (slot, t) in out
-            .iter_mut()
-            .zip(opw_position_ik(self.robot.opw_parameters(), p_base_wrist))
-        {
-            let Some(t) = t else { continue };
+        for (slot, t) in out.iter_mut().zip(opw_position_ik(
+            self.robot.opw_parameters(),
+            self.psi3,
+            p_base_wrist,
+        )) {
+            let Some((t, branch)) = t else { continue };
             let p = self.robot.opw_parameters();
             let mut q = [0.0; 3];
             let mut ok = true;
@@ -289,8 +298,7 @@ impl ArmModel {
                 }
             }
             if ok {
-                let b = self.robot.branch_of(&[q[0], q[1], q[2], 0.0, 0.0, 0.0]);
-                *slot = Some((q, ArmBranch::of(b)));
+                *slot = Some((q, branch));
             }
         }
         out
@@ -336,13 +344,22 @@ pub(crate) fn wrap_joint(q: f64, lower: f64, upper: f64) -> Option<f64> {
 
 /// The OPW position sub-problem (Brandstötter, Angerer, Hofbaur 2014): model angles of
 /// joints 1–3 for the wrist centre `c`, four solutions or `None` where unreachable.
-fn opw_position_ik(p: &handey_kinematics::OpwParameters, c: DVec3) -> [Option<[f64; 3]>; 4] {
+///
+/// The branch of each solution follows from the formula (as [`Robot::branch_of`] classifies
+/// it): solutions 0–1 have the wrist in front of the joint-1 axis (`x_arm = √(x² + y² − b²) ≥
+/// 0`), 2–3 behind it; the elbow bend `t3 + ψ3 = ±acos(·)` is `≥ 0` for 0 and 2. With "up" =
+/// (bend ≥ 0) == front: 0 front-up, 1 front-down, 2 back-down, 3 back-up.
+fn opw_position_ik(
+    p: &handey_kinematics::OpwParameters,
+    psi3: f64,
+    c: DVec3,
+) -> [Option<([f64; 3], ArmBranch)>; 4] {
     let mut out = [None; 4];
     if !c.is_finite() {
         return out;
     }
     let r2 = c.x * c.x + c.y * c.y - p.b * p.b;
-    if r2 < 0.0 {
+    if r2 <= 0.0 {
         return out;
     }
     let nx1 = r2.sqrt() - p.a1;
@@ -357,7 +374,6 @@ fn opw_position_ik(p: &handey_kinematics::OpwParameters, c: DVec3) -> [Option<[f
     let lat = p.b.atan2(nx1 + p.a1);
     let t1_i = phi - lat;
     let t1_ii = phi + lat - std::f64::consts::PI;
-    let psi3 = p.a2.atan2(p.c3);
     let k = k2.sqrt();
     let acos = |x: f64| {
         (-1.0 - 1e-12..=1.0 + 1e-12)
@@ -377,14 +393,15 @@ fn opw_position_ik(p: &handey_kinematics::OpwParameters, c: DVec3) -> [Option<[f
     };
     let b_s2 = acos((s2_2 - p.c2 * p.c2 - k2) / (2.0 * p.c2 * k));
     let g1 = nx1.atan2(dz);
-    let g2 = tmp.atan2(dz);
+    // tmp == nx1 when a1 == 0 (most arms): skip the second atan2.
+    let g2 = if p.a1 == 0.0 { g1 } else { tmp.atan2(dz) };
     if let (Some(a), Some(b)) = (a_s1, b_s1) {
-        out[0] = Some([t1_i, -a + g1, b - psi3]);
-        out[1] = Some([t1_i, a + g1, -b - psi3]);
+        out[0] = Some(([t1_i, -a + g1, b - psi3], ArmBranch(0)));
+        out[1] = Some(([t1_i, a + g1, -b - psi3], ArmBranch(1)));
     }
     if let (Some(a), Some(b)) = (a_s2, b_s2) {
-        out[2] = Some([t1_ii, -a - g2, b - psi3]);
-        out[3] = Some([t1_ii, a - g2, -b - psi3]);
+        out[2] = Some(([t1_ii, -a - g2, b - psi3], ArmBranch(3)));
+        out[3] = Some(([t1_ii, a - g2, -b - psi3], ArmBranch(2)));
     }
     out
 }

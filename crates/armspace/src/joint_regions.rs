@@ -324,8 +324,9 @@ impl JointRegions {
     }
 
     /// Direct conservative test of one arbitrary joint-space box `[lo, hi]` (not on the grid,
-    /// not cached): links 1–4 at its centre clear the obstacles by the margin of its
-    /// half-widths. `false` when the box leaves the joint limits.
+    /// not cached): links 3–4 at its centre clear the obstacles by the margin of its
+    /// half-widths, and links 1–2 are clear over every (joint 1, joint 2) grid cell the box
+    /// meets (cached). `false` when the box leaves the joint limits.
     pub fn box_free(&mut self, lo: [f64; 3], hi: [f64; 3]) -> bool {
         self.box_free_impl(lo, hi, None)
     }
@@ -354,7 +355,7 @@ impl JointRegions {
 
     fn box_free_impl(&mut self, lo: [f64; 3], hi: [f64; 3], sum: Option<(f64, f64)>) -> bool {
         if (0..3).any(|k| {
-            !(lo[k] <= hi[k])
+            lo[k].partial_cmp(&hi[k]).is_none_or(|o| o.is_gt())
                 || self.axes[k].index(lo[k]).is_none()
                 || self.axes[k].index(hi[k]).is_none()
         }) {
@@ -375,8 +376,25 @@ impl JointRegions {
             }
             _ => BoxHalf::Axis(half),
         };
+        // Links 1–2 from the grid (cached, conservative over each (q1, q2) cell), then links
+        // 3–4 against this box's own margin.
+        let (Some(a1), Some(b1), Some(a2), Some(b2)) = (
+            self.axes[0].index(lo[0]),
+            self.axes[0].index(hi[0]),
+            self.axes[1].index(lo[1]),
+            self.axes[1].index(hi[1]),
+        ) else {
+            return false;
+        };
+        for i2 in a2..=b2 {
+            for i1 in a1..=b1 {
+                if !self.cell(i1, i2).base_free {
+                    return false;
+                }
+            }
+        }
         let poses = self.arm.link_poses(centre);
-        self.links_clear(&poses, 1..=4, Some(margin))
+        self.links_clear(&poses, 3..=4, Some(margin))
     }
 
     /// The cells with complete intervals and some legal joint 3, as a region over
@@ -524,7 +542,8 @@ impl JointRegions {
         links: std::ops::RangeInclusive<usize>,
         half: Option<BoxHalf>,
     ) -> bool {
-        for s in &self.arm.shapes {
+        // Outer links first: near the wrist they are the likeliest to touch.
+        for s in self.arm.shapes.iter().rev() {
             if !links.contains(&s.link) {
                 continue;
             }

@@ -4,8 +4,8 @@ use glam::{DAffine3, DVec3};
 use handey_scene::{Polyhedron, Scene};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Pose;
-use parry3d_f64::query::{ClosestPoints, closest_points};
-use parry3d_f64::shape::{ConvexPolyhedron, Shape, SharedShape};
+use parry3d_f64::query::{ClosestPoints, closest_points, intersection_test};
+use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, RoundShape, Shape, SharedShape};
 
 use crate::error::{ArmspaceError, Result};
 
@@ -120,6 +120,9 @@ struct Prepared {
     aabb: Aabb,
     /// For triangle meshes: the triangles in the base frame, for the containment test.
     triangles: Option<Vec<[DVec3; 3]>>,
+    /// For triangle meshes: the convex hull of the vertices (obstacle frame), a quick exact
+    /// reject (a shape clear of the hull is clear of the mesh).
+    hull: Option<SharedShape>,
 }
 
 /// The obstacles of one phase in the robot's base frame, with their bounding boxes.
@@ -155,11 +158,15 @@ impl ObstacleSet {
                     })
                     .collect()
             });
+            let hull = o.shape.as_trimesh().and_then(|mesh| {
+                ConvexPolyhedron::from_convex_hull(mesh.vertices()).map(SharedShape::new)
+            });
             items.push(Prepared {
                 shape: o.shape.clone(),
                 pose_base_obstacle,
                 aabb,
                 triangles,
+                hull,
             });
         }
         Ok(Self {
@@ -171,21 +178,51 @@ impl ObstacleSet {
     /// True when `shape` at `pose_base_shape` comes within `margin` of some obstacle (or lies
     /// inside a mesh obstacle). Unsupported shape pairs count as collisions (conservative).
     pub(crate) fn hits(&mut self, shape: &dyn Shape, pose_base_shape: &Pose, margin: f64) -> bool {
-        let aabb = shape.compute_aabb(pose_base_shape).loosened(margin);
+        // Broad phase: the box around the rotated local box (cheaper than the exact box of a
+        // rotated cylinder, slightly looser).
+        let aabb = shape
+            .compute_local_aabb()
+            .transform_by(pose_base_shape)
+            .loosened(margin);
+        let mut dilated: Option<Dilated> = None;
+        let mut prepared = false;
         for item in &self.items {
             if !aabb.intersects(&item.aabb) {
                 continue;
             }
+            if !prepared {
+                dilated = Dilated::of(shape, margin);
+                prepared = true;
+            }
             self.narrow_tests += 1;
-            match closest_points(
-                pose_base_shape,
-                shape,
-                &item.pose_base_obstacle,
-                item.shape.as_ref(),
-                margin,
-            ) {
-                Ok(ClosestPoints::Disjoint) => {}
-                Ok(_) | Err(_) => return true,
+            let test = |obstacle: &dyn Shape| match &dilated {
+                // The shape grown by the margin meets the obstacle iff their distance <= margin.
+                Some(d) => intersection_test(
+                    pose_base_shape,
+                    d.as_shape(),
+                    &item.pose_base_obstacle,
+                    obstacle,
+                )
+                .map(|r| r.intersecting),
+                None => closest_points(
+                    pose_base_shape,
+                    shape,
+                    &item.pose_base_obstacle,
+                    obstacle,
+                    margin,
+                )
+                .map(|r| !matches!(r, ClosestPoints::Disjoint)),
+            };
+            if let Some(hull) = &item.hull
+                && test(hull.as_ref()) == Ok(false)
+            {
+                // Clear of the convex hull: clear of the mesh and not inside it.
+                continue;
+            }
+            let touches = test(item.shape.as_ref());
+            // Unsupported pairs count as collisions (conservative).
+            if touches.unwrap_or(true) {
+                return true;
             }
             if let Some(tris) = &item.triangles
                 && point_in_triangles(pose_base_shape.translation, tris)
@@ -194,6 +231,59 @@ impl ObstacleSet {
             }
         }
         false
+    }
+}
+
+/// A link shape grown by a margin (its Minkowski sum with a ball), for the primitive shapes of
+/// URDF links.
+enum Dilated {
+    Ball(Ball),
+    Capsule(Capsule),
+    Cuboid(RoundShape<parry3d_f64::shape::Cuboid>),
+    Cylinder(RoundShape<parry3d_f64::shape::Cylinder>),
+    /// A cuboid with no margin.
+    PlainCuboid(parry3d_f64::shape::Cuboid),
+}
+
+impl Dilated {
+    /// `None` when the shape type has no grown form here (the caller measures distances).
+    fn of(shape: &dyn Shape, margin: f64) -> Option<Dilated> {
+        if let Some(b) = shape.as_ball() {
+            return Some(Dilated::Ball(Ball::new(b.radius + margin)));
+        }
+        if let Some(c) = shape.as_capsule() {
+            return Some(Dilated::Capsule(Capsule::new(
+                c.segment.a,
+                c.segment.b,
+                c.radius + margin,
+            )));
+        }
+        if let Some(c) = shape.as_cuboid() {
+            if margin <= 0.0 {
+                return Some(Dilated::PlainCuboid(*c));
+            }
+            return Some(Dilated::Cuboid(RoundShape {
+                inner_shape: *c,
+                border_radius: margin,
+            }));
+        }
+        if let Some(c) = shape.as_cylinder() {
+            return Some(Dilated::Cylinder(RoundShape {
+                inner_shape: *c,
+                border_radius: margin.max(0.0),
+            }));
+        }
+        None
+    }
+
+    fn as_shape(&self) -> &dyn Shape {
+        match self {
+            Dilated::Ball(s) => s,
+            Dilated::Capsule(s) => s,
+            Dilated::Cuboid(s) => s,
+            Dilated::Cylinder(s) => s,
+            Dilated::PlainCuboid(s) => s,
+        }
     }
 }
 

@@ -15,8 +15,8 @@ use crate::obstacle::Obstacle;
 pub struct ArmResolution {
     /// Joint-space cells of the [`JointRegions`].
     pub joints: JointResolution,
-    /// Side of the wrist-plane cells, metres, rounded to a whole multiple (at least 1) of the
-    /// grasp-plane frame's cell.
+    /// Side of the wrist-plane cells before refinement, metres, rounded down to `2^m` (at least
+    /// 1) grasp-plane frame cells.
     pub wrist_cell: f64,
     /// Largest change of any of joints 1–3 (radians) across one wrist-plane cell; cells with a
     /// larger change are near a singular configuration and are marked illegal.
@@ -25,16 +25,22 @@ pub struct ArmResolution {
     /// cell's own joint box directly ([`JointRegions::box_free`]: tighter, not cached); the
     /// cell is legal if either test passes.
     pub refine: bool,
+    /// Levels of boundary refinement: after the wrist cells of `wrist_cell`, illegal cells next
+    /// to legal ones are split into four and tested again, this many times (down to single
+    /// frame cells at most).
+    pub refine_levels: u32,
 }
 
 impl Default for ArmResolution {
-    /// 2° joint cells, 1 cm wrist cells, 0.35 rad largest joint span per wrist cell, refined.
+    /// 2° joint cells, 8 mm wrist cells refined twice at the boundary (2 mm at a 2 mm frame),
+    /// 0.35 rad largest joint span per wrist cell, direct box tests on.
     fn default() -> Self {
         Self {
             joints: JointResolution::default(),
-            wrist_cell: 0.01,
+            wrist_cell: 0.008,
             max_joint_span: 0.35,
             refine: true,
+            refine_levels: 2,
         }
     }
 }
@@ -199,16 +205,25 @@ impl ArmSpace {
     /// points of `frame` (grasp-plane coordinates) and the wrist centre at `p_gripper_wrist` in
     /// the gripper frame (see [`gripper_wrist_offset`]).
     ///
-    /// Method: the extended frame is tiled with wrist cells of `k` frame cells. For each wrist
-    /// cell the closed-form position IK of joints 1–3 is solved at its 9 half-cell lattice points
-    /// (corners, edge midpoints, centre). Per arm branch, the cell is legal when all 9 points
-    /// have a solution of that branch, the sampled joint ranges (unwrapped, padded by 25% of
-    /// their width plus 1e-6 rad) are below `max_joint_span`, and every joint box meeting the
-    /// padded range is legal ([`JointRegions::range_legal`], lazily filled). Each wrist point
-    /// lies on the wrist circle of exactly its (q1, q2), so this intersects the wrist circles
-    /// of the legal regions with the plane. Conservative where the IK map over a cell stays
-    /// within its padded sampled range (smooth, away from singular configurations, which the
-    /// span limit rejects).
+    /// Method: the extended frame is tiled with wrist cells of `k = 2^m` frame cells
+    /// ([`ArmResolution::wrist_cell`]). For each wrist cell the closed-form position IK of
+    /// joints 1–3 ([`JointRegions::wrist_ik`]) is solved at its 9 half-cell lattice points
+    /// (corners, edge midpoints, centre; shared between cells). Per arm branch, the cell is
+    /// legal when all 9 points have a solution of that branch, the sampled joint ranges
+    /// (unwrapped, padded by 25% of their width plus 1e-6 rad) are below `max_joint_span`, and
+    /// either every joint box of the grid meeting the padded range is legal
+    /// ([`JointRegions::range_legal`], lazily filled and cached) or, with
+    /// [`ArmResolution::refine`], the padded range itself passes
+    /// [`JointRegions::box_free_with_arm_angle`]. Each wrist point lies on the wrist circle of
+    /// exactly its (q1, q2), so this intersects the wrist circles of the legal regions with the
+    /// plane. Then, [`ArmResolution::refine_levels`] times, every illegal cell with a legal
+    /// neighbour (the boundary of `wrist_ok`) is split into four cells tested the same way.
+    ///
+    /// Conservative (every point of a legal cell is reachable in its branch, within the joint
+    /// 1–3 limits, with links 1–4 collision-free) where the IK map over a cell stays within its
+    /// padded sampled range: true for smooth maps over small cells, away from singular
+    /// configurations, which the span limit rejects. The tests check it against exact IK and
+    /// exact collision tests at random points.
     ///
     /// # Errors
     /// [`ArmspaceError::NonFinite`] for a non-finite pose or offset,
@@ -238,7 +253,9 @@ impl ArmSpace {
         let n_offset = p_gripper_wrist.x;
         let reach = d0[0].hypot(d0[1]);
         let margin_f = ((reach + h) / h).ceil() + 2.0;
-        let k = (self.resolution.wrist_cell / h).round().clamp(1.0, 4096.0) as u32;
+        // Wrist cells of k = 2^m frame cells (the largest not above wrist_cell).
+        let ratio = (self.resolution.wrist_cell / h).clamp(1.0, 4096.0);
+        let k = 1u32 << (ratio.log2().floor() as u32).min(12);
         let ext_w = f64::from(frame.width) + 2.0 * margin_f;
         let ext_h = f64::from(frame.height) + 2.0 * margin_f;
         if !(margin_f.is_finite() && ext_w <= 1e6 && ext_h <= 1e6) {
@@ -265,102 +282,84 @@ impl ArmSpace {
             during: "building the extended wrist frame",
             source,
         })?;
-        let (cw, ch) = (ext.width.div_ceil(k), ext.height.div_ceil(k));
-        let hc = f64::from(k) * h;
-        // IK at the half-cell lattice: node (a, b) at ext origin + (a, b)·hc/2.
-        let (nw, nh) = (2 * cw as usize + 1, 2 * ch as usize + 1);
         let pose_base_grasp = self.pose_base_world * *pose_world_grasp;
-        let mut nodes = Vec::with_capacity(nw * nh);
-        for b in 0..nh {
-            for a in 0..nw {
-                let x = ext.origin[0] + a as f64 * 0.5 * hc;
-                let y = ext.origin[1] + b as f64 * 0.5 * hc;
-                let p_base = pose_base_grasp.transform_point3(DVec3::new(x, y, n_offset));
-                nodes.push(self.regions.arm_position_ik(p_base));
-            }
-        }
-        let mut stats = ArmStats {
-            ik_solves: nodes.len() as u64,
-            ..ArmStats::default()
+        let mut lattice = Lattice {
+            pose_base_grasp,
+            origin: ext.origin,
+            half_cell: 0.5 * h,
+            n_offset,
+            stride: 2 * ext.width as usize + 1,
+            index: vec![u32::MAX; (2 * ext.width as usize + 1) * (2 * ext.height as usize + 1)],
+            nodes: Vec::new(),
         };
-        let mut coarse = [(); 4].map(|_| vec![false; (cw * ch) as usize]);
-        let span = self.resolution.max_joint_span;
-        let sign = self.regions.arm_plane_sign().unwrap_or(1.0);
-        for cj in 0..ch as usize {
-            for ci in 0..cw as usize {
-                let centre = (2 * cj + 1) * nw + 2 * ci + 1;
-                for f in 0..4 {
-                    let Some(Some((qc, branch))) = nodes.get(centre).map(|n| n[f]) else {
-                        continue;
-                    };
-                    stats.wrist_cells += 1;
-                    let mut lo = [0.0f64; 4];
-                    let mut hi = [0.0f64; 4];
-                    let mut ok = true;
-                    'lattice: for db in 0..3 {
-                        for da in 0..3 {
-                            let node = (2 * cj + db) * nw + 2 * ci + da;
-                            match nodes.get(node).map(|n| n[f]) {
-                                Some(Some((q, b))) if b == branch => {
-                                    let mut d = [0.0; 4];
-                                    for i in 0..3 {
-                                        d[i] = wrap_pi(q[i] - qc[i]);
-                                    }
-                                    // The arm-plane angle q2 + σ·q3 (relative to the centre).
-                                    d[3] = d[1] + sign * d[2];
-                                    for i in 0..4 {
-                                        lo[i] = lo[i].min(d[i]);
-                                        hi[i] = hi[i].max(d[i]);
-                                    }
-                                }
-                                _ => {
-                                    ok = false;
-                                    break 'lattice;
-                                }
-                            }
-                        }
-                    }
-                    if !ok || (0..3).any(|i| hi[i] - lo[i] > span) {
-                        continue;
-                    }
-                    let mut qlo = [0.0; 3];
-                    let mut qhi = [0.0; 3];
-                    for i in 0..3 {
-                        let pad = 0.25 * (hi[i] - lo[i]) + 1e-6;
-                        qlo[i] = qc[i] + lo[i] - pad;
-                        qhi[i] = qc[i] + hi[i] + pad;
-                    }
-                    let pad = 0.25 * (hi[3] - lo[3]) + 1e-6;
-                    let s_c = qc[1] + sign * qc[2];
-                    let (s_lo, s_hi) = (s_c + lo[3] - pad, s_c + hi[3] + pad);
-                    let legal = self.regions.range_legal(qlo, qhi)
-                        || (self.resolution.refine
-                            && self.regions.box_free_with_arm_angle(qlo, qhi, s_lo, s_hi));
-                    if legal
-                        && let Some(slot) = coarse
-                            .get_mut(branch.index())
-                            .and_then(|c| c.get_mut(cj * cw as usize + ci))
-                    {
-                        if !*slot {
-                            stats.wrist_cells_legal += 1;
-                        }
-                        *slot = true;
+        let mut eval = CellEval {
+            span: self.resolution.max_joint_span,
+            sign: self.regions.arm_plane_sign().unwrap_or(1.0),
+            refine: self.resolution.refine,
+            stats: ArmStats::default(),
+        };
+        let (w, hgt) = (ext.width as usize, ext.height as usize);
+        // Per fine cell of the extended frame: bit a = legal for arm branch a.
+        let mut legal = vec![0u8; w * hgt];
+        let fill = |legal: &mut Vec<u8>, i0: usize, j0: usize, size: usize, mask: u8| {
+            for j in j0..(j0 + size).min(hgt) {
+                for i in i0..(i0 + size).min(w) {
+                    if let Some(c) = legal.get_mut(j * w + i) {
+                        *c |= mask;
                     }
                 }
             }
+        };
+        // Level 0: every wrist cell of k frame cells.
+        let k_us = k as usize;
+        for j0 in (0..hgt).step_by(k_us) {
+            for i0 in (0..w).step_by(k_us) {
+                let mask = eval.cell(&mut self.regions, &mut lattice, i0, j0, k_us, 0b1111);
+                fill(&mut legal, i0, j0, k_us, mask);
+            }
         }
-        let wrist_ok = coarse.map(|c| {
+        // Refinement: split the illegal cells next to legal ones (the boundary of wrist_ok)
+        // into four, level after level.
+        let mut size = k_us;
+        for _ in 0..self.resolution.refine_levels {
+            if size < 2 {
+                break;
+            }
+            let half = size / 2;
+            for j0 in (0..hgt).step_by(size) {
+                for i0 in (0..w).step_by(size) {
+                    let own = legal.get(j0 * w + i0).copied().unwrap_or(0);
+                    let ring = ring_mask(&legal, w, hgt, i0, j0, size);
+                    let candidates = ring & !own & 0b1111;
+                    if candidates == 0 {
+                        continue;
+                    }
+                    for (di, dj) in [(0, 0), (half, 0), (0, half), (half, half)] {
+                        let (ci, cj) = (i0 + di, j0 + dj);
+                        if ci >= w || cj >= hgt {
+                            continue;
+                        }
+                        let mask =
+                            eval.cell(&mut self.regions, &mut lattice, ci, cj, half, candidates);
+                        fill(&mut legal, ci, cj, half, mask);
+                    }
+                }
+            }
+            size = half;
+        }
+        let mut stats = eval.stats;
+        stats.ik_solves = lattice.nodes.len() as u64;
+        let wrist_ok: [Region; 4] = std::array::from_fn(|a| {
+            let bit = 1u8 << a;
             let mut b = RegionBuilder::new(ext.width, ext.height);
-            for j in 0..ext.height {
-                let cj = (j / k) as usize;
-                let mut start: Option<u32> = None;
-                for ci in 0..=cw as usize {
-                    let on =
-                        ci < cw as usize && c.get(cj * cw as usize + ci).copied().unwrap_or(false);
+            for j in 0..hgt {
+                let mut start: Option<usize> = None;
+                for i in 0..=w {
+                    let on = i < w && legal.get(j * w + i).is_some_and(|c| c & bit != 0);
                     match (on, start) {
-                        (true, None) => start = Some(ci as u32 * k),
-                        (false, Some(s)) => {
-                            b.push(i64::from(j), i64::from(s), i64::from(ci as u32 * k));
+                        (true, None) => start = Some(i),
+                        (false, Some(s0)) => {
+                            b.push(j as i64, s0 as i64, i as i64);
                             start = None;
                         }
                         _ => {}
@@ -456,6 +455,150 @@ impl ArmSpace {
             slices,
         })
     }
+}
+
+/// The lattice of wrist-plane points at half-frame-cell spacing, with their position IK solved
+/// on first use: node `(a, b)` is the wrist-plane point `origin + (a, b)·h/2`.
+struct Lattice {
+    pose_base_grasp: DAffine3,
+    origin: [f64; 2],
+    half_cell: f64,
+    n_offset: f64,
+    /// Lattice width in nodes (`2·width + 1` of the extended frame).
+    stride: usize,
+    /// Per node: index into `nodes`, or `u32::MAX` when not solved yet.
+    index: Vec<u32>,
+    nodes: Vec<[Option<([f64; 3], ArmBranch)>; 4]>,
+}
+
+impl Lattice {
+    fn node(
+        &mut self,
+        regions: &JointRegions,
+        a: usize,
+        b: usize,
+    ) -> [Option<([f64; 3], ArmBranch)>; 4] {
+        let slot = (a < self.stride).then(|| b * self.stride + a);
+        if let Some(n) = slot
+            .and_then(|k| self.index.get(k))
+            .and_then(|&i| self.nodes.get(i as usize))
+        {
+            return *n;
+        }
+        let x = self.origin[0] + a as f64 * self.half_cell;
+        let y = self.origin[1] + b as f64 * self.half_cell;
+        let p_base = self
+            .pose_base_grasp
+            .transform_point3(DVec3::new(x, y, self.n_offset));
+        let n = regions.arm_position_ik(p_base);
+        if let Some(entry) = slot.and_then(|k| self.index.get_mut(k)) {
+            *entry = self.nodes.len() as u32;
+            self.nodes.push(n);
+        }
+        n
+    }
+}
+
+/// The legality test of one wrist cell.
+struct CellEval {
+    span: f64,
+    sign: f64,
+    refine: bool,
+    stats: ArmStats,
+}
+
+impl CellEval {
+    /// Bit mask of the arm branches (among `mask`) for which the wrist cell of `size` frame
+    /// cells at fine cell `(i0, j0)` is legal (see [`ArmSpace::wrist_plane`]).
+    fn cell(
+        &mut self,
+        regions: &mut JointRegions,
+        lattice: &mut Lattice,
+        i0: usize,
+        j0: usize,
+        size: usize,
+        mask: u8,
+    ) -> u8 {
+        let mut nine = [[None; 4]; 9];
+        for db in 0..3 {
+            for da in 0..3 {
+                if let Some(slot) = nine.get_mut(db * 3 + da) {
+                    *slot = lattice.node(regions, 2 * i0 + da * size, 2 * j0 + db * size);
+                }
+            }
+        }
+        let mut out = 0u8;
+        for f in 0..4 {
+            let Some((qc, branch)) = nine[4][f] else {
+                continue;
+            };
+            let bit = 1u8 << branch.index();
+            if mask & bit == 0 || out & bit != 0 {
+                continue;
+            }
+            self.stats.wrist_cells += 1;
+            let mut lo = [0.0f64; 4];
+            let mut hi = [0.0f64; 4];
+            let mut ok = true;
+            for node in &nine {
+                match node[f] {
+                    Some((q, b)) if b == branch => {
+                        let mut d = [0.0; 4];
+                        for i in 0..3 {
+                            d[i] = wrap_pi(q[i] - qc[i]);
+                        }
+                        // The arm-plane angle q2 + σ·q3 (relative to the centre).
+                        d[3] = d[1] + self.sign * d[2];
+                        for i in 0..4 {
+                            lo[i] = lo[i].min(d[i]);
+                            hi[i] = hi[i].max(d[i]);
+                        }
+                    }
+                    _ => {
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            if !ok || (0..3).any(|i| hi[i] - lo[i] > self.span) {
+                continue;
+            }
+            let mut qlo = [0.0; 3];
+            let mut qhi = [0.0; 3];
+            for i in 0..3 {
+                let pad = 0.25 * (hi[i] - lo[i]) + 1e-6;
+                qlo[i] = qc[i] + lo[i] - pad;
+                qhi[i] = qc[i] + hi[i] + pad;
+            }
+            let pad = 0.25 * (hi[3] - lo[3]) + 1e-6;
+            let s_c = qc[1] + self.sign * qc[2];
+            let (s_lo, s_hi) = (s_c + lo[3] - pad, s_c + hi[3] + pad);
+            let legal = regions.range_legal(qlo, qhi)
+                || (self.refine && regions.box_free_with_arm_angle(qlo, qhi, s_lo, s_hi));
+            if legal {
+                self.stats.wrist_cells_legal += 1;
+                out |= bit;
+            }
+        }
+        out
+    }
+}
+
+/// Union of the branch bits of the fine cells just outside the `size`-square at `(i0, j0)`.
+fn ring_mask(legal: &[u8], w: usize, h: usize, i0: usize, j0: usize, size: usize) -> u8 {
+    let mut m = 0u8;
+    let get = |i: isize, j: isize| -> u8 {
+        if i < 0 || j < 0 || i as usize >= w || j as usize >= h {
+            0
+        } else {
+            legal.get(j as usize * w + i as usize).copied().unwrap_or(0)
+        }
+    };
+    let (i0, j0, s) = (i0 as isize, j0 as isize, size as isize);
+    for t in -1..=s {
+        m |= get(i0 + t, j0 - 1) | get(i0 + t, j0 + s) | get(i0 - 1, j0 + t) | get(i0 + s, j0 + t);
+    }
+    m
 }
 
 /// Wraps an angle to (−π, π].

@@ -619,12 +619,14 @@ fn miss_share_survey() {
     let fig = fig6();
     for (label, fx0) in [("code-horizontal", base), ("fig6-pickup", fig)] {
         for slices in [16usize, 64] {
-            for (q, wc) in [
-                (2.0f64, 0.01),
-                (1.0, 0.01),
-                (2.0, 0.004),
-                (1.0, 0.004),
-                (0.5, 0.004),
+            for (q, wc, levels, refine) in [
+                (2.0f64, 0.016, 0u32, false),
+                (2.0, 0.008, 0, false),
+                (2.0, 0.008, 0, true),
+                (2.0, 0.008, 2, true),
+                (1.0, 0.008, 2, true),
+                (2.0, 0.004, 1, true),
+                (2.0, 0.002, 0, true),
             ] {
                 let res = ArmResolution {
                     joints: JointResolution {
@@ -632,6 +634,8 @@ fn miss_share_survey() {
                         q3: q.to_radians(),
                     },
                     wrist_cell: wc,
+                    refine_levels: levels,
+                    refine,
                     ..ArmResolution::default()
                 };
                 let t = std::time::Instant::now();
@@ -641,7 +645,8 @@ fn miss_share_survey() {
                     fx0.obstacles.clone(),
                     fx0.pose_world_grasp,
                     fx0.pose_flange_gripper,
-                    fx0.frame,
+                    // The scenes' resolution: 2 mm cells.
+                    Frame::new([-0.16, -0.16], 0.002, 160, 160).unwrap(),
                     slices,
                     res,
                 );
@@ -666,7 +671,7 @@ fn miss_share_survey() {
                     }
                 }
                 eprintln!(
-                    "{label}: {slices} slices, joints {q}°, wrist cell {wc} m: miss {:.1}% of {legal} ({dt:?} debug-free build time incl. test robot)",
+                    "{label}: {slices} slices, joints {q}°, wrist cell {wc} m, {levels} refinements, direct {refine}: miss {:.1}% of {legal} ({dt:?} incl. building the test robot)",
                     100.0 * missed as f64 / legal.max(1) as f64
                 );
             }
