@@ -153,46 +153,65 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
 }
 
 fn print_summary(outcome: &PlanOutcome, out: &Path, outputs: &Outputs, load_ms: f64) {
+    // A closed pipe (e.g. `| head`) must not turn a finished plan into a panic.
+    let mut w = std::io::stdout().lock();
+    let _ = write_summary(&mut w, outcome, out, outputs, load_ms);
+}
+
+fn write_summary(
+    w: &mut impl std::io::Write,
+    outcome: &PlanOutcome,
+    out: &Path,
+    outputs: &Outputs,
+    load_ms: f64,
+) -> std::io::Result<()> {
     let r = &outcome.report;
-    println!(
+    writeln!(
+        w,
         "scene {}: {}",
         r.scene,
         if r.feasible { "plan found" } else { "no plan" }
-    );
+    )?;
     if let (Some(p), Some(g), Some(b)) = (&r.feature_pair, &r.grasp, &r.branch) {
-        println!(
+        writeln!(
+            w,
             "  grasp: faces {}-{} (rank {}), x = {:.4} m, y = {:.4} m, θ = {:.4} rad; branch {} at pickup, {} at putdown",
             p.face_a, p.face_b, p.rank, g.x, g.y, g.theta, b.pickup, b.putdown
-        );
-        println!(
+        )?;
+        writeln!(
+            w,
             "  approach: {} waypoints; departure: {} waypoints",
             r.approach.len(),
             r.departure.len()
-        );
+        )?;
         if let Some(v) = &r.verification {
             let samples: usize = v.paths.iter().map(|p| p.samples).sum();
-            println!(
+            writeln!(
+                w,
                 "  verification: {} ({samples} configurations at ≤ {:.1} mm, ≤ {:.2}°; transit {})",
                 if v.passed { "passed" } else { "FAILED" },
                 v.options.max_step_m * 1e3,
                 v.options.max_step_rad.to_degrees(),
                 v.transit.replace('_', " ")
-            );
+            )?;
         }
     }
     for rej in &r.rejected {
-        println!(
+        writeln!(
+            w,
             "  rejected faces {}-{}: {}",
             rej.face_a, rej.face_b, rej.reason
-        );
+        )?;
     }
     let t = &r.timing;
-    println!(
+    writeln!(
+        w,
         "  time: {:.2} ms planning (projection {:.2}, slices {:.2}, search {:.2}, verification {:.2}); {:.0} ms loading",
         t.total_ms, t.projection_ms, t.slices_ms, t.search_ms, t.verification_ms, load_ms
-    );
+    )?;
     let c = &r.counts;
-    println!(
+    writeln!(
+        w,
         "  counts: {} pairs, {} slices built ({} full), {} branch slices, {} run pairs, {} candidates verified",
         c.pairs_tried,
         c.slices_built,
@@ -200,8 +219,9 @@ fn print_summary(outcome: &PlanOutcome, out: &Path, outputs: &Outputs, load_ms: 
         c.branch_slices_built,
         c.runs_processed,
         c.candidates_verified
-    );
-    println!("  wrote {} files to {}", outputs.len(), out.display());
+    )?;
+    writeln!(w, "  wrote {} files to {}", outputs.len(), out.display())?;
+    Ok(())
 }
 
 /// `handey cspace`: dumps the stages of one pair's C-space as binary PBM files and meta.json.

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::Args;
-use handey_kinematics::{Robot, Table, TableSettings, ToolSpec};
+use handey_kinematics::{Robot, Table, TableSettings};
 use handey_scene::Gripper;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 

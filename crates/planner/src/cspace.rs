@@ -1,6 +1,6 @@
 //! The (x, y, θ) C-space of one feature pair at one phase, as lazily built θ slices.
 //!
-//! Slice `k` of `K` covers θ ∈ [−π + 2πk/K, −π + 2π(k+1)/K]. Its gripper part is the union of the
+//! Slice `k` of `K` covers θ ∈ [−π + 2π(k − ½)/K, −π + 2π(k + ½)/K]. Its gripper part is the union of the
 //! four parts' C-space obstacles (each part's footprint grown by half a cell diagonal, so that
 //! every reference point inside a free cell, not just its centre, is free, then swept over the
 //! slice's θ range) plus the border band where the gripper would leave the window. Kinematic and arm
@@ -13,25 +13,25 @@ use handey_scene::{Gripper, GripperPart};
 use crate::error::PlannerError;
 use crate::world::Phase;
 
-/// The θ range of slice `k` of `num_slices`.
+/// The θ range of slice `k` of `num_slices`: centred on `−π + 2πk/K`, width `2π/K`, so that
+/// for `K` divisible by 4 the axis directions (θ = 0, ±π/2, π) are slice centres.
 pub fn slice_range(k: usize, num_slices: usize) -> (f64, f64) {
-    let n = num_slices.max(1) as f64;
-    let step = std::f64::consts::TAU / n;
-    let t0 = -std::f64::consts::PI + step * k as f64;
-    (t0, t0 + step)
+    let c = slice_centre(k, num_slices);
+    let half = std::f64::consts::PI / num_slices.max(1) as f64;
+    (c - half, c + half)
 }
 
 /// The slice containing θ (any real angle; wraps).
 pub fn slice_of(theta: f64, num_slices: usize) -> usize {
     let n = num_slices.max(1);
+    let step = std::f64::consts::TAU / n as f64;
     let t = (theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU);
-    ((t / std::f64::consts::TAU * n as f64).floor() as usize).min(n - 1)
+    ((t / step).round() as usize) % n
 }
 
-/// The θ at the middle of slice `k`.
+/// The θ at the middle of slice `k`: `−π + 2πk/K`.
 pub fn slice_centre(k: usize, num_slices: usize) -> f64 {
-    let (a, b) = slice_range(k, num_slices);
-    0.5 * (a + b)
+    -std::f64::consts::PI + std::f64::consts::TAU * k as f64 / num_slices.max(1) as f64
 }
 
 /// The gripper parts' swept footprints per θ slice, shared by every pair and both phases.
@@ -344,8 +344,16 @@ mod tests {
             assert_eq!(slice_of(c + std::f64::consts::TAU, n), k);
             assert_eq!(slice_of(c - 3.0 * std::f64::consts::TAU, n), k);
         }
-        let (a, _) = slice_range(0, n);
-        let (_, b) = slice_range(n - 1, n);
-        assert!((b - a - std::f64::consts::TAU).abs() < 1e-12);
+        for k in 0..n {
+            let (_, b) = slice_range(k, n);
+            let (a, _) = slice_range((k + 1) % n, n);
+            assert!(
+                ((a - b).rem_euclid(std::f64::consts::TAU))
+                    .min((b - a).rem_euclid(std::f64::consts::TAU))
+                    < 1e-12
+            );
+        }
+        assert_eq!(slice_of(0.0, 16), 8);
+        assert_eq!(slice_of(-std::f64::consts::FRAC_PI_2, 16), 4);
     }
 }
