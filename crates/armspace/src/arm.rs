@@ -103,6 +103,10 @@ pub(crate) struct ArmModel {
     psi3: f64,
 }
 
+/// The position-IK solutions of one wrist point, in formula order: joints 1–3 and the arm
+/// branch, `None` where unreachable or outside the limits.
+pub(crate) type ArmSolutions = [Option<([f64; 3], ArmBranch)>; 4];
+
 /// The extent of a joint box around its centre configuration, for clearance margins.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum BoxHalf {
@@ -279,7 +283,7 @@ impl ArmModel {
     /// Closed-form position IK: joint 1–3 values placing the wrist centre at `p_base_wrist`,
     /// up to four (one per arm branch, formula order), each `None` when unreachable or outside
     /// the joint 1–3 limits (joints are moved by multiples of 2π into their limits).
-    pub(crate) fn position_ik(&self, p_base_wrist: DVec3) -> [Option<([f64; 3], ArmBranch)>; 4] {
+    pub(crate) fn position_ik(&self, p_base_wrist: DVec3) -> ArmSolutions {
         let mut out = [None; 4];
         for (slot, t) in out.iter_mut().zip(opw_position_ik(
             self.robot.opw_parameters(),
@@ -349,11 +353,7 @@ pub(crate) fn wrap_joint(q: f64, lower: f64, upper: f64) -> Option<f64> {
 /// it): solutions 0–1 have the wrist in front of the joint-1 axis (`x_arm = √(x² + y² − b²) ≥
 /// 0`), 2–3 behind it; the elbow bend `t3 + ψ3 = ±acos(·)` is `≥ 0` for 0 and 2. With "up" =
 /// (bend ≥ 0) == front: 0 front-up, 1 front-down, 2 back-down, 3 back-up.
-fn opw_position_ik(
-    p: &handey_kinematics::OpwParameters,
-    psi3: f64,
-    c: DVec3,
-) -> [Option<([f64; 3], ArmBranch)>; 4] {
+fn opw_position_ik(p: &handey_kinematics::OpwParameters, psi3: f64, c: DVec3) -> ArmSolutions {
     let mut out = [None; 4];
     if !c.is_finite() {
         return out;

@@ -455,10 +455,7 @@ impl JointRegions {
 
     /// Closed-form position IK of joints 1–3 for a wrist centre in the base frame (formula
     /// order, each solution within the joint limits with its arm branch).
-    pub(crate) fn arm_position_ik(
-        &self,
-        p_base_wrist: glam::DVec3,
-    ) -> [Option<([f64; 3], crate::arm::ArmBranch)>; 4] {
+    pub(crate) fn arm_position_ik(&self, p_base_wrist: glam::DVec3) -> crate::arm::ArmSolutions {
         self.arm.position_ik(p_base_wrist)
     }
 

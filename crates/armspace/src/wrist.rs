@@ -5,7 +5,7 @@ use glam::{DAffine3, DVec3};
 use handey_kinematics::{Branch, Robot};
 use handey_scanline::{CspaceSlice, Frame, Polygon, Region, RegionBuilder, Shape};
 
-use crate::arm::ArmBranch;
+use crate::arm::{ArmBranch, ArmSolutions};
 use crate::error::{ArmspaceError, Result};
 use crate::joint_regions::{JointRegions, JointResolution};
 use crate::obstacle::Obstacle;
@@ -439,7 +439,15 @@ impl ArmSpace {
             // Shift the offsets by the margin: slice cell p reads the extended grid at p + q + m.
             let shifted: Vec<(i32, i32)> = swept.cells().map(|(dx, dy)| (dx + m, dy + m)).collect();
             let shape = Shape::from_offsets(&shifted);
+            // The margin covers the swept disk by construction; should a shape cell still fall
+            // outside the extended grid (it would count as free), forbid the whole slice.
+            let inside = swept
+                .bbox()
+                .is_none_or(|((x0, y0), (x1, y1))| x0.min(y0) >= -m && x1.max(y1) <= m);
             let forbidden: [Region; 4] = std::array::from_fn(|a| {
+                if !inside {
+                    return Region::full(frame.width, frame.height);
+                }
                 let mut slice = CspaceSlice::new(frame.width, frame.height);
                 if let Some(obstacles) = bad.get(a) {
                     slice.add_obstacle(obstacles, &shape);
@@ -468,16 +476,11 @@ struct Lattice {
     stride: usize,
     /// Per node: index into `nodes`, or `u32::MAX` when not solved yet.
     index: Vec<u32>,
-    nodes: Vec<[Option<([f64; 3], ArmBranch)>; 4]>,
+    nodes: Vec<ArmSolutions>,
 }
 
 impl Lattice {
-    fn node(
-        &mut self,
-        regions: &JointRegions,
-        a: usize,
-        b: usize,
-    ) -> [Option<([f64; 3], ArmBranch)>; 4] {
+    fn node(&mut self, regions: &JointRegions, a: usize, b: usize) -> ArmSolutions {
         let slot = (a < self.stride).then(|| b * self.stride + a);
         if let Some(n) = slot
             .and_then(|k| self.index.get(k))
