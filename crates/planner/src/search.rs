@@ -200,7 +200,9 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                 self.advance(Stage::GripperCollisionAtPutdown);
                 continue;
             }
-            self.advance(Stage::GripperCollisionAtPutdown);
+            // Past the gripper checks: the next possible failure is kinematic (the stage is
+            // the failure that stopped the furthest progress).
+            self.advance(Stage::KinematicallyInfeasibleAtPickup);
             // Per branch: reachable grasps at putdown (any branch) and at pickup (branch bp).
             let mut put_any = Region::empty(both.width(), both.height());
             let mut put_kin_any = Region::empty(both.width(), both.height());
@@ -221,14 +223,13 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                     kin_ok.subtract(kin);
                 }
                 if kin_ok.is_empty() {
-                    self.advance(Stage::GripperCollisionAtPutdown);
-                    continue;
-                }
-                self.advance(Stage::KinematicallyInfeasibleAtPickup);
-                if kin_ok.intersection(&put_kin_any).is_empty() {
                     continue;
                 }
                 self.advance(Stage::KinematicallyInfeasibleAtPutdown);
+                if kin_ok.intersection(&put_kin_any).is_empty() {
+                    continue;
+                }
+                self.advance(Stage::ArmCollision);
                 let free_p = self
                     .pickup
                     .free(k, bp, self.shapes, self.constraints)?
@@ -237,7 +238,7 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                 if seeds.is_empty() {
                     continue;
                 }
-                self.advance(Stage::ArmCollision);
+                self.advance(Stage::NoApproachConnection);
                 for _ in 0..self.options.max_retries {
                     if seeds.is_empty() {
                         break;
@@ -252,7 +253,7 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                         seeds.subtract(&tiered);
                         continue;
                     };
-                    self.advance(Stage::NoApproachConnection);
+                    self.advance(Stage::NoDepartureConnection);
                     let (gi, gj) = (grasp_cell.i, grasp_cell.j);
                     let mut found = None;
                     let mut dead = Region::full(seeds.width(), seeds.height());
@@ -285,7 +286,6 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                         seeds.subtract(&dead);
                         continue;
                     };
-                    self.advance(Stage::NoDepartureConnection);
                     let candidate = self.candidate(k, bp, bd, approach_cells, departure_cells)?;
                     tried += 1;
                     if accept(&candidate)? {
@@ -572,4 +572,119 @@ fn first_in(region: &Region, j: i32, a: i32, b: i32) -> Option<i32> {
         .iter()
         .find(|r| r.end > a && r.start < b)
         .map(|r| r.start.max(a))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use crate::cspace::BranchConstraint;
+    use handey_projection::project;
+    use handey_scene::{Scene, enumerate_feature_pairs};
+
+    /// Forbids every cell of one phase, as a kinematic or as an arm constraint.
+    struct ForbidAll {
+        phase: Phase,
+        kinematic: bool,
+        width: u32,
+        height: u32,
+    }
+
+    impl GraspPlaneConstraints for ForbidAll {
+        fn branches(&self) -> usize {
+            2
+        }
+        fn branch_name(&self, b: usize) -> String {
+            format!("b{b}")
+        }
+        fn forbidden(
+            &mut self,
+            phase: Phase,
+            _k: usize,
+            _b: usize,
+        ) -> Result<BranchConstraint, PlannerError> {
+            if phase != self.phase {
+                return Ok(BranchConstraint::default());
+            }
+            let all = Some(Region::full(self.width, self.height));
+            Ok(if self.kinematic {
+                BranchConstraint {
+                    kinematic: all,
+                    arm: None,
+                }
+            } else {
+                BranchConstraint {
+                    kinematic: None,
+                    arm: all,
+                }
+            })
+        }
+    }
+
+    /// The stage a pair of fig6 reaches when one phase is entirely forbidden: the reported
+    /// stage must name the constraint that actually failed.
+    fn stage_with(forbid: Option<(Phase, bool)>) -> (Stage, bool) {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig6-sample.ron"
+        );
+        let scene = Scene::load(path).unwrap();
+        let pair = enumerate_feature_pairs(&scene.part.solid, &scene.gripper)
+            .into_iter()
+            .next()
+            .unwrap();
+        let projection = project(&scene, &pair).unwrap();
+        let n = scene.resolution.theta_slices as usize;
+        let mut shapes = SliceShapes::new(&scene.gripper, n, scene.resolution.cell);
+        let (w, h) = (projection.frame.width, projection.frame.height);
+        let mut forbid_all;
+        let mut gripper_only = crate::cspace::GripperOnly;
+        let constraints: &mut dyn GraspPlaneConstraints = match forbid {
+            Some((phase, kinematic)) => {
+                forbid_all = ForbidAll {
+                    phase,
+                    kinematic,
+                    width: w,
+                    height: h,
+                };
+                &mut forbid_all
+            }
+            None => &mut gripper_only,
+        };
+        let nb = constraints.branches();
+        let mut search = PairSearch {
+            pair: &pair,
+            projection: &projection,
+            pickup: PhaseCspace::new(Phase::Pickup, &projection.pickup, w, h, n, nb),
+            putdown: PhaseCspace::new(Phase::Putdown, &projection.putdown, w, h, n, nb),
+            shapes: &mut shapes,
+            constraints,
+            preferred_theta: std::f64::consts::FRAC_PI_2,
+            options: SearchOptions::default(),
+            stage: Stage::NoGraspRegion,
+        };
+        let found = search.run(|_| Ok(true)).unwrap();
+        (search.stage, found.is_some())
+    }
+
+    #[test]
+    fn the_stage_names_the_constraint_that_failed() {
+        assert_eq!(stage_with(None), (Stage::Planned, true));
+        assert_eq!(
+            stage_with(Some((Phase::Pickup, true))),
+            (Stage::KinematicallyInfeasibleAtPickup, false)
+        );
+        assert_eq!(
+            stage_with(Some((Phase::Putdown, true))),
+            (Stage::KinematicallyInfeasibleAtPutdown, false)
+        );
+        assert_eq!(
+            stage_with(Some((Phase::Pickup, false))),
+            (Stage::ArmCollision, false)
+        );
+        assert_eq!(
+            stage_with(Some((Phase::Putdown, false))),
+            (Stage::ArmCollision, false)
+        );
+    }
 }
