@@ -202,10 +202,10 @@ mod fixtures_load {
             assert!(!gripper_collides(&s, pair, &pick, x, y, theta, opening));
             assert!(!gripper_collides(&s, pair, &put, x, y, theta, opening));
         }
-        // Straight from above at the same point the gripper is clear at pickup too; the
-        // centre grasp at putdown puts the tilted fingers into the table.
+        // Straight from above at the same point the gripper is clear at pickup too; a grasp
+        // near the face's lower edge at putdown puts the tilted fingertips into the table.
         assert!(!gripper_collides(&s, pair, &pick, x, y, FRAC_PI_2, open));
-        assert!(gripper_collides(&s, pair, &put, 0.0, 0.015, theta, open));
+        assert!(gripper_collides(&s, pair, &put, -0.006, 0.0, theta, open));
     }
 
     fn thetas() -> impl Iterator<Item = f64> {
@@ -238,8 +238,10 @@ mod fixtures_load {
             assert!(!gripper_collides(&s, p, &pick, x, y, 0.0, opening));
             assert!(!gripper_collides(&s, p, &put, x, y, 0.0, opening));
         }
-        // From above at that height the fingertips still reach below the cube's top.
-        assert!(gripper_collides(&s, p, &put, x, y, FRAC_PI_2, closed));
+        // From above at that height the fingertips stay above the cube's top: also free.
+        for opening in [closed, s.gripper.approach_opening(closed)] {
+            assert!(!gripper_collides(&s, p, &put, x, y, FRAC_PI_2, opening));
+        }
         assert!(p.stability(DVec2::new(x, y)) < p.stability(DVec2::ZERO));
     }
 
@@ -260,14 +262,24 @@ mod fixtures_load {
             FRAC_PI_2,
             faces.distance
         ));
-        // Open, anywhere the inscribed circle overlaps the faces, any θ: hits the block.
+        // Open, at every grasp point (inscribed finger circle inside the faces' overlap, checked
+        // at 16 points of the circle), any θ: hits the block.
         let r = s.gripper.inscribed_radius();
-        for i in -8..=8 {
-            for j in -8..=8 {
-                let q = DVec2::new(f64::from(i) * 0.005, f64::from(j) * 0.005);
-                if faces.overlap_distance(q) >= r {
+        let inscribed_inside = |q: DVec2| {
+            faces.overlap_contains(q)
+                && (0..16).all(|k| {
+                    let a = std::f64::consts::TAU * f64::from(k) / 16.0;
+                    faces.overlap_contains(q + r * DVec2::new(a.cos(), a.sin()))
+                })
+        };
+        let mut grasp_points = 0;
+        for i in -20..=20 {
+            for j in -20..=20 {
+                let q = DVec2::new(f64::from(i) * 0.002, f64::from(j) * 0.002);
+                if !inscribed_inside(q) {
                     continue;
                 }
+                grasp_points += 1;
                 for theta in thetas() {
                     assert!(
                         gripper_collides(&s, faces, &put, q.x, q.y, theta, open),
@@ -276,6 +288,7 @@ mod fixtures_load {
                 }
             }
         }
+        assert!(grasp_points > 50, "{grasp_points} grasp points");
         // The bar's ends from above: free at both ends, fingers open.
         let ends = pair(&s, 5, 7);
         let open = s.gripper.approach_opening(ends.distance);
