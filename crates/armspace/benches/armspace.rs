@@ -131,3 +131,28 @@ fn fig6_pickup_slices_warm(bencher: divan::Bencher) {
         );
     });
 }
+
+/// Filling whole (q1, q2) cells (all joint-3 intervals), as a gross-motion planner would:
+/// 100 cells around the arm pointing at the part.
+#[divan::bench(sample_count = 20)]
+fn fig6_legal_q3_100_cells(bencher: divan::Bencher) {
+    let s = setup();
+    bencher.bench_local(|| {
+        let mut regions = handey_armspace::JointRegions::new(
+            &s.robot,
+            &s.pose_world_base,
+            &s.obstacles,
+            handey_armspace::JointResolution::default(),
+        )
+        .unwrap();
+        let mut n = 0;
+        for a in 0..10 {
+            for b in 0..10 {
+                let q1 = 0.1 + 0.035 * f64::from(a);
+                let q2 = -0.2 + 0.035 * f64::from(b);
+                n += regions.legal_q3(q1, q2).len();
+            }
+        }
+        divan::black_box(n);
+    });
+}

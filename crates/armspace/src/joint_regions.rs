@@ -257,13 +257,15 @@ impl JointRegions {
             return &self.empty;
         }
         let n3 = self.axes[2].n;
-        let complete = self.cell(i1, i2).intervals.is_some();
+        let complete = self.cell(i1, i2).is_none_or(|c| c.intervals.is_some());
         if !complete {
             for s in 0..n3 {
                 self.box_legal(i1, i2, s);
             }
             let axis3 = self.axes[2];
-            let cell = self.cell(i1, i2);
+            let Some(cell) = self.cell(i1, i2) else {
+                return &self.empty;
+            };
             let mut out = Vec::new();
             let mut start: Option<usize> = None;
             for s in 0..=n3 {
@@ -388,7 +390,7 @@ impl JointRegions {
         };
         for i2 in a2..=b2 {
             for i1 in a1..=b1 {
-                if !self.cell(i1, i2).base_free {
+                if !self.cell(i1, i2).is_some_and(|c| c.base_free) {
                     return false;
                 }
             }
@@ -460,7 +462,7 @@ impl JointRegions {
     }
 
     /// The cell, created (links 1–2 tested) on first use. Callers pass in-range indices.
-    fn cell(&mut self, i1: usize, i2: usize) -> &mut Cell {
+    fn cell(&mut self, i1: usize, i2: usize) -> Option<&mut Cell> {
         let index = i1 + self.axes[0].n * i2;
         let missing = self.cells.get(index).is_some_and(Option::is_none);
         if missing {
@@ -476,15 +478,14 @@ impl JointRegions {
             }
             self.stats.cells_touched += 1;
         }
-        // Safe: the slot was filled just above when it was empty; indices come from the grid.
-        match self.cells.get_mut(index) {
-            Some(Some(c)) => c,
-            _ => unreachable_cell(),
-        }
+        // `None` only for indices outside the grid (callers pass grid indices).
+        self.cells.get_mut(index).and_then(Option::as_mut)
     }
 
     fn box_legal(&mut self, i1: usize, i2: usize, s: usize) -> bool {
-        let cell = self.cell(i1, i2);
+        let Some(cell) = self.cell(i1, i2) else {
+            return false;
+        };
         if !cell.base_free {
             return false;
         }
@@ -500,10 +501,11 @@ impl JointRegions {
         let poses = self.arm.link_poses(q);
         let legal = self.links_clear(&poses, 3..=4, Some(BoxHalf::Axis(half)));
         self.stats.boxes_tested += 1;
-        let cell = self.cell(i1, i2);
-        set_bit(&mut cell.evaluated, s);
-        if legal {
-            set_bit(&mut cell.legal, s);
+        if let Some(cell) = self.cell(i1, i2) {
+            set_bit(&mut cell.evaluated, s);
+            if legal {
+                set_bit(&mut cell.legal, s);
+            }
         }
         legal
     }
@@ -558,12 +560,6 @@ impl JointRegions {
         }
         true
     }
-}
-
-#[cold]
-fn unreachable_cell() -> ! {
-    // Invariant: `cell` fills the slot before reading it, and callers pass grid indices.
-    unreachable!("joint cell slot is filled before use")
 }
 
 #[cfg(test)]

@@ -559,6 +559,58 @@ proptest! {
     }
 }
 
+/// The boxes at the ends of legal joint-3 intervals (next to illegal boxes, where the clearance
+/// margin decides) are exactly free at random points inside, with random joint 4.
+#[test]
+fn boundary_boxes_are_free_inside() {
+    let mut r = code_regions();
+    let robot = puma_free_wrist();
+    let obstacles = code_obstacles();
+    let [s1, s2, s3] = r.cell_size();
+    let mut rng = SplitMix(2024);
+    let mut checked = 0;
+    for a in 0..12 {
+        for b in 0..12 {
+            let (i1, i2) = r
+                .cell_of(-0.4 + 0.07 * f64::from(a), -0.3 + 0.12 * f64::from(b))
+                .unwrap();
+            let (c1, c2) = r.cell_centre(i1, i2);
+            let intervals = r.cell_intervals(i1, i2).to_vec();
+            let (lo3, hi3) = (r.lower()[2], r.upper()[2]);
+            for (start, end) in intervals {
+                // The first and last joint-3 cell of the interval, unless at the joint limits.
+                for edge in [
+                    (start > lo3 + 1e-9).then_some(start),
+                    (end < hi3 - 1e-9).then_some(end - s3),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    for _ in 0..6 {
+                        let q = [
+                            c1 + (rng.next() - 0.5) * s1,
+                            c2 + (rng.next() - 0.5) * s2,
+                            edge + rng.next() * s3,
+                        ];
+                        let q4 = (rng.next() - 0.5) * 6.0;
+                        assert!(
+                            exact_free(
+                                &robot,
+                                &DAffine3::IDENTITY,
+                                &obstacles,
+                                &[q[0], q[1], q[2], q4, 0.5, 0.0]
+                            ),
+                            "boundary box point {q:?} collides"
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 100, "{checked}");
+}
+
 #[test]
 fn lazy_fill_touches_only_needed_cells() {
     let fx = code_vertical();
@@ -583,6 +635,32 @@ fn lazy_fill_touches_only_needed_cells() {
         n1 * n2
     );
     assert_eq!(r.filled_cells(), 0);
+}
+
+/// The phase obstacles: the part at the phase's pose, then every scene object.
+#[test]
+fn phase_obstacles_put_the_part_where_the_phase_says() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/scenes/fig6-sample.ron"
+    );
+    let scene = handey_scene::Scene::load(path).unwrap();
+    for (phase, pose) in [
+        (Phase::Pickup, &scene.part.pickup),
+        (Phase::Putdown, &scene.part.putdown),
+    ] {
+        let obstacles = phase_obstacles(&scene, phase).unwrap();
+        assert_eq!(obstacles.len(), 1 + scene.obstacles.len());
+        assert_eq!(obstacles[0].name, scene.part.name);
+        assert!(
+            obstacles[0]
+                .pose_world_obstacle
+                .abs_diff_eq(pose.to_affine(), 1e-12)
+        );
+        for (o, s) in obstacles[1..].iter().zip(&scene.obstacles) {
+            assert_eq!(o.name, s.name);
+        }
+    }
 }
 
 #[test]
