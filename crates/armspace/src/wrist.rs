@@ -210,7 +210,9 @@ impl ArmSpace {
     /// joints 1–3 ([`JointRegions::wrist_ik`]) is solved at its 9 half-cell lattice points
     /// (corners, edge midpoints, centre; shared between cells). Per arm branch, the cell is
     /// legal when all 9 points have a solution of that branch, the sampled joint ranges
-    /// (unwrapped, padded by 25% of their width plus 1e-6 rad) are below `max_joint_span`, and
+    /// (unwrapped, padded by 25% of their width plus a curvature allowance of 50 rad/m² ×
+    /// (side/2)², which covers second derivatives up to 200 rad/m² between the samples) are
+    /// below `max_joint_span`, and
     /// either every joint box of the grid meeting the padded range is legal
     /// ([`JointRegions::range_legal`], lazily filled and cached) or, with
     /// [`ArmResolution::refine`], the padded range itself passes
@@ -502,6 +504,10 @@ impl Lattice {
     }
 }
 
+/// Curvature allowance of the sampled joint ranges of a wrist cell, rad/m² (see
+/// [`CellEval::cell`]).
+const CURVATURE: f64 = 50.0;
+
 /// The legality test of one wrist cell.
 struct CellEval {
     span: f64,
@@ -568,12 +574,17 @@ impl CellEval {
             }
             let mut qlo = [0.0; 3];
             let mut qhi = [0.0; 3];
+            // Curvature allowance: an interior extremum lies within s·√2/4 of a lattice point,
+            // so it exceeds the samples by at most |f''|·s²/16; this pad covers |f''| up to
+            // 4·CURVATURE rad/m² (position IK away from singularities stays far below).
+            let side = size as f64 * 2.0 * lattice.half_cell;
+            let bend = CURVATURE * 0.25 * side * side + 1e-6;
             for i in 0..3 {
-                let pad = 0.25 * (hi[i] - lo[i]) + 1e-6;
+                let pad = 0.25 * (hi[i] - lo[i]) + bend;
                 qlo[i] = qc[i] + lo[i] - pad;
                 qhi[i] = qc[i] + hi[i] + pad;
             }
-            let pad = 0.25 * (hi[3] - lo[3]) + 1e-6;
+            let pad = 0.25 * (hi[3] - lo[3]) + 2.0 * bend;
             let s_c = qc[1] + self.sign * qc[2];
             let (s_lo, s_hi) = (s_c + lo[3] - pad, s_c + hi[3] + pad);
             let legal = regions.range_legal(qlo, qhi)
