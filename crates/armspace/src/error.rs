@@ -42,6 +42,18 @@ pub enum ArmspaceError {
         /// End angle, radians.
         theta1: f64,
     },
+    /// The wrist plane (the grasp-plane frame grown by the wrist reach) has too many cells.
+    #[error(
+        "the wrist plane of {width} x {height} cells of {cell} m is too large (at most about 4000 x 4000): use a smaller window or a coarser cell"
+    )]
+    WristPlaneTooLarge {
+        /// Extended frame width, cells.
+        width: u32,
+        /// Extended frame height, cells.
+        height: u32,
+        /// Cell size, metres.
+        cell: f64,
+    },
     /// A scan-line operation failed (frame or shape too large).
     #[error("scan-line operation failed while {during}: {source}")]
     Scanline {

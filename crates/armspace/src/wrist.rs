@@ -284,6 +284,14 @@ impl ArmSpace {
             during: "building the extended wrist frame",
             source,
         })?;
+        let nodes = (2 * u64::from(ext.width) + 1) * (2 * u64::from(ext.height) + 1);
+        if nodes > MAX_LATTICE_NODES {
+            return Err(ArmspaceError::WristPlaneTooLarge {
+                width: ext.width,
+                height: ext.height,
+                cell: h,
+            });
+        }
         let pose_base_grasp = self.pose_base_world * *pose_world_grasp;
         let mut lattice = Lattice {
             pose_base_grasp,
@@ -503,6 +511,9 @@ impl Lattice {
         n
     }
 }
+
+/// Largest half-cell lattice of a wrist plane (its index is 4 bytes a node): 2^26.
+const MAX_LATTICE_NODES: u64 = 1 << 26;
 
 /// Curvature allowance of the sampled joint ranges of a wrist cell, rad/m² (see
 /// [`CellEval::cell`]).

@@ -687,6 +687,12 @@ fn errors_name_the_bad_input() {
         .err()
         .unwrap();
     assert!(e.to_string().contains("θ slice 0"), "{e}");
+    let huge = Frame::new([0.0, 0.0], 0.001, 5000, 5000).unwrap();
+    let e = space
+        .wrist_plane(&DAffine3::IDENTITY, &huge, DVec3::new(0.0, 0.0, -0.14))
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("too large"), "{e}");
 }
 
 /// Miss shares for several resolutions (run with `--ignored --nocapture`; for the notes).
