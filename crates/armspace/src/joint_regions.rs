@@ -155,6 +155,17 @@ fn set_bit(words: &mut [u64], s: usize) {
     }
 }
 
+impl std::fmt::Debug for JointRegions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("JointRegions")
+            .field("cell_counts", &self.cell_counts())
+            .field("cell_size", &self.cell_size())
+            .field("filled_cells", &self.filled)
+            .field("stats", &self.stats())
+            .finish_non_exhaustive()
+    }
+}
+
 impl JointRegions {
     /// Joint regions of `robot` (base at `pose_world_base`) among `obstacles`.
     ///

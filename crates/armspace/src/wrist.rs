@@ -67,9 +67,11 @@ pub fn uniform_theta_slices(n: usize) -> Vec<(f64, f64)> {
 /// plane), as regions on an extended copy of the grasp-plane frame.
 ///
 /// The wrist plane is the grasp plane shifted by [`n_offset`](Self::n_offset) along `n`; its
-/// points are given in grasp-plane coordinates. A cell is in [`wrist_ok`](Self::wrist_ok)
-/// only when its whole wrist-plane cell (of side `wrist_cell`) is reachable in that branch
-/// with every joint box covering the cell's joint range legal (see [`ArmSpace::wrist_plane`]).
+/// points are given in grasp-plane coordinates. A frame cell is in
+/// [`wrist_ok`](Self::wrist_ok) only when the whole wrist cell containing it (of
+/// [`cells_per_wrist_cell`](Self::cells_per_wrist_cell) frame cells, or smaller after
+/// refinement) is reachable in that branch with legal joint boxes covering the cell's joint
+/// range (see [`ArmSpace::wrist_plane`]).
 #[derive(Clone, Debug)]
 pub struct WristPlane {
     /// The extended frame: the grasp-plane frame grown by [`margin`](Self::margin) cells on
@@ -82,7 +84,7 @@ pub struct WristPlane {
     /// In-plane offset from the reference point to the wrist centre at θ = 0, metres
     /// (rotating with θ).
     pub d0: [f64; 2],
-    /// Side of the wrist-plane cells in frame cells.
+    /// Side of the wrist-plane cells before refinement, in frame cells.
     pub cells_per_wrist_cell: u32,
     wrist_ok: [Region; 4],
 }
@@ -131,10 +133,10 @@ impl ArmConstraint {
     }
 }
 
-/// Work counters of one [`ArmSpace::arm_constraint`] call.
+/// Work counters of one [`ArmSpace::wrist_plane`] (or [`ArmSpace::arm_constraint`]) call.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ArmStats {
-    /// Wrist-plane cells (coarse) evaluated, per branch summed.
+    /// Wrist-plane cells evaluated (all refinement levels), summed over branches.
     pub wrist_cells: u64,
     /// Wrist-plane cells found legal, summed over branches.
     pub wrist_cells_legal: u64,
@@ -150,6 +152,16 @@ pub struct ArmSpace {
     pose_base_world: DAffine3,
     resolution: ArmResolution,
     stats: ArmStats,
+}
+
+impl std::fmt::Debug for ArmSpace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ArmSpace")
+            .field("regions", &self.regions)
+            .field("resolution", &self.resolution)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
 }
 
 impl ArmSpace {
