@@ -647,3 +647,53 @@ fn wrap_pi(a: f64) -> f64 {
     }
     w
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    /// The margin-shifted C-space slice read on the small grid equals the dense definition:
+    /// reference cell `p` is forbidden iff some shape cell `q` has a bad wrist cell at
+    /// `p + q + m` of the extended grid.
+    #[test]
+    fn shifted_slice_matches_dense_reference() {
+        let (w, h, m) = (23u32, 17u32, 9i32);
+        let (ew, eh) = (w + 2 * m as u32, h + 2 * m as u32);
+        let mut b = RegionBuilder::new(ew, eh);
+        let mut state = 7u64;
+        for j in 0..eh {
+            for i in 0..ew {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                if (state >> 60) < 3 {
+                    b.push_cell(i64::from(i), i64::from(j));
+                }
+            }
+        }
+        let bad = b.build();
+        let octagon = Polygon::rect([0.05, -0.004], [0.058, 0.004]);
+        let swept = Shape::swept(&octagon, 0.3, 0.9, 0.01).unwrap();
+        let shifted: Vec<(i32, i32)> = swept.cells().map(|(x, y)| (x + m, y + m)).collect();
+        let mut slice = CspaceSlice::new(w, h);
+        slice.add_obstacle(&bad, &Shape::from_offsets(&shifted));
+        let got = slice.finish();
+        for j in 0..h as i64 {
+            for i in 0..w as i64 {
+                let want = swept
+                    .cells()
+                    .any(|(dx, dy)| bad.contains(i + i64::from(dx + m), j + i64::from(dy + m)));
+                assert_eq!(got.contains(i, j), want, "cell ({i}, {j})");
+            }
+        }
+        assert!(got.area() > 0 && got.area() < u64::from(w * h));
+    }
+
+    #[test]
+    fn uniform_slices_cover_the_turn() {
+        let s = uniform_theta_slices(16);
+        assert_eq!(s.len(), 16);
+        assert_eq!(s[0].0, 0.0);
+        assert!((s[15].1 - std::f64::consts::TAU).abs() < 1e-12);
+        assert!(s.windows(2).all(|p| p[0].1 == p[1].0));
+    }
+}
