@@ -321,32 +321,36 @@ fn constraint_is_conservative_and_reports_misses() {
 /// Slice ends and a fine θ sweep for a few marked-legal cells (the whole slice is covered).
 #[test]
 fn constraint_holds_over_whole_slice() {
-    let fx = code_vertical();
-    let c = &fx.constraint;
-    let mut rng = SplitMix(77);
-    let mut checked = 0;
-    while checked < 40 {
-        let i = (rng.next() * f64::from(fx.frame.width)) as i64;
-        let j = (rng.next() * f64::from(fx.frame.height)) as i64;
-        let k = (rng.next() * c.num_slices() as f64) as usize;
-        let arm = ArmBranch::ALL[(rng.next() * 4.0) as usize];
-        if c.forbidden_arm(k, arm).unwrap().contains(i, j) {
-            continue;
-        }
-        checked += 1;
-        let (t0, t1) = c.theta_slices[k];
-        for step in 0..=8 {
-            let theta = t0 + (t1 - t0) * f64::from(step) / 8.0;
-            // Anywhere in the reference cell (its corners), not only the centre.
-            let [cx, cy] = fx.frame.cell_center(i, j);
-            let h = 0.5 * fx.frame.cell;
-            for (dx, dy) in [(0.0, 0.0), (-h, -h), (h, h), (-h, h), (h, -h)] {
-                assert!(
-                    exact_placement(fx, cx + dx, cy + dy, theta)[arm.index()],
-                    "cell ({i}, {j}) slice {k} θ {theta} branch {arm}"
-                );
+    for fx in fixtures() {
+        let c = &fx.constraint;
+        let mut rng = SplitMix(77);
+        let (mut checked, mut tries) = (0, 0);
+        while checked < 30 && tries < 100_000 {
+            tries += 1;
+            let i = (rng.next() * f64::from(fx.frame.width)) as i64;
+            let j = (rng.next() * f64::from(fx.frame.height)) as i64;
+            let k = (rng.next() * c.num_slices() as f64) as usize;
+            let arm = ArmBranch::ALL[(rng.next() * 4.0) as usize];
+            if c.forbidden_arm(k, arm).unwrap().contains(i, j) {
+                continue;
+            }
+            checked += 1;
+            let (t0, t1) = c.theta_slices[k];
+            for step in 0..=8 {
+                let theta = t0 + (t1 - t0) * f64::from(step) / 8.0;
+                // Anywhere in the reference cell (its corners), not only the centre.
+                let [cx, cy] = fx.frame.cell_center(i, j);
+                let h = 0.5 * fx.frame.cell;
+                for (dx, dy) in [(0.0, 0.0), (-h, -h), (h, h), (-h, h), (h, -h)] {
+                    assert!(
+                        exact_placement(fx, cx + dx, cy + dy, theta)[arm.index()],
+                        "{}: cell ({i}, {j}) slice {k} θ {theta} branch {arm}",
+                        fx.name
+                    );
+                }
             }
         }
+        assert_eq!(checked, 30, "{}: too few legal cells", fx.name);
     }
 }
 
