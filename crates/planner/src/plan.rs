@@ -142,6 +142,7 @@ impl<'a> Planner<'a> {
         let mut details = Vec::new();
         let mut rejected = Vec::new();
         let mut chosen: Option<(usize, Candidate, Verification)> = None;
+        let mut verification_failures = Vec::new();
 
         for (rank, pair) in pairs.iter().enumerate() {
             counts.pairs_tried += 1;
@@ -224,6 +225,9 @@ impl<'a> Planner<'a> {
                 );
                 verify_ms += ms(tv);
                 verified += 1;
+                if let Some(f) = v.paths.iter().find_map(|p| p.failure.clone()) {
+                    verification_failures.push(format!("faces {}-{}: {f}", pair.face_a, pair.face_b));
+                }
                 let ok = v.passed;
                 last_verification = Some(v);
                 Ok(ok)
@@ -288,6 +292,7 @@ impl<'a> Planner<'a> {
             departure: Vec::new(),
             verification: None,
             rejected,
+            verification_failures,
             counts,
             timing,
         };

@@ -170,6 +170,10 @@ pub struct PlanReport {
     pub verification: Option<Verification>,
     /// Pairs that gave no plan, in the order tried, with the reason.
     pub rejected: Vec<Rejection>,
+    /// Candidate plans from the rasters that the exact verification refused, with the first
+    /// failure of each (the raster approximations are conservative for the gripper but not for
+    /// the kinematic table, so IK failures show up here).
+    pub verification_failures: Vec<String>,
     /// Work counters.
     pub counts: Counts,
     /// Timings (vary between runs).

@@ -210,11 +210,22 @@ impl Verifier<'_> {
             let sols = arm
                 .robot
                 .ik_tool(&pose_base_gripper, &arm.pose_flange_gripper);
-            let best = sols.iter().filter(|s| s.branch == branch).min_by(|a, b| {
-                let da = prev_q.map_or(0.0, |p| joint_distance(&p, &a.q));
-                let db = prev_q.map_or(0.0, |p| joint_distance(&p, &b.q));
-                da.total_cmp(&db)
-            });
+            let limits = arm.robot.joint_limits();
+            let best = sols
+                .iter()
+                .filter(|s| s.branch == branch)
+                .map(|s| {
+                    let mut s = *s;
+                    if let Some(p) = prev_q {
+                        s.q = nearest_equivalent(&s.q, &p, &limits.lower, &limits.upper);
+                    }
+                    s
+                })
+                .min_by(|a, b| {
+                    let da = prev_q.map_or(0.0, |p| joint_distance(&p, &a.q));
+                    let db = prev_q.map_or(0.0, |p| joint_distance(&p, &b.q));
+                    da.total_cmp(&db)
+                });
             let Some(sol) = best else {
                 fail(
                     &mut check,
@@ -267,6 +278,23 @@ impl Verifier<'_> {
         }
         check
     }
+}
+
+/// `q` with each joint moved by a whole number of turns to the value nearest `prev` that stays
+/// within `[lower, upper]` (joints whose range exceeds a turn, e.g. a PUMA's wrist, can follow
+/// a motion through ±π without a jump).
+pub fn nearest_equivalent(
+    q: &[f64; 6],
+    prev: &[f64; 6],
+    lower: &[f64; 6],
+    upper: &[f64; 6],
+) -> [f64; 6] {
+    let tau = std::f64::consts::TAU;
+    std::array::from_fn(|j| {
+        let k = ((prev[j] - q[j]) / tau).round();
+        let cand = q[j] + k * tau;
+        if cand >= lower[j] && cand <= upper[j] { cand } else { q[j] }
+    })
 }
 
 /// Largest absolute joint difference.
