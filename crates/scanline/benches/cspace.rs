@@ -21,6 +21,17 @@ fn cspace_run_length(bencher: divan::Bencher, n: u32) {
     });
 }
 
+/// The previous per-pair merge, for comparison.
+#[divan::bench(args = [128, 256, 512, 1024, 2048])]
+fn cspace_per_pair(bencher: divan::Bencher, n: u32) {
+    let s = common::scene(n);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % s.shapes.len();
+        handey_scanline::cspace_obstacle_per_pair(&s.obstacles, &s.shapes[k].1)
+    });
+}
+
 /// The same, into a reused slice with the three gripper parts added separately.
 #[divan::bench(args = [256, 1024])]
 fn cspace_slice_parts(bencher: divan::Bencher, n: u32) {

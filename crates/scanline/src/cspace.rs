@@ -1,13 +1,15 @@
 //! C-space obstacles of a translating [`Shape`] among obstacle [`Region`]s, computed from runs.
 
 use crate::bits::{bits_to_runs, row_is_full, set_bits};
+use crate::chains::{Chains, chain_pair};
 use crate::region::RowWriter;
 use crate::{Region, Run, Shape};
 
 /// Work counters of a C-space computation.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub struct CspaceStats {
-    /// Number of (obstacle run, shape run) pairs turned into forbidden intervals.
+    /// Number of (obstacle run, shape run) pairs evaluated (each is one Figure 13 interval,
+    /// taken into its chain pair's min and max; see [`CspaceSlice`]).
     pub run_pairs: u64,
     /// Number of runs in the output region (set by `finish`).
     pub output_runs: u64,
@@ -16,6 +18,9 @@ pub struct CspaceStats {
     pub rows_skipped_full: u64,
     /// Number of `add_obstacle` calls skipped entirely because the slice was full.
     pub adds_skipped_full: u64,
+    /// Number of merged intervals (one per obstacle chain, shape chain and output row, non-empty
+    /// after clipping) OR-ed into the slice's bit rows; at most `run_pairs`.
+    pub intervals: u64,
 }
 
 impl std::ops::AddAssign for CspaceStats {
@@ -24,6 +29,7 @@ impl std::ops::AddAssign for CspaceStats {
         self.output_runs += o.output_runs;
         self.rows_skipped_full += o.rows_skipped_full;
         self.adds_skipped_full += o.adds_skipped_full;
+        self.intervals += o.intervals;
     }
 }
 
@@ -36,12 +42,16 @@ impl std::ops::AddAssign for CspaceStats {
 ///
 /// Algorithm (the paper's Figure 13): an obstacle run `[a, b)` in row `yo` and a shape run
 /// `[c, d)` in shape row `dy` forbid, in row `yo − dy`, the reference cells `a − d < p < b − c`,
-/// i.e. the run `[a − d + 1, b − c)`. Intervals are merged in the slice's bit rows (one `u64`
-/// per 64 cells): on grids narrower than 768 cells each interval is OR-ed in directly; on wider
-/// grids the intervals of one output row first go through a reused difference array (+1 at each
-/// start, −1 at each end; a sweep that skips blocks of zeros yields the union). `finish` turns
-/// the bit rows back into runs. Rows already
-/// full are skipped, and an `add_obstacle` on a full slice returns at once.
+/// i.e. the run `[a − d + 1, b − c)`. Both the obstacle rows and the shape rows are first cut
+/// into *chains* (one run per row over consecutive rows, consecutive runs overlapping; the
+/// obstacle's may also touch diagonally). For one obstacle chain and one shape chain, the pairs
+/// landing in one output row come from consecutive rows of both chains, and their intervals
+/// overlap or touch one another, so their union is the single interval
+/// `[min(a − d) + 1, max(b − c))`: each (obstacle chain, shape chain, output row) costs a min
+/// and a max per run pair and one write into the slice's bit rows (one `u64` per 64 cells).
+/// The result is exactly the union of the per-pair intervals. `finish` turns the bit rows back
+/// into runs. Rows already full are skipped, and an `add_obstacle` on a full slice returns at
+/// once.
 ///
 /// ```
 /// use handey_scanline::{CspaceSlice, Region, Shape};
@@ -68,6 +78,14 @@ pub struct CspaceSlice {
     diff: Vec<i32>,
     /// Which merge to use (by width, see [`DIFF_MIN_WIDTH`]).
     use_diff: bool,
+    /// Merge through obstacle/shape chains (see [`crate::chains`]).
+    use_chains: bool,
+    /// Scratch chains of the obstacle region and of the shape.
+    ochains: Chains,
+    schains: Chains,
+    /// Scratch per-output-row interval ends of one chain pair.
+    lo: Vec<i32>,
+    hi: Vec<i32>,
 }
 
 /// Grids at least this wide merge through the difference array (measured crossover).
@@ -118,6 +136,11 @@ impl CspaceSlice {
             stats: CspaceStats::default(),
             diff: vec![0; (width as usize + 1).div_ceil(SWEEP_BLOCK) * SWEEP_BLOCK],
             use_diff: width >= DIFF_MIN_WIDTH,
+            use_chains: true,
+            ochains: Chains::default(),
+            schains: Chains::default(),
+            lo: Vec::new(),
+            hi: Vec::new(),
         }
     }
 
@@ -169,12 +192,79 @@ impl CspaceSlice {
             .filter(|&y| self.row_full[y as usize] && y + sy_hi >= 0 && y + sy_lo < oh)
             .count();
         self.stats.rows_skipped_full += already_full as u64;
-        let pairs = if self.use_diff {
+        let pairs = if self.use_chains {
+            self.add_chains(obstacles, &srows)
+        } else if self.use_diff {
             self.add_rows_diff(obstacles, &srows, (sy_lo, sy_hi))
         } else {
             self.add_rows_bits(obstacles, &srows, (sy_lo, sy_hi))
         };
         self.stats.run_pairs += pairs;
+    }
+
+    /// Merge per (obstacle chain, shape chain, output row): one interval from a min and a max
+    /// over the run pairs (exact, see [`crate::chains`]).
+    fn add_chains(&mut self, obstacles: &Region, srows: &[(i32, &[Run])]) -> u64 {
+        let oh = obstacles.height() as i32;
+        self.ochains
+            .build((0..oh).map(|y| (y, obstacles.row(y))), 1);
+        self.schains.build(srows.iter().copied(), 0);
+        let (h, width) = (i64::from(self.height), self.width as i32);
+        let words = self.words;
+        let mut pairs = 0u64;
+        let mut intervals = 0u64;
+        for p in &self.ochains.chains {
+            let pr = self.ochains.runs(p);
+            for q in &self.schains.chains {
+                let qr = self.schains.runs(q);
+                let (np, nq) = (p.len as i64, q.len as i64);
+                // Output row of index t: y = ymin + t.
+                let ymin = i64::from(p.y0) - i64::from(q.y0) - (nq - 1);
+                let t_lo = (-ymin).max(0);
+                let t_hi = (np + nq - 1).min(h - ymin);
+                if t_hi <= t_lo {
+                    continue;
+                }
+                let n = (np + nq - 1) as usize;
+                if self.lo.len() < n {
+                    self.lo.resize(n, 0);
+                    self.hi.resize(n, 0);
+                }
+                let (t_lo, t_hi) = (t_lo as usize, t_hi as usize);
+                pairs += chain_pair(pr, qr, t_lo, t_hi, &mut self.lo, &mut self.hi);
+                for t in t_lo..t_hi {
+                    // 0 <= y < h by the choice of t_lo, t_hi.
+                    let yi = (ymin + t as i64) as usize;
+                    if self.row_full[yi] {
+                        continue;
+                    }
+                    let lo = self.lo[t].max(0);
+                    let hi = self.hi[t].min(width);
+                    if hi > lo {
+                        intervals += 1;
+                        set_bits(
+                            &mut self.bits[yi * words..(yi + 1) * words],
+                            lo as usize,
+                            hi as usize,
+                        );
+                        if lo == 0 && hi == width {
+                            self.row_full[yi] = true;
+                            self.full_rows += 1;
+                        }
+                    }
+                }
+            }
+        }
+        self.stats.intervals += intervals;
+
+        // Rows filled by several intervals together.
+        for (yi, full) in self.row_full.iter_mut().enumerate() {
+            if !*full && row_is_full(&self.bits[yi * words..(yi + 1) * words], self.width) {
+                *full = true;
+                self.full_rows += 1;
+            }
+        }
+        pairs
     }
 
     /// Merge by OR-ing every interval straight into the bit rows (obstacle-row-major, so consecutive
@@ -362,6 +452,16 @@ pub fn cspace_obstacle(obstacles: &Region, shape: &Shape) -> (Region, CspaceStat
     s.finish_with_stats()
 }
 
+/// [`cspace_obstacle`] through the previous merge (every run pair OR-ed into the bit rows, or a
+/// difference array on wide grids), kept for same-run comparisons in the benchmarks.
+#[doc(hidden)]
+pub fn cspace_obstacle_per_pair(obstacles: &Region, shape: &Shape) -> (Region, CspaceStats) {
+    let mut s = CspaceSlice::new(obstacles.width(), obstacles.height());
+    s.use_chains = false;
+    s.add_obstacle(obstacles, shape);
+    s.finish_with_stats()
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
@@ -388,19 +488,23 @@ mod tests {
                 .map(|_| (rnd(41) as i32 - 20, rnd(21) as i32 - 10))
                 .collect();
             let shape = Shape::from_offsets(&cells);
-            let run = |diff: bool| {
+            let run = |diff: bool, chains: bool| {
                 let mut s = CspaceSlice::new(w, h);
                 s.use_diff = diff;
+                s.use_chains = chains;
                 s.add_obstacle(&o, &shape);
                 s.add_obstacle(&o, &Shape::disk(2.0));
                 s.finish_with_stats()
             };
             // (Pair counts may differ: the direct merge notices rows filled by a single interval
             // earlier and skips the rest of them.)
-            let (a, sa) = run(false);
-            let (b, sb) = run(true);
+            let (a, sa) = run(false, false);
+            let (b, sb) = run(true, false);
+            let (c, sc) = run(false, true);
             assert_eq!(a, b, "{w}x{h}");
-            assert!(sa.run_pairs > 0 && sb.run_pairs > 0);
+            assert_eq!(a, c, "{w}x{h}");
+            assert!(sa.run_pairs > 0 && sb.run_pairs > 0 && sc.run_pairs > 0);
+            assert!(sc.intervals > 0 && sc.intervals <= sc.run_pairs);
             assert_eq!(
                 Bitmap::from_region(&a),
                 Bitmap::from_region(&o)

@@ -27,6 +27,7 @@
 //! ```
 
 mod bits;
+mod chains;
 mod connect;
 mod cspace;
 pub mod dense;
@@ -38,7 +39,7 @@ mod region;
 mod shape;
 
 pub use connect::{Labels, StackHit, StackSearch, StackStep, components, flood_fill};
-pub use cspace::{CspaceSlice, CspaceStats, cspace_obstacle};
+pub use cspace::{CspaceSlice, CspaceStats, cspace_obstacle, cspace_obstacle_per_pair};
 pub use error::ScanlineError;
 pub use frame::{Frame, MAX_CELLS, MAX_SIDE};
 pub use morph::{dilate_disk, erode_disk};

@@ -318,6 +318,43 @@ mod cspace {
         }
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Chained merge on long, slanted, branching chains (rasterised polygons on both sides,
+        /// cell-centre rows touching only diagonally), against the dense loop and the per-pair
+        /// merge; obstacle and slice sizes may differ.
+        #[test]
+        fn chains_match_dense_and_per_pair(
+            polys in prop::collection::vec(polygon_strategy(), 1..4),
+            frame in frame_strategy(),
+            noise in region_strategy(28, 28),
+            s in shape_strategy(),
+            extra in prop::collection::vec((-6i32..6, -6i32..6), 0..6),
+            (sw, sh) in (1u32..30, 1u32..30),
+        ) {
+            // Random runs add diagonal contacts and branches to the rasterised chains.
+            let o = rasterize_many(&polys, &frame, Coverage::CellCentre).unwrap();
+            let o = o.union(&noise.resized(o.width(), o.height()));
+            // Scattered extra cells give one-row chains and diagonal contacts in the shape.
+            let mut cells: Vec<(i32, i32)> = s.cells().collect();
+            cells.extend(extra);
+            let s = Shape::from_offsets(&cells);
+            let (fast, stats) = cspace_obstacle(&o, &s);
+            prop_assert_eq!(Bitmap::from_region(&fast), Bitmap::from_region(&o).cspace(&s));
+            prop_assert_eq!(&fast, &handey_scanline::cspace_obstacle_per_pair(&o, &s).0);
+            prop_assert!(stats.intervals <= stats.run_pairs);
+            // A slice of another size reads the obstacle at its own indices.
+            let mut slice = CspaceSlice::new(sw, sh);
+            slice.add_obstacle(&o, &s);
+            let got = slice.finish();
+            // Dense on a grid holding both (padding is free), cropped to the slice.
+            let (bw, bh) = (o.width().max(sw), o.height().max(sh));
+            let want = Bitmap::from_region(&o.resized(bw, bh)).cspace(&s).to_region().resized(sw, sh);
+            prop_assert_eq!(got, want);
+        }
+    }
+
     #[test]
     fn shape_larger_than_frame() {
         let o = Region::rect(6, 6, 5, 5, 6, 6);
