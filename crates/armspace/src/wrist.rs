@@ -502,25 +502,25 @@ struct Lattice {
 }
 
 impl Lattice {
-    fn node(&mut self, regions: &JointRegions, a: usize, b: usize) -> ArmSolutions {
-        let slot = (a < self.stride).then(|| b * self.stride + a);
-        if let Some(n) = slot
-            .and_then(|k| self.index.get(k))
-            .and_then(|&i| self.nodes.get(i as usize))
-        {
-            return *n;
+    /// Index into `nodes` of node `(a, b)`, solving its IK on first use (`None` only for a
+    /// node outside the lattice, which callers never ask for).
+    fn node(&mut self, regions: &JointRegions, a: usize, b: usize) -> Option<usize> {
+        let slot = (a < self.stride).then(|| b * self.stride + a)?;
+        let entry = *self.index.get(slot)?;
+        if entry != u32::MAX {
+            return Some(entry as usize);
         }
         let x = self.origin[0] + a as f64 * self.half_cell;
         let y = self.origin[1] + b as f64 * self.half_cell;
         let p_base = self
             .pose_base_grasp
             .transform_point3(DVec3::new(x, y, self.n_offset));
-        let n = regions.arm_position_ik(p_base);
-        if let Some(entry) = slot.and_then(|k| self.index.get_mut(k)) {
-            *entry = self.nodes.len() as u32;
-            self.nodes.push(n);
+        let i = self.nodes.len();
+        self.nodes.push(regions.arm_position_ik(p_base));
+        if let Some(e) = self.index.get_mut(slot) {
+            *e = i as u32;
         }
-        n
+        Some(i)
     }
 }
 
@@ -551,7 +551,7 @@ impl CellEval {
         size: usize,
         mask: u8,
     ) -> u8 {
-        let mut nine = [[None; 4]; 9];
+        let mut nine = [None; 9];
         for db in 0..3 {
             for da in 0..3 {
                 if let Some(slot) = nine.get_mut(db * 3 + da) {
@@ -559,9 +559,14 @@ impl CellEval {
                 }
             }
         }
+        let nodes = &lattice.nodes;
+        let solution = |t: usize, f: usize| -> Option<([f64; 3], ArmBranch)> {
+            let i = (*nine.get(t)?)?;
+            *nodes.get(i)?.get(f)?
+        };
         let mut out = 0u8;
         for f in 0..4 {
-            let Some((qc, branch)) = nine[4][f] else {
+            let Some((qc, branch)) = solution(4, f) else {
                 continue;
             };
             let bit = 1u8 << branch.index();
@@ -572,8 +577,8 @@ impl CellEval {
             let mut lo = [0.0f64; 4];
             let mut hi = [0.0f64; 4];
             let mut ok = true;
-            for node in &nine {
-                match node[f] {
+            for t in 0..9 {
+                match solution(t, f) {
                     Some((q, b)) if b == branch => {
                         let mut d = [0.0; 4];
                         for i in 0..3 {
