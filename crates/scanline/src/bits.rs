@@ -27,6 +27,39 @@ pub(crate) fn set_bits(row: &mut [u64], lo: usize, hi: usize) {
     }
 }
 
+/// Sets bits `lo..hi` of a bit row (`lo < hi`; the row has two spare words past bit `hi - 1`):
+/// runs over at most three words (any run of <= 129 cells) are written without branching on
+/// their length.
+#[inline]
+pub(crate) fn set_bits_wide(row: &mut [u64], lo: usize, hi: usize) {
+    let (wl, wh) = (lo / 64, (hi - 1) / 64);
+    let ml = !0u64 << (lo % 64);
+    let mh = !0u64 >> (63 - (hi - 1) % 64);
+    let span = wh - wl;
+    if span <= 2 {
+        let m0 = if span == 0 { ml & mh } else { ml };
+        let m1 = if span == 0 {
+            0
+        } else if span == 1 {
+            mh
+        } else {
+            !0
+        };
+        let m2 = if span == 2 { mh } else { 0 };
+        if let [w0, w1, w2, ..] = &mut row[wl..] {
+            *w0 |= m0;
+            *w1 |= m1;
+            *w2 |= m2;
+        }
+        return;
+    }
+    row[wl] |= ml;
+    for x in &mut row[wl + 1..wh] {
+        *x = !0;
+    }
+    row[wh] |= mh;
+}
+
 /// True when bits `0..width` are all set.
 pub(crate) fn row_is_full(row: &[u64], width: u32) -> bool {
     let full_words = (width / 64) as usize;
@@ -94,6 +127,26 @@ mod tests {
         set_bits(&mut row, 0, 150);
         set_bits(&mut row, 150, 190);
         assert!(row_is_full(&row, 192));
+        // The branch-free writer agrees with the general one.
+        for (lo, hi) in [
+            (0, 1),
+            (3, 64),
+            (63, 65),
+            (10, 139),
+            (64, 192),
+            (5, 250),
+            (0, 256),
+        ] {
+            let mut a = vec![0u64; 6];
+            let mut b = vec![0u64; 6];
+            set_bits(&mut a, lo, hi);
+            set_bits_wide(&mut b, lo, hi);
+            assert_eq!(a, b, "{lo}..{hi}");
+            assert_eq!(
+                b.iter().map(|w| w.count_ones()).sum::<u32>() as usize,
+                hi - lo
+            );
+        }
         let mut r2 = vec![0u64; 1];
         set_bits(&mut r2, 0, 10);
         assert!(row_is_full(&r2, 10) && !row_is_full(&r2, 11));

@@ -18,6 +18,35 @@
 
 use crate::Run;
 
+/// Integer lane type of the min/max loops: `i16` where every value fits (twice the SIMD lanes
+/// and native min/max on baseline x86-64), `i32` otherwise.
+pub(crate) trait Lane: Copy + Ord + std::ops::Sub<Output = Self> + Into<i32> {
+    /// Identity of `min`.
+    const MAX: Self;
+    /// Identity of `max`.
+    const MIN: Self;
+    /// One.
+    const ONE: Self;
+}
+
+impl Lane for i16 {
+    const MAX: i16 = i16::MAX;
+    const MIN: i16 = i16::MIN;
+    const ONE: i16 = 1;
+}
+
+impl Lane for i32 {
+    const MAX: i32 = i32::MAX;
+    const MIN: i32 = i32::MIN;
+    const ONE: i32 = 1;
+}
+
+/// Neutral entries after each chain (the min/max loops run in blocks of `PAD`).
+pub(crate) const PAD: usize = 16;
+
+/// Largest magnitude of run ends and shape offsets handled with `i16` lanes.
+pub(crate) const I16_REACH: i64 = 8000;
+
 /// One chain: rows `y0 .. y0 + len`, its runs at `start .. start + len` of [`Chains::lo`] and
 /// [`Chains::hi`].
 #[derive(Debug, Clone, Copy)]
@@ -25,6 +54,18 @@ pub(crate) struct Chain {
     pub(crate) y0: i32,
     pub(crate) start: u32,
     pub(crate) len: u32,
+}
+
+impl Chain {
+    /// This chain's part of a per-run array.
+    pub(crate) fn of<'a, T>(&self, v: &'a [T]) -> &'a [T] {
+        &v[self.start as usize..(self.start + self.len) as usize]
+    }
+
+    /// This chain's part of a per-run array with the padding after it.
+    pub(crate) fn padded<'a, T>(&self, v: &'a [T]) -> &'a [T] {
+        &v[self.start as usize..self.start as usize + self.len as usize + PAD]
+    }
 }
 
 /// A decomposition into chains, with reusable buffers.
@@ -35,6 +76,12 @@ pub(crate) struct Chains {
     pub(crate) lo: Vec<i32>,
     /// Run ends, same order.
     pub(crate) hi: Vec<i32>,
+    /// `lo`, `hi` as `i16` (filled by [`Chains::narrow`]).
+    pub(crate) lo16: Vec<i16>,
+    pub(crate) hi16: Vec<i16>,
+    /// Smallest run start and largest run end (0, 0 when empty).
+    pub(crate) min_lo: i32,
+    pub(crate) max_hi: i32,
     /// Scratch: (chain id, run) in scan order.
     entries: Vec<(u32, Run)>,
     active: Vec<(u32, Run)>,
@@ -86,68 +133,93 @@ impl Chains {
         }
         // Lay the chains out contiguously (entries are in row order, so each chain's runs stay
         // in row order).
+        // Each chain is followed by PAD neutral entries so the loops run in whole blocks.
         self.cursor.clear();
         let mut at = 0u32;
         for c in &mut self.chains {
             c.start = at;
             self.cursor.push(at);
-            at += c.len;
+            at += c.len + PAD as u32;
         }
         self.lo.clear();
-        self.lo.resize(at as usize, 0);
+        self.lo.resize(at as usize, i32::MAX / 2);
         self.hi.clear();
-        self.hi.resize(at as usize, 0);
+        self.hi.resize(at as usize, i32::MIN / 2);
+        let (mut min_lo, mut max_hi) = (i32::MAX, i32::MIN);
         for &(id, r) in &self.entries {
             let k = &mut self.cursor[id as usize];
             self.lo[*k as usize] = r.start;
             self.hi[*k as usize] = r.end;
             *k += 1;
+            min_lo = min_lo.min(r.start);
+            max_hi = max_hi.max(r.end);
         }
+        if self.entries.is_empty() {
+            (min_lo, max_hi) = (0, 0);
+        }
+        (self.min_lo, self.max_hi) = (min_lo, max_hi);
+    }
+
+    /// Fills the `i16` copies; the caller has checked that every run end and shape offset is at
+    /// most `reach < I16_REACH` in magnitude. Padding becomes `±(i16::MAX − reach − 1)`: minus
+    /// any offset it stays within `i16` and beyond every real value (`<= 2·reach + 1`).
+    pub(crate) fn narrow(&mut self, reach: i32) {
+        let pad = i32::from(i16::MAX) - reach - 1;
+        let cvt = |v: i32| v.clamp(-pad, pad) as i16;
+        self.lo16.clear();
+        self.lo16.extend(self.lo.iter().map(|&v| cvt(v)));
+        self.hi16.clear();
+        self.hi16.extend(self.hi.iter().map(|&v| cvt(v)));
     }
 
     /// The runs (starts, ends) of chain `c`.
+    #[cfg(test)]
     pub(crate) fn runs(&self, c: &Chain) -> (&[i32], &[i32]) {
-        let r = c.start as usize..(c.start + c.len) as usize;
-        (&self.lo[r.clone()], &self.hi[r])
+        (c.of(&self.lo), c.of(&self.hi))
     }
 }
 
-/// Merged intervals of obstacle chain (`a`, `b`: run starts and ends of rows `yo0 ..`) and shape
-/// chain (`c`, `d`: rows `dy0 ..`), for the output rows with index `t` in `t_lo .. t_hi`, where
-/// output row `y = yo0 − dy0 − (c.len() − 1) + t`. On return `lo[t]`/`hi[t]` hold
-/// `min(a − d) + 1` / `max(b − c)` over the pairs landing in that row (unclipped). Returns the
-/// number of run pairs evaluated.
-pub(crate) fn chain_pair(
-    (a, b): (&[i32], &[i32]),
-    (c, d): (&[i32], &[i32]),
-    t_lo: usize,
-    t_hi: usize,
-    lo: &mut [i32],
-    hi: &mut [i32],
+/// Merged intervals of obstacle chain (`a`, `b`: run starts and ends of its `np` rows `yo0 ..`,
+/// each followed by [`PAD`] neutral entries) and shape chain (`c`, `d`: rows `dy0 ..`): on
+/// return, for every output row index `t < np + nq − 1` (output row
+/// `y = yo0 − dy0 − (nq − 1) + t`), `lo[t]` / `hi[t]` hold `min(a − d) + 1` / `max(b − c)` over
+/// the run pairs landing in that row (unclipped); `lo`, `hi` need `np + nq − 1 + PAD` entries.
+/// Every pair is evaluated (rows outside the slice are dropped by the caller); returns
+/// `np · nq`.
+pub(crate) fn chain_pair<T: Lane>(
+    (a, b, np): (&[T], &[T], usize),
+    (c, d): (&[T], &[T]),
+    lo: &mut [T],
+    hi: &mut [T],
 ) -> u64 {
-    let (np, nq) = (a.len(), c.len());
-    lo[t_lo..t_hi].fill(i32::MAX);
-    hi[t_lo..t_hi].fill(i32::MIN);
-    let mut pairs = 0u64;
-    for j in 0..nq {
-        // Pair (k, j) lands at t = k + nq - 1 - j.
-        let off = nq - 1 - j;
-        let k0 = t_lo.saturating_sub(off);
-        let k1 = t_hi.saturating_sub(off).min(np);
-        if k1 <= k0 {
-            continue;
+    let nq = c.len();
+    // Whole blocks of PAD; entries past np are the chain's neutral padding.
+    let np_pad = np.div_ceil(PAD) * PAD;
+    let (a, b) = (&a[..np_pad], &b[..np_pad]);
+    let n = nq - 1 + np_pad;
+    lo[..n].fill(T::MAX);
+    hi[..n].fill(T::MIN);
+    // Pair (k, j) lands at t = k + nq - 1 - j.
+    for (off, (&cj, &dj)) in c.iter().zip(d).rev().enumerate() {
+        let dj = dj - T::ONE;
+        for (l, x) in lo[off..off + np_pad]
+            .chunks_exact_mut(PAD)
+            .zip(a.chunks_exact(PAD))
+        {
+            for i in 0..PAD {
+                l[i] = l[i].min(x[i] - dj);
+            }
         }
-        let (dj, cj) = (d[j] - 1, c[j]);
-        let (lo_t, hi_t) = (&mut lo[k0 + off..k1 + off], &mut hi[k0 + off..k1 + off]);
-        for (l, &x) in lo_t.iter_mut().zip(&a[k0..k1]) {
-            *l = (*l).min(x - dj);
+        for (h, x) in hi[off..off + np_pad]
+            .chunks_exact_mut(PAD)
+            .zip(b.chunks_exact(PAD))
+        {
+            for i in 0..PAD {
+                h[i] = h[i].max(x[i] - cj);
+            }
         }
-        for (h, &x) in hi_t.iter_mut().zip(&b[k0..k1]) {
-            *h = (*h).max(x - cj);
-        }
-        pairs += (k1 - k0) as u64;
     }
-    pairs
+    (np * nq) as u64
 }
 
 #[cfg(test)]

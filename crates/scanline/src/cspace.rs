@@ -1,7 +1,7 @@
 //! C-space obstacles of a translating [`Shape`] among obstacle [`Region`]s, computed from runs.
 
-use crate::bits::{bits_to_runs, row_is_full, set_bits};
-use crate::chains::{Chains, chain_pair};
+use crate::bits::{bits_to_runs, row_is_full, set_bits, set_bits_wide};
+use crate::chains::{Chains, I16_REACH, Lane, PAD, chain_pair};
 use crate::region::RowWriter;
 use crate::{Region, Run, Shape};
 
@@ -86,6 +86,8 @@ pub struct CspaceSlice {
     /// Scratch per-output-row interval ends of one chain pair.
     lo: Vec<i32>,
     hi: Vec<i32>,
+    lo16: Vec<i16>,
+    hi16: Vec<i16>,
 }
 
 /// Grids at least this wide merge through the difference array (measured crossover).
@@ -124,8 +126,8 @@ impl CspaceSlice {
     pub fn new(width: u32, height: u32) -> CspaceSlice {
         let e = Region::empty(width, height);
         let (width, height) = (e.width(), e.height());
-        // One spare word per row lets `set_bits` write any run of <= 64 cells as two words.
-        let words = (width as usize) / 64 + 1;
+        // Two spare words per row let `set_bits_wide` write any run over <= 3 words at once.
+        let words = (width as usize) / 64 + 3;
         CspaceSlice {
             width,
             height,
@@ -141,6 +143,8 @@ impl CspaceSlice {
             schains: Chains::default(),
             lo: Vec::new(),
             hi: Vec::new(),
+            lo16: Vec::new(),
+            hi16: Vec::new(),
         }
     }
 
@@ -209,55 +213,49 @@ impl CspaceSlice {
         self.ochains
             .build((0..oh).map(|y| (y, obstacles.row(y))), 1);
         self.schains.build(srows.iter().copied(), 0);
-        let (h, width) = (i64::from(self.height), self.width as i32);
-        let words = self.words;
-        let mut pairs = 0u64;
-        let mut intervals = 0u64;
-        for p in &self.ochains.chains {
-            let pr = self.ochains.runs(p);
-            for q in &self.schains.chains {
-                let qr = self.schains.runs(q);
-                let (np, nq) = (p.len as i64, q.len as i64);
-                // Output row of index t: y = ymin + t.
-                let ymin = i64::from(p.y0) - i64::from(q.y0) - (nq - 1);
-                let t_lo = (-ymin).max(0);
-                let t_hi = (np + nq - 1).min(h - ymin);
-                if t_hi <= t_lo {
-                    continue;
-                }
-                let n = (np + nq - 1) as usize;
-                if self.lo.len() < n {
-                    self.lo.resize(n, 0);
-                    self.hi.resize(n, 0);
-                }
-                let (t_lo, t_hi) = (t_lo as usize, t_hi as usize);
-                pairs += chain_pair(pr, qr, t_lo, t_hi, &mut self.lo, &mut self.hi);
-                for t in t_lo..t_hi {
-                    // 0 <= y < h by the choice of t_lo, t_hi.
-                    let yi = (ymin + t as i64) as usize;
-                    if self.row_full[yi] {
-                        continue;
-                    }
-                    let lo = self.lo[t].max(0);
-                    let hi = self.hi[t].min(width);
-                    if hi > lo {
-                        intervals += 1;
-                        set_bits(
-                            &mut self.bits[yi * words..(yi + 1) * words],
-                            lo as usize,
-                            hi as usize,
-                        );
-                        if lo == 0 && hi == width {
-                            self.row_full[yi] = true;
-                            self.full_rows += 1;
-                        }
-                    }
-                }
-            }
-        }
-        self.stats.intervals += intervals;
-
+        // Every value of the loops is a run end minus a shape offset (plus one): i16 lanes
+        // when all of them fit with room to spare.
+        let (o, s) = (&self.ochains, &self.schains);
+        let reach = [o.min_lo, o.max_hi, s.min_lo, s.max_hi]
+            .iter()
+            .map(|v| i64::from(*v).abs())
+            .max()
+            .unwrap_or(0);
+        let mut out = Out {
+            bits: &mut self.bits,
+            row_full: &mut self.row_full,
+            full_rows: &mut self.full_rows,
+            words: self.words,
+            width: self.width as i32,
+            height: i64::from(self.height),
+            intervals: 0,
+        };
+        let pairs = if reach < I16_REACH {
+            self.ochains.narrow(reach as i32);
+            self.schains.narrow(reach as i32);
+            let (o, s) = (&self.ochains, &self.schains);
+            merge_chains(
+                o,
+                (&o.lo16, &o.hi16),
+                s,
+                (&s.lo16, &s.hi16),
+                (&mut self.lo16, &mut self.hi16),
+                &mut out,
+            )
+        } else {
+            let (o, s) = (&self.ochains, &self.schains);
+            merge_chains(
+                o,
+                (&o.lo, &o.hi),
+                s,
+                (&s.lo, &s.hi),
+                (&mut self.lo, &mut self.hi),
+                &mut out,
+            )
+        };
+        self.stats.intervals += out.intervals;
         // Rows filled by several intervals together.
+        let words = self.words;
         for (yi, full) in self.row_full.iter_mut().enumerate() {
             if !*full && row_is_full(&self.bits[yi * words..(yi + 1) * words], self.width) {
                 *full = true;
@@ -435,6 +433,74 @@ impl CspaceSlice {
     }
 }
 
+/// The bit rows being written by [`merge_chains`].
+struct Out<'a> {
+    bits: &'a mut [u64],
+    row_full: &'a mut [bool],
+    full_rows: &'a mut u32,
+    words: usize,
+    width: i32,
+    height: i64,
+    intervals: u64,
+}
+
+/// Every (obstacle chain, shape chain) pair: per output row, the merged interval of its run
+/// pairs OR-ed into the bit rows (full rows skipped). Returns the number of run pairs.
+fn merge_chains<T: Lane>(
+    o: &Chains,
+    (oa, ob): (&[T], &[T]),
+    s: &Chains,
+    (sc, sd): (&[T], &[T]),
+    (lo, hi): (&mut Vec<T>, &mut Vec<T>),
+    out: &mut Out<'_>,
+) -> u64 {
+    let mut pairs = 0u64;
+    let (h, width, words) = (out.height, out.width, out.words);
+    for p in &o.chains {
+        let pr = (p.padded(oa), p.padded(ob), p.len as usize);
+        for q in &s.chains {
+            let qr = (q.of(sc), q.of(sd));
+            let (np, nq) = (i64::from(p.len), i64::from(q.len));
+            // Output row of index t: y = ymin + t.
+            let ymin = i64::from(p.y0) - i64::from(q.y0) - (nq - 1);
+            let t_lo = (-ymin).max(0);
+            let t_hi = (np + nq - 1).min(h - ymin);
+            if t_hi <= t_lo {
+                continue;
+            }
+            let n = (np + nq - 1) as usize + PAD;
+            if lo.len() < n {
+                lo.resize(n, T::MAX);
+                hi.resize(n, T::MIN);
+            }
+            let (t_lo, t_hi) = (t_lo as usize, t_hi as usize);
+            pairs += chain_pair(pr, qr, lo, hi);
+            // Output rows y0 .. y0 + (t_hi - t_lo), all inside 0..h by the choice of t_lo, t_hi.
+            let y0 = (ymin + t_lo as i64) as usize;
+            let rows = &mut out.bits[y0 * words..(y0 + t_hi - t_lo) * words];
+            let full = &mut out.row_full[y0..y0 + t_hi - t_lo];
+            for (((row, f), &l), &r) in rows
+                .chunks_exact_mut(words)
+                .zip(full.iter_mut())
+                .zip(&lo[t_lo..t_hi])
+                .zip(&hi[t_lo..t_hi])
+            {
+                let (l, r): (i32, i32) = (l.into(), r.into());
+                let (l, r) = (l.max(0), r.min(width));
+                if r > l && !*f {
+                    out.intervals += 1;
+                    set_bits_wide(row, l as usize, r as usize);
+                    if l == 0 && r == width {
+                        *f = true;
+                        *out.full_rows += 1;
+                    }
+                }
+            }
+        }
+    }
+    pairs
+}
+
 /// The C-space obstacle of `shape` among `obstacles`, on the obstacle region's grid: cell `p` is
 /// set iff some shape cell `q` has an obstacle at `p + q` (cells `p + q` outside the grid count
 /// as free). See [`CspaceSlice`] for the algorithm and for accumulating several pairs.
@@ -511,6 +577,28 @@ mod tests {
                     .cspace(&shape)
                     .union(&Bitmap::from_region(&o).dilate_disk(2.0))
             );
+        }
+    }
+
+    #[test]
+    fn i32_lanes_for_far_offsets() {
+        // A far shape cell (beyond I16_REACH) switches the loops to i32 lanes; it lands outside
+        // the grid everywhere, so the result equals the dense reference of the whole shape.
+        let mut b = crate::RegionBuilder::new(40, 30);
+        for j in 0..30i64 {
+            b.push(j, (j * 7) % 23, (j * 7) % 23 + 1 + j % 9);
+        }
+        let o = b.build();
+        let mut cells: Vec<(i32, i32)> = (-4..5).flat_map(|x| [(x, x / 2), (x, -1)]).collect();
+        for far in [(9000, 2), (-9000, 0), (3, 9000)] {
+            cells.push(far);
+            let shape = Shape::from_offsets(&cells);
+            let (c, st) = cspace_obstacle(&o, &shape);
+            assert_eq!(
+                Bitmap::from_region(&c),
+                Bitmap::from_region(&o).cspace(&shape)
+            );
+            assert!(!c.is_empty() && st.intervals > 0);
         }
     }
 
