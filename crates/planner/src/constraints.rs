@@ -98,6 +98,7 @@ pub struct RobotConstraints<'s> {
     arm_spaces: Option<&'s mut [handey_armspace::ArmSpace; 2]>,
     p_gripper_wrist: DVec3,
     arm: [Option<handey_armspace::ArmConstraint>; 2],
+    build_ms: f64,
 }
 
 impl std::fmt::Debug for RobotConstraints<'_> {
@@ -134,6 +135,7 @@ impl<'s> RobotConstraints<'s> {
                 &scene.gripper.pose_flange_gripper(),
             ),
             arm: [None, None],
+            build_ms: 0.0,
         }
     }
 
@@ -185,7 +187,25 @@ impl GraspPlaneConstraints for RobotConstraints<'_> {
             .map_or_else(|| format!("branch {b}"), |b| b.name().to_string())
     }
 
+    fn build_ms(&self) -> f64 {
+        self.build_ms
+    }
+
     fn forbidden(
+        &mut self,
+        phase: Phase,
+        k: usize,
+        b: usize,
+    ) -> Result<BranchConstraint, PlannerError> {
+        let t0 = std::time::Instant::now();
+        let r = self.forbidden_untimed(phase, k, b);
+        self.build_ms += t0.elapsed().as_secs_f64() * 1e3;
+        r
+    }
+}
+
+impl RobotConstraints<'_> {
+    fn forbidden_untimed(
         &mut self,
         phase: Phase,
         k: usize,

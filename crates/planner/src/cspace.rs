@@ -113,6 +113,10 @@ pub trait GraspPlaneConstraints {
         k: usize,
         b: usize,
     ) -> Result<BranchConstraint, PlannerError>;
+    /// Milliseconds spent building constraints so far (for the timing breakdown).
+    fn build_ms(&self) -> f64 {
+        0.0
+    }
 }
 
 /// The forbidden cells of one (phase, slice, branch).
@@ -252,11 +256,16 @@ impl<'a> PhaseCspace<'a> {
             .is_some_and(Option::is_some);
         if !cached {
             let blocked = self.gripper_blocked(k, shapes)?.clone();
+            // The constraints time themselves (GraspPlaneConstraints::build_ms).
+            let c = if blocked.is_full() {
+                BranchConstraint::default()
+            } else {
+                constraints.forbidden(self.phase, k, b)?
+            };
             let t0 = std::time::Instant::now();
             let mut free = if blocked.is_full() {
                 Region::empty(self.width, self.height)
             } else {
-                let c = constraints.forbidden(self.phase, k, b)?;
                 let mut f = blocked.complement();
                 if let Some(kin) = &c.kinematic {
                     f.subtract(kin);

@@ -226,14 +226,16 @@ impl<'a> Planner<'a> {
                 verify_ms += ms(tv);
                 verified += 1;
                 if let Some(f) = v.paths.iter().find_map(|p| p.failure.clone()) {
-                    verification_failures.push(format!("faces {}-{}: {f}", pair.face_a, pair.face_b));
+                    verification_failures
+                        .push(format!("faces {}-{}: {f}", pair.face_a, pair.face_b));
                 }
                 let ok = v.passed;
                 last_verification = Some(v);
                 Ok(ok)
             })?;
             let search_total = ms(t1);
-            let slices_ms = search.pickup.build_ms + search.putdown.build_ms;
+            let slices_ms =
+                search.pickup.build_ms + search.putdown.build_ms + search.constraints.build_ms();
             timing.slices_ms += slices_ms;
             timing.verification_ms += verify_ms;
             timing.search_ms += (search_total - slices_ms - verify_ms).max(0.0);
