@@ -293,7 +293,11 @@ pub fn nearest_equivalent(
     std::array::from_fn(|j| {
         let k = ((prev[j] - q[j]) / tau).round();
         let cand = q[j] + k * tau;
-        if cand >= lower[j] && cand <= upper[j] { cand } else { q[j] }
+        if cand >= lower[j] && cand <= upper[j] {
+            cand
+        } else {
+            q[j]
+        }
     })
 }
 
