@@ -37,15 +37,12 @@ pub(crate) fn set_bits_wide(row: &mut [u64], lo: usize, hi: usize) {
     let mh = !0u64 >> (63 - (hi - 1) % 64);
     let span = wh - wl;
     if span <= 2 {
-        let m0 = if span == 0 { ml & mh } else { ml };
-        let m1 = if span == 0 {
-            0
-        } else if span == 1 {
-            mh
-        } else {
-            !0
-        };
-        let m2 = if span == 2 { mh } else { 0 };
+        // All ones when the run reaches word wl + 1 (resp. wl + 2), else zero.
+        let reach1 = 0u64.wrapping_sub(u64::from(span >= 1));
+        let reach2 = 0u64.wrapping_sub(u64::from(span >= 2));
+        let m0 = ml & (mh | reach1);
+        let m1 = reach1 & (mh | reach2);
+        let m2 = reach2 & mh;
         if let [w0, w1, w2, ..] = &mut row[wl..] {
             *w0 |= m0;
             *w1 |= m1;

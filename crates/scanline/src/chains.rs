@@ -27,18 +27,26 @@ pub(crate) trait Lane: Copy + Ord + std::ops::Sub<Output = Self> + Into<i32> {
     const MIN: Self;
     /// One.
     const ONE: Self;
+    /// From `i32` (the caller has checked that the value fits).
+    fn from_i32(v: i32) -> Self;
 }
 
 impl Lane for i16 {
     const MAX: i16 = i16::MAX;
     const MIN: i16 = i16::MIN;
     const ONE: i16 = 1;
+    fn from_i32(v: i32) -> i16 {
+        v as i16
+    }
 }
 
 impl Lane for i32 {
     const MAX: i32 = i32::MAX;
     const MIN: i32 = i32::MIN;
     const ONE: i32 = 1;
+    fn from_i32(v: i32) -> i32 {
+        v
+    }
 }
 
 /// Neutral entries after each chain (the min/max loops run in blocks of `PAD`).
@@ -54,6 +62,27 @@ pub(crate) struct Chain {
     pub(crate) y0: i32,
     pub(crate) start: u32,
     pub(crate) len: u32,
+}
+
+/// Writes the runs of `entries` into `lo`, `hi` at their chains' cursors, the rest padding.
+fn fill_layout<T: Lane>(
+    entries: &[(u32, Run)],
+    cursor: &mut [u32],
+    len: u32,
+    (pad_lo, pad_hi): (T, T),
+    (lo, hi): (&mut Vec<T>, &mut Vec<T>),
+) {
+    lo.clear();
+    lo.resize(len as usize, pad_lo);
+    hi.clear();
+    hi.resize(len as usize, pad_hi);
+    for &(id, r) in entries {
+        // `id` indexes the chains and `cursor`; cursors stay inside their chain's slots.
+        let k = &mut cursor[id as usize];
+        lo[*k as usize] = T::from_i32(r.start);
+        hi[*k as usize] = T::from_i32(r.end);
+        *k += 1;
+    }
 }
 
 impl Chain {
@@ -76,12 +105,9 @@ pub(crate) struct Chains {
     pub(crate) lo: Vec<i32>,
     /// Run ends, same order.
     pub(crate) hi: Vec<i32>,
-    /// `lo`, `hi` as `i16` (filled by [`Chains::narrow`]).
+    /// `lo`, `hi` as `i16` (when built narrow).
     pub(crate) lo16: Vec<i16>,
     pub(crate) hi16: Vec<i16>,
-    /// Smallest run start and largest run end (0, 0 when empty).
-    pub(crate) min_lo: i32,
-    pub(crate) max_hi: i32,
     /// Scratch: (chain id, run) in scan order.
     entries: Vec<(u32, Run)>,
     active: Vec<(u32, Run)>,
@@ -92,8 +118,16 @@ pub(crate) struct Chains {
 impl Chains {
     /// Rebuilds from rows given in increasing row order (`(row, runs)`, runs sorted and
     /// disjoint). Two runs of consecutive rows may chain when `a' < b + slack && a < b' + slack`:
-    /// `slack = 0` requires overlap, `slack = 1` also accepts diagonal contact.
-    pub(crate) fn build<'a>(&mut self, rows: impl Iterator<Item = (i32, &'a [Run])>, slack: i32) {
+    /// `slack = 0` requires overlap, `slack = 1` also accepts diagonal contact. With
+    /// `narrow = Some(reach)` (every run end at most `reach < I16_REACH` in magnitude, and so
+    /// is every offset it will be combined with) the runs go to `lo16`, `hi16`, else to `lo`,
+    /// `hi`.
+    pub(crate) fn build<'a>(
+        &mut self,
+        rows: impl Iterator<Item = (i32, &'a [Run])>,
+        slack: i32,
+        narrow: Option<i32>,
+    ) {
         self.chains.clear();
         self.entries.clear();
         self.active.clear();
@@ -141,35 +175,27 @@ impl Chains {
             self.cursor.push(at);
             at += c.len + PAD as u32;
         }
-        self.lo.clear();
-        self.lo.resize(at as usize, i32::MAX / 2);
-        self.hi.clear();
-        self.hi.resize(at as usize, i32::MIN / 2);
-        let (mut min_lo, mut max_hi) = (i32::MAX, i32::MIN);
-        for &(id, r) in &self.entries {
-            let k = &mut self.cursor[id as usize];
-            self.lo[*k as usize] = r.start;
-            self.hi[*k as usize] = r.end;
-            *k += 1;
-            min_lo = min_lo.min(r.start);
-            max_hi = max_hi.max(r.end);
+        match narrow {
+            // Padding `±(i16::MAX − reach − 1)`: minus any offset it stays within `i16` and
+            // beyond every real value (`<= 2·reach + 1`, as reach < I16_REACH).
+            Some(reach) => {
+                let pad = (i32::from(i16::MAX) - reach - 1) as i16;
+                fill_layout(
+                    &self.entries,
+                    &mut self.cursor,
+                    at,
+                    (pad, -pad),
+                    (&mut self.lo16, &mut self.hi16),
+                );
+            }
+            None => fill_layout(
+                &self.entries,
+                &mut self.cursor,
+                at,
+                (i32::MAX / 2, i32::MIN / 2),
+                (&mut self.lo, &mut self.hi),
+            ),
         }
-        if self.entries.is_empty() {
-            (min_lo, max_hi) = (0, 0);
-        }
-        (self.min_lo, self.max_hi) = (min_lo, max_hi);
-    }
-
-    /// Fills the `i16` copies; the caller has checked that every run end and shape offset is at
-    /// most `reach < I16_REACH` in magnitude. Padding becomes `±(i16::MAX − reach − 1)`: minus
-    /// any offset it stays within `i16` and beyond every real value (`<= 2·reach + 1`).
-    pub(crate) fn narrow(&mut self, reach: i32) {
-        let pad = i32::from(i16::MAX) - reach - 1;
-        let cvt = |v: i32| v.clamp(-pad, pad) as i16;
-        self.lo16.clear();
-        self.lo16.extend(self.lo.iter().map(|&v| cvt(v)));
-        self.hi16.clear();
-        self.hi16.extend(self.hi.iter().map(|&v| cvt(v)));
     }
 
     /// The runs (starts, ends) of chain `c`.
@@ -236,7 +262,11 @@ mod tests {
             vec![Run::new(1, 2)],
         ];
         let mut ch = Chains::default();
-        ch.build(rows.iter().enumerate().map(|(y, r)| (y as i32, &r[..])), 0);
+        ch.build(
+            rows.iter().enumerate().map(|(y, r)| (y as i32, &r[..])),
+            0,
+            None,
+        );
         let mut seen: Vec<(i32, i32, i32)> = Vec::new();
         for c in &ch.chains {
             let (lo, hi) = ch.runs(c);
@@ -261,7 +291,11 @@ mod tests {
         // [0,3) -> [2,6) -> (no overlap with [6,7) strictly) ; [5,8) alone; [6,7); [9,10); [1,2).
         assert_eq!(ch.chains.len(), 5);
         // With diagonal contact allowed, [2,6) continues into [6,7).
-        ch.build(rows.iter().enumerate().map(|(y, r)| (y as i32, &r[..])), 1);
+        ch.build(
+            rows.iter().enumerate().map(|(y, r)| (y as i32, &r[..])),
+            1,
+            None,
+        );
         assert_eq!(ch.chains.len(), 4);
     }
 }

@@ -210,17 +210,19 @@ impl CspaceSlice {
     /// over the run pairs (exact, see [`crate::chains`]).
     fn add_chains(&mut self, obstacles: &Region, srows: &[(i32, &[Run])]) -> u64 {
         let oh = obstacles.height() as i32;
-        self.ochains
-            .build((0..oh).map(|y| (y, obstacles.row(y))), 1);
-        self.schains.build(srows.iter().copied(), 0);
         // Every value of the loops is a run end minus a shape offset (plus one): i16 lanes
-        // when all of them fit with room to spare.
-        let (o, s) = (&self.ochains, &self.schains);
-        let reach = [o.min_lo, o.max_hi, s.min_lo, s.max_hi]
+        // when all of them fit with room to spare. Obstacle runs lie in 0..width.
+        let reach = srows
             .iter()
-            .map(|v| i64::from(*v).abs())
+            .flat_map(|r| r.1)
+            .map(|r| r.start.unsigned_abs().max(r.end.unsigned_abs()))
             .max()
-            .unwrap_or(0);
+            .unwrap_or(0)
+            .max(obstacles.width());
+        let narrow = (i64::from(reach) < I16_REACH).then_some(reach as i32);
+        self.ochains
+            .build((0..oh).map(|y| (y, obstacles.row(y))), 1, narrow);
+        self.schains.build(srows.iter().copied(), 0, narrow);
         let mut out = Out {
             bits: &mut self.bits,
             row_full: &mut self.row_full,
@@ -230,10 +232,8 @@ impl CspaceSlice {
             height: i64::from(self.height),
             intervals: 0,
         };
-        let pairs = if reach < I16_REACH {
-            self.ochains.narrow(reach as i32);
-            self.schains.narrow(reach as i32);
-            let (o, s) = (&self.ochains, &self.schains);
+        let (o, s) = (&self.ochains, &self.schains);
+        let pairs = if narrow.is_some() {
             merge_chains(
                 o,
                 (&o.lo16, &o.hi16),
@@ -243,7 +243,6 @@ impl CspaceSlice {
                 &mut out,
             )
         } else {
-            let (o, s) = (&self.ochains, &self.schains);
             merge_chains(
                 o,
                 (&o.lo, &o.hi),
