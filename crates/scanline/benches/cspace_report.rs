@@ -1,5 +1,6 @@
-//! Side-by-side report: run-length C-space slice vs dense reference vs FFT baseline, as a
-//! markdown table (times by repeated runs with `std::time::Instant`, same slices, same run).
+//! Side-by-side report: run-length C-space slice vs the previous per-pair merge, the dense
+//! reference and the FFT baseline, as a markdown table (times by repeated runs with
+//! `std::time::Instant`, best of ten batches, same slices, same run).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 mod common;
@@ -8,18 +9,28 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use handey_scanline::dense::Bitmap;
-use handey_scanline::{Coverage, cspace_obstacle, rasterize_many};
+use handey_scanline::{Coverage, cspace_obstacle, cspace_obstacle_per_pair, rasterize_many};
 
-/// Mean time of `f` over repeated runs lasting at least `budget` (at least `min_reps` runs).
+/// Time per call of `f`: the best of ten batch means (one batch for a zero budget), the batches together lasting at least
+/// `budget` (at least `min_reps` calls in all). The best batch is the least disturbed by other
+/// processes on a shared machine.
 fn time<T>(budget: Duration, min_reps: u32, mut f: impl FnMut() -> T) -> Duration {
     black_box(f()); // warm-up
-    let start = Instant::now();
-    let mut reps = 0u32;
-    while reps < min_reps || start.elapsed() < budget {
-        black_box(f());
-        reps += 1;
+    // A zero budget (the slow dense loop) runs `min_reps` calls once.
+    let batches = if budget.is_zero() { 1 } else { 10 };
+    let batch_budget = budget / batches;
+    let batch_reps = min_reps.div_ceil(batches).max(1);
+    let mut best = Duration::MAX;
+    for _ in 0..batches {
+        let start = Instant::now();
+        let mut reps = 0u32;
+        while reps < batch_reps || start.elapsed() < batch_budget {
+            black_box(f());
+            reps += 1;
+        }
+        best = best.min(start.elapsed() / reps);
     }
-    start.elapsed() / reps
+    best
 }
 
 fn fmt(d: Duration) -> String {
@@ -47,9 +58,9 @@ fn main() {
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
     println!(
-        "| grid | θ (rad) | shape cells | obstacle runs | run pairs | output runs | run-length | ns / pair | dense | FFT (M²) | dense / RL | FFT / RL | agree |"
+        "| grid | θ (rad) | shape cells | obstacle runs | run pairs | intervals | output runs | run-length | ns / pair | per-pair merge | dense | FFT (M²) | dense / RL | FFT / RL | agree |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut summary = Vec::new();
     for n in [128u32, 256, 512, 1024, 2048] {
         if n > max_n {
@@ -65,11 +76,18 @@ fn main() {
         let mut fft = common::FftBaseline::new(&s.obstacles, reach);
         let dense_o = Bitmap::from_region(&s.obstacles);
         let (mut sum_rl, mut sum_fft, mut sum_dense, mut dense_count) = (0.0, 0.0, 0.0, 0);
+        let mut sum_pp = 0.0;
         for (theta, shape) in &s.shapes {
             let (region, stats) = cspace_obstacle(&s.obstacles, shape);
             let t_rl = time(Duration::from_millis(200), 20, || {
                 cspace_obstacle(&s.obstacles, shape)
             });
+            // The previous merge (every run pair OR-ed into the bit rows), same slice.
+            let pp_region = cspace_obstacle_per_pair(&s.obstacles, shape).0;
+            let t_pp = time(Duration::from_millis(100), 5, || {
+                cspace_obstacle_per_pair(&s.obstacles, shape)
+            });
+            sum_pp += t_pp.as_secs_f64();
             let fft_region = fft.slice(shape);
             let t_fft = time(Duration::from_millis(300), 3, || fft.slice(shape));
             // The dense quadruple loop is only run where it takes seconds at most.
@@ -79,6 +97,7 @@ fn main() {
                 (d, t)
             });
             let agree = fft_region == region
+                && pp_region == region
                 && dense
                     .as_ref()
                     .is_none_or(|(d, _)| *d == Bitmap::from_region(&region));
@@ -97,12 +116,14 @@ fn main() {
             sum_rl += t_rl.as_secs_f64();
             sum_fft += t_fft.as_secs_f64();
             println!(
-                "| {n}² | {theta:.1} | {} | {} | {} | {} | {} | {ns_pair:.2} | {dense_s} | {} ({}²) | {ratio_d} | {:.0}× | {} |",
+                "| {n}² | {theta:.1} | {} | {} | {} | {} | {} | {} | {ns_pair:.2} | {} | {dense_s} | {} ({}²) | {ratio_d} | {:.0}× | {} |",
                 shape.area(),
                 s.obstacles.run_count(),
                 stats.run_pairs,
+                stats.intervals,
                 stats.output_runs,
                 fmt(t_rl),
+                fmt(t_pp),
                 fmt(t_fft),
                 fft.size(),
                 t_fft.as_secs_f64() / t_rl.as_secs_f64(),
@@ -113,6 +134,7 @@ fn main() {
         summary.push((
             n,
             sum_rl / k,
+            sum_pp / k,
             sum_fft / k,
             (dense_count > 0).then(|| sum_dense / f64::from(dense_count)),
         ));
@@ -120,14 +142,15 @@ fn main() {
     println!();
     println!("Mean per slice over the orientations:");
     println!();
-    println!("| grid | run-length | FFT | dense | FFT / RL | dense / RL |");
-    println!("|---|---|---|---|---|---|");
-    for (n, rl, f, d) in summary {
+    println!("| grid | run-length | per-pair merge | FFT | dense | FFT / RL | dense / RL |");
+    println!("|---|---|---|---|---|---|---|");
+    for (n, rl, pp, f, d) in summary {
         let d_s = d.map_or("—".into(), |d| fmt(Duration::from_secs_f64(d)));
         let d_r = d.map_or("—".into(), |d| format!("{:.0}×", d / rl));
         println!(
-            "| {n}² | {} | {} | {d_s} | {:.0}× | {d_r} |",
+            "| {n}² | {} | {} | {} | {d_s} | {:.0}× | {d_r} |",
             fmt(Duration::from_secs_f64(rl)),
+            fmt(Duration::from_secs_f64(pp)),
             fmt(Duration::from_secs_f64(f)),
             f / rl
         );
