@@ -130,6 +130,7 @@ impl Chains {
     ) {
         self.chains.clear();
         self.entries.clear();
+        self.entries.reserve(4 * rows.size_hint().0);
         self.active.clear();
         let mut prev_y = i32::MIN;
         for (y, runs) in rows {

@@ -74,7 +74,7 @@ pub struct CspaceSlice {
     full_rows: u32,
     stats: CspaceStats,
     /// Per-row scratch difference array, `width + 1` entries rounded up to a multiple of
-    /// [`SWEEP_BLOCK`]; all zero between rows.
+    /// [`SWEEP_BLOCK`] (allocated on first use); all zero between rows.
     diff: Vec<i32>,
     /// Which merge to use (by width, see [`DIFF_MIN_WIDTH`]).
     use_diff: bool,
@@ -136,7 +136,7 @@ impl CspaceSlice {
             row_full: vec![false; height as usize],
             full_rows: 0,
             stats: CspaceStats::default(),
-            diff: vec![0; (width as usize + 1).div_ceil(SWEEP_BLOCK) * SWEEP_BLOCK],
+            diff: Vec::new(),
             use_diff: width >= DIFF_MIN_WIDTH,
             use_chains: true,
             ochains: Chains::default(),
@@ -338,6 +338,11 @@ impl CspaceSlice {
         let mut pairs = 0u64;
         let h = self.height as i32;
         let w = width as usize;
+        // Allocated on first use (only this merge needs it).
+        let diff_len = (width as usize + 1).div_ceil(SWEEP_BLOCK) * SWEEP_BLOCK;
+        if self.diff.len() < diff_len {
+            self.diff.resize(diff_len, 0);
+        }
         let diff = &mut self.diff;
         for y in 0..h {
             // Shape rows whose obstacle row y + dy exists.
@@ -419,7 +424,8 @@ impl CspaceSlice {
 
     /// The current contents as a region (the slice stays usable).
     pub fn to_region(&self) -> Region {
-        let mut w = RowWriter::new(self.width, self.height);
+        // Room for two runs per row before the run buffer grows.
+        let mut w = RowWriter::with_capacity(self.width, self.height, 2 * self.height as usize);
         for y in 0..self.height as usize {
             if self.row_full[y] {
                 w.push_sorted(0, self.width as i32);
