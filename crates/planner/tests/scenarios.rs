@@ -307,7 +307,12 @@ fn fig2_obvious_grasp_has_no_ik_at_putdown() {
 #[test]
 fn fig3_plan_valid_at_both_ends_with_the_transit_not_checked() {
     let scene = Scene::load(scene_path("fig3-transit")).unwrap();
+    // The most stable pair (the ±x faces) is no option here: none of its grasps from above
+    // passes the pickup checks (the bracket hangs 1 cm from the -x face), and at putdown one
+    // of its faces lies on the table.
     let report = plan(&scene);
+    let fp = report.feature_pair.as_ref().unwrap();
+    assert_eq!((fp.face_a, fp.face_b), (2, 3));
     assert_eq!(report.verification.as_ref().unwrap().transit, "not_checked");
     // The failure the paper points at: tipping the block over its lower near edge from the
     // pickup to the putdown pose sweeps it through the bracket, while neither end touches it.
