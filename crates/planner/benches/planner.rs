@@ -52,17 +52,29 @@ fn main() {
     let planner = Planner::new(&f.scene, Some(arm(f, true)), PlanOptions::default());
     let out = planner.plan().unwrap();
     let pair = planner.feature_pairs().unwrap().remove(0);
-    let dump = planner.cspace_dump(&pair).unwrap();
     let n = f.scene.resolution.theta_slices as usize;
-    let grasps: u64 = (0..n)
-        .map(|k| {
-            dump.projection
-                .grasp_candidates
-                .difference(&dump.full[0][k])
-                .difference(&dump.full[1][k])
-                .area()
-        })
-        .sum();
+    // Grasp (cell, slice) pairs free at both ends in some branch, per set of constraints.
+    let count = |arm_inputs: Option<ArmInputs<'_>>| -> u64 {
+        let dump = Planner::new(&f.scene, arm_inputs, PlanOptions::default())
+            .cspace_dump(&pair)
+            .unwrap();
+        (0..n)
+            .map(|k| {
+                dump.projection
+                    .grasp_candidates
+                    .difference(&dump.full[0][k])
+                    .difference(&dump.full[1][k])
+                    .area()
+            })
+            .sum()
+    };
+    let grasps = format!(
+        "gripper only {}, + kinematic table {}, + arm collisions {}",
+        count(None),
+        count(Some(arm(f, false))),
+        count(Some(arm(f, true)))
+    );
+    let dump = planner.cspace_dump(&pair).unwrap();
     let worlds = [
         World::new(&f.scene, Phase::Pickup).unwrap(),
         World::new(&f.scene, Phase::Putdown).unwrap(),
@@ -83,7 +95,7 @@ fn main() {
         0.05,
     );
     println!(
-        "fig6-sample, pair {}-{}: planner feasible = {}, grasp cells free at both ends in some branch = {grasps}; \
+        "fig6-sample, pair {}-{}: planner feasible = {}, grasp (cell, slice) free at both ends: {grasps}; \
          baseline sampled {} grasps, {} valid at both ends, {} with straight approach and departure",
         pair.face_a, pair.face_b, out.report.feasible, b.sampled, b.grasp_ok, b.feasible
     );
@@ -123,11 +135,25 @@ fn plan_gripper_only() -> bool {
         .feasible
 }
 
-/// The full C-space of the best pair: all θ slices, both phases, every branch's constraints.
-#[divan::bench(sample_count = 10)]
-fn full_cspace() -> usize {
+/// The full C-space of the best pair: all θ slices, both phases, every branch's constraints
+/// (as `handey cspace` computes it: also the border-less gripper slices and the footprints).
+#[divan::bench(sample_count = 10, args = [false, true])]
+fn full_cspace(arm_collisions: bool) -> usize {
     let f = fixture();
-    let planner = Planner::new(&f.scene, Some(arm(f, true)), PlanOptions::default());
+    let planner = Planner::new(
+        &f.scene,
+        Some(arm(f, arm_collisions)),
+        PlanOptions::default(),
+    );
+    let pair = planner.feature_pairs().unwrap().remove(0);
+    planner.cspace_dump(&pair).unwrap().full[0].len()
+}
+
+/// The gripper part of the full C-space alone: every slice, both phases.
+#[divan::bench(sample_count = 10)]
+fn full_cspace_gripper_only() -> usize {
+    let f = fixture();
+    let planner = Planner::new(&f.scene, None, PlanOptions::default());
     let pair = planner.feature_pairs().unwrap().remove(0);
     planner.cspace_dump(&pair).unwrap().full[0].len()
 }

@@ -64,7 +64,10 @@ impl KinematicTiles {
     fn forbidden(&self, frame: &Frame, branch: usize, t0: f64, t1: f64) -> Region {
         let t = i64::from(KINEMATIC_TILE_CELLS);
         let mut b = RegionBuilder::new(frame.width, frame.height);
+        let mut runs: Vec<(i64, i64)> = Vec::new();
         for ty in 0..self.tiles_y {
+            // Forbidden tiles of this tile row as merged runs, then pushed for its cell rows.
+            runs.clear();
             for tx in 0..self.tiles_x {
                 let idx = (ty * self.tiles_x + tx) as usize;
                 let ok = self
@@ -74,10 +77,17 @@ impl KinematicTiles {
                     .and_then(|r| r.per_branch.get(branch))
                     .is_some_and(|r| interval_inside(r, t0, t1));
                 if !ok {
-                    let (x0, y0) = (i64::from(tx) * t, i64::from(ty) * t);
-                    for j in y0..(y0 + t).min(i64::from(frame.height)) {
-                        b.push(j, x0, x0 + t);
+                    let x0 = i64::from(tx) * t;
+                    match runs.last_mut() {
+                        Some(last) if last.1 == x0 => last.1 = x0 + t,
+                        _ => runs.push((x0, x0 + t)),
                     }
+                }
+            }
+            let y0 = i64::from(ty) * t;
+            for j in y0..(y0 + t).min(i64::from(frame.height)) {
+                for &(a, e) in &runs {
+                    b.push(j, a, e);
                 }
             }
         }

@@ -171,6 +171,8 @@ pub struct PhaseCspace<'a> {
     width: u32,
     height: u32,
     blocked: Vec<Option<Region>>,
+    /// Complements of `blocked` (gripper-free cells), shared by the branches of a slice.
+    gripper_free: Vec<Option<Region>>,
     free: Vec<Vec<Option<Region>>>,
     /// Work counters.
     pub counts: CspaceCounts,
@@ -194,6 +196,7 @@ impl<'a> PhaseCspace<'a> {
             width,
             height,
             blocked: vec![None; num_slices],
+            gripper_free: vec![None; num_slices],
             free: vec![vec![None; branches]; num_slices],
             counts: CspaceCounts::default(),
             build_ms: 0.0,
@@ -255,18 +258,30 @@ impl<'a> PhaseCspace<'a> {
             .and_then(|v| v.get(b))
             .is_some_and(Option::is_some);
         if !cached {
-            let blocked = self.gripper_blocked(k, shapes)?.clone();
+            let full = self.gripper_blocked(k, shapes)?.is_full();
+            if self.gripper_free.get(k).is_some_and(Option::is_none)
+                && let Some(b) = self.blocked.get(k).and_then(Option::as_ref)
+            {
+                let c = b.complement();
+                if let Some(slot) = self.gripper_free.get_mut(k) {
+                    *slot = Some(c);
+                }
+            }
             // The constraints time themselves (GraspPlaneConstraints::build_ms).
-            let c = if blocked.is_full() {
+            let c = if full {
                 BranchConstraint::default()
             } else {
                 constraints.forbidden(self.phase, k, b)?
             };
             let t0 = std::time::Instant::now();
-            let mut free = if blocked.is_full() {
+            let mut free = if full {
                 Region::empty(self.width, self.height)
             } else {
-                let mut f = blocked.complement();
+                let mut f = self.gripper_free.get(k).and_then(Option::clone).ok_or(
+                    PlannerError::Internal {
+                        what: "gripper-free slice missing",
+                    },
+                )?;
                 if let Some(kin) = &c.kinematic {
                     f.subtract(kin);
                 }
