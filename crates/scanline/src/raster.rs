@@ -182,11 +182,24 @@ fn first_true(n: i64, approx: f64, pred: impl Fn(i64) -> bool) -> i64 {
     } else {
         approx.clamp(0.0, n as f64) as i64
     };
-    while i > 0 && pred(i - 1) {
+    // The estimate is almost always off by at most one: the first step each way is peeled off
+    // so the common case stays scalar (the compiler vectorises the loops, which only pays off
+    // for long walks).
+    if i > 0 && pred(i - 1) {
         i -= 1;
+        while i > 0 && pred(i - 1) {
+            i -= 1;
+        }
+        return i;
     }
-    while i < n && !pred(i) {
+    if i < n && !pred(i) {
         i += 1;
+        if i < n && !pred(i) {
+            i += 1;
+            while i < n && !pred(i) {
+                i += 1;
+            }
+        }
     }
     i
 }
