@@ -54,6 +54,17 @@ pub enum ArmspaceError {
         /// Cell size, metres.
         cell: f64,
     },
+    /// A [`LazyWristPlane`](crate::LazyWristPlane) was asked with an [`ArmSpace`](crate::ArmSpace)
+    /// other than the one that made it.
+    #[error(
+        "the lazy wrist plane was made by arm space #{made_by} but queried with arm space #{given}: pass the ArmSpace whose lazy_wrist_plane made it"
+    )]
+    ForeignArmSpace {
+        /// Id of the arm space that made the lazy wrist plane.
+        made_by: u64,
+        /// Id of the arm space given.
+        given: u64,
+    },
     /// A scan-line operation failed (frame or shape too large).
     #[error("scan-line operation failed while {during}: {source}")]
     Scanline {

@@ -10,7 +10,8 @@
 //!   grasp frame's wrist plane into them: [`ArmSpace::wrist_plane`] gives a [`WristPlane`]
 //!   (legal wrist positions per [`ArmBranch`]), [`ArmSpace::arm_constraint`] an
 //!   [`ArmConstraint`] (forbidden reference points per θ slice and branch, to add to the C-space
-//!   obstacles).
+//!   obstacles); [`ArmSpace::lazy_wrist_plane`] gives a [`LazyWristPlane`], the same
+//!   constraint evaluated on demand per θ slice, branch and mask of reference cells.
 //! - [`Obstacle`]: a parry3d-f64 solid with its world pose (triangle meshes count as closed
 //!   solids).
 //!
@@ -51,6 +52,6 @@ pub use error::{ArmspaceError, Result};
 pub use joint_regions::{JointRegions, JointResolution, JointStats};
 pub use obstacle::{Obstacle, Phase, phase_obstacles};
 pub use wrist::{
-    ArmConstraint, ArmResolution, ArmSpace, ArmStats, WristPlane, gripper_wrist_offset,
-    uniform_theta_slices,
+    ArmConstraint, ArmResolution, ArmSpace, ArmStats, LazyWristPlane, WristPlane,
+    gripper_wrist_offset, uniform_theta_slices,
 };

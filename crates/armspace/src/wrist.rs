@@ -144,6 +144,9 @@ pub struct ArmStats {
     pub ik_solves: u64,
 }
 
+/// Source of [`ArmSpace`] ids.
+static NEXT_ARM_SPACE_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+
 /// Arm collisions for one phase: the [`JointRegions`] of the phase's obstacles and the
 /// mapping of grasp frames' wrist planes into them.
 #[derive(Clone)]
@@ -152,6 +155,8 @@ pub struct ArmSpace {
     pose_base_world: DAffine3,
     resolution: ArmResolution,
     stats: ArmStats,
+    /// Identifies the arm space to its [`LazyWristPlane`]s (clones share it).
+    id: u64,
 }
 
 impl std::fmt::Debug for ArmSpace {
@@ -195,6 +200,7 @@ impl ArmSpace {
             pose_base_world: pose_world_base.inverse(),
             resolution,
             stats: ArmStats::default(),
+            id: NEXT_ARM_SPACE_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })
     }
 
@@ -230,8 +236,11 @@ impl ArmSpace {
     /// [`ArmResolution::refine`], the padded range itself passes
     /// [`JointRegions::box_free_with_arm_angle`]. Each wrist point lies on the wrist circle of
     /// exactly its (q1, q2), so this intersects the wrist circles of the legal regions with the
-    /// plane. Then, [`ArmResolution::refine_levels`] times, every illegal cell with a legal
-    /// neighbour (the boundary of `wrist_ok`) is split into four cells tested the same way.
+    /// plane. Then, [`ArmResolution::refine_levels`] times, every cell that is illegal after the
+    /// previous level while one of its 8 neighbours of the same size is legal (the boundary of
+    /// `wrist_ok` as it was after the previous level) is split into four cells tested the same
+    /// way. (Each cell's result depends only on its neighbourhood, not on an evaluation order:
+    /// [`ArmSpace::lazy_wrist_plane`] evaluates the same cells on demand.)
     ///
     /// Conservative (every point of a legal cell is reachable in its branch, within the joint
     /// 1–3 limits, with links 1–4 collision-free) where the IK map over a cell stays within its
@@ -248,6 +257,50 @@ impl ArmSpace {
         frame: &Frame,
         p_gripper_wrist: DVec3,
     ) -> Result<WristPlane> {
+        let mut cells = self.wrist_cells(pose_world_grasp, frame, p_gripper_wrist)?;
+        let full = Region::full(cells.frame.width, cells.frame.height);
+        cells.ensure(&mut self.regions, 0b1111, &full);
+        self.stats = cells.stats();
+        let wrist_ok: [Region; 4] = std::array::from_fn(|a| cells.legal_region(a, &full));
+        Ok(WristPlane {
+            frame: cells.frame,
+            margin: cells.margin,
+            n_offset: cells.n_offset,
+            d0: cells.d0,
+            cells_per_wrist_cell: cells.k,
+            wrist_ok,
+        })
+    }
+
+    /// The lazy form of [`arm_constraint`](Self::arm_constraint) for one grasp frame (same
+    /// arguments as [`wrist_plane`](Self::wrist_plane)): cheap, no wrist cell is evaluated
+    /// until [`LazyWristPlane::forbidden`] asks for the reference cells of a mask.
+    ///
+    /// # Errors
+    /// As [`wrist_plane`](Self::wrist_plane).
+    pub fn lazy_wrist_plane(
+        &self,
+        pose_world_grasp: &DAffine3,
+        frame: &Frame,
+        p_gripper_wrist: DVec3,
+    ) -> Result<LazyWristPlane> {
+        let cells = self.wrist_cells(pose_world_grasp, frame, p_gripper_wrist)?;
+        Ok(LazyWristPlane {
+            frame: *frame,
+            disk: wrist_disk(cells.d0, frame.cell),
+            cells,
+            space_id: self.id,
+        })
+    }
+
+    /// The wrist cells of a grasp frame, none evaluated yet (the geometry of
+    /// [`wrist_plane`](Self::wrist_plane)).
+    fn wrist_cells(
+        &self,
+        pose_world_grasp: &DAffine3,
+        frame: &Frame,
+        p_gripper_wrist: DVec3,
+    ) -> Result<WristCells> {
         if !pose_world_grasp.is_finite() {
             return Err(ArmspaceError::NonFinite {
                 what: "pose_world_grasp",
@@ -269,7 +322,8 @@ impl ArmSpace {
         let margin_f = ((reach + h) / h).ceil() + 2.0;
         // Wrist cells of k = 2^m frame cells (the largest not above wrist_cell).
         let ratio = (self.resolution.wrist_cell / h).clamp(1.0, 4096.0);
-        let k = 1u32 << (ratio.log2().floor() as u32).min(12);
+        let log_k = (ratio.log2().floor() as u32).min(12);
+        let k = 1u32 << log_k;
         let ext_w = f64::from(frame.width) + 2.0 * margin_f;
         let ext_h = f64::from(frame.height) + 2.0 * margin_f;
         if !(margin_f.is_finite() && ext_w <= 1e6 && ext_h <= 1e6) {
@@ -305,7 +359,7 @@ impl ArmSpace {
             });
         }
         let pose_base_grasp = self.pose_base_world * *pose_world_grasp;
-        let mut lattice = Lattice {
+        let lattice = Lattice {
             pose_base_grasp,
             origin: ext.origin,
             half_cell: 0.5 * h,
@@ -314,90 +368,32 @@ impl ArmSpace {
             index: vec![u32::MAX; (2 * ext.width as usize + 1) * (2 * ext.height as usize + 1)],
             nodes: Vec::new(),
         };
-        let mut eval = CellEval {
+        let eval = CellEval {
             span: self.resolution.max_joint_span,
             sign: self.regions.arm_plane_sign().unwrap_or(1.0),
             refine: self.resolution.refine,
             stats: ArmStats::default(),
         };
+        let levels = self.resolution.refine_levels.min(log_k) as usize;
         let (w, hgt) = (ext.width as usize, ext.height as usize);
-        // Per fine cell of the extended frame: bit a = legal for arm branch a.
-        let mut legal = vec![0u8; w * hgt];
-        let fill = |legal: &mut Vec<u8>, i0: usize, j0: usize, size: usize, mask: u8| {
-            for j in j0..(j0 + size).min(hgt) {
-                for i in i0..(i0 + size).min(w) {
-                    if let Some(c) = legal.get_mut(j * w + i) {
-                        *c |= mask;
-                    }
-                }
-            }
-        };
-        // Level 0: every wrist cell of k frame cells.
-        let k_us = k as usize;
-        for j0 in (0..hgt).step_by(k_us) {
-            for i0 in (0..w).step_by(k_us) {
-                let mask = eval.cell(&mut self.regions, &mut lattice, i0, j0, k_us, 0b1111);
-                fill(&mut legal, i0, j0, k_us, mask);
-            }
-        }
-        // Refinement: split the illegal cells next to legal ones (the boundary of wrist_ok)
-        // into four, level after level.
-        let mut size = k_us;
-        for _ in 0..self.resolution.refine_levels {
-            if size < 2 {
-                break;
-            }
-            let half = size / 2;
-            for j0 in (0..hgt).step_by(size) {
-                for i0 in (0..w).step_by(size) {
-                    let own = legal.get(j0 * w + i0).copied().unwrap_or(0);
-                    let ring = ring_mask(&legal, w, hgt, i0, j0, size);
-                    let candidates = ring & !own & 0b1111;
-                    if candidates == 0 {
-                        continue;
-                    }
-                    for (di, dj) in [(0, 0), (half, 0), (0, half), (half, half)] {
-                        let (ci, cj) = (i0 + di, j0 + dj);
-                        if ci >= w || cj >= hgt {
-                            continue;
-                        }
-                        let mask =
-                            eval.cell(&mut self.regions, &mut lattice, ci, cj, half, candidates);
-                        fill(&mut legal, ci, cj, half, mask);
-                    }
-                }
-            }
-            size = half;
-        }
-        let mut stats = eval.stats;
-        stats.ik_solves = lattice.nodes.len() as u64;
-        let wrist_ok: [Region; 4] = std::array::from_fn(|a| {
-            let bit = 1u8 << a;
-            let mut b = RegionBuilder::new(ext.width, ext.height);
-            for j in 0..hgt {
-                let mut start: Option<usize> = None;
-                for i in 0..=w {
-                    let on = i < w && legal.get(j * w + i).is_some_and(|c| c & bit != 0);
-                    match (on, start) {
-                        (true, None) => start = Some(i),
-                        (false, Some(s0)) => {
-                            b.push(j as i64, s0 as i64, i as i64);
-                            start = None;
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            b.build()
-        });
-        self.stats = stats;
-        Ok(WristPlane {
+        let dims: Vec<(usize, usize)> = (0..=levels)
+            .map(|l| {
+                let s = (k as usize) >> l;
+                (w.div_ceil(s), hgt.div_ceil(s))
+            })
+            .collect();
+        let memo = dims.iter().map(|&(gw, gh)| vec![0u8; gw * gh]).collect();
+        Ok(WristCells {
             frame: ext,
             margin,
             n_offset,
             d0,
-            cells_per_wrist_cell: k,
-            wrist_ok,
+            k,
+            levels,
+            dims,
+            memo,
+            lattice,
+            eval,
         })
     }
 
@@ -421,14 +417,8 @@ impl ArmSpace {
         p_gripper_wrist: DVec3,
         theta_slices: &[(f64, f64)],
     ) -> Result<ArmConstraint> {
-        for (index, &(theta0, theta1)) in theta_slices.iter().enumerate() {
-            if !(theta0.is_finite() && theta1.is_finite() && theta0 <= theta1) {
-                return Err(ArmspaceError::InvalidThetaSlice {
-                    index,
-                    theta0,
-                    theta1,
-                });
-            }
+        for (index, &theta) in theta_slices.iter().enumerate() {
+            check_theta(index, theta)?;
         }
         let wrist = self.wrist_plane(pose_world_grasp, frame, p_gripper_wrist)?;
         let h = frame.cell;
@@ -438,43 +428,13 @@ impl ArmSpace {
                 Region::complement,
             )
         });
-        // An octagon circumscribing the disk of radius h/√2 around the wrist point.
-        let apothem = h * std::f64::consts::FRAC_1_SQRT_2 * (1.0 + 1e-9);
-        let r = apothem / (std::f64::consts::PI / 8.0).cos();
-        let octagon = Polygon::from_ring(
-            (0..8)
-                .map(|i| {
-                    let a = (f64::from(i) + 0.5) * std::f64::consts::FRAC_PI_4;
-                    [wrist.d0[0] + r * a.cos(), wrist.d0[1] + r * a.sin()]
-                })
-                .collect(),
-        );
-        let m = wrist.margin as i32;
+        let disk = wrist_disk(wrist.d0, h);
         let mut slices = Vec::with_capacity(theta_slices.len());
-        for &(theta0, theta1) in theta_slices {
-            let swept = Shape::swept(&octagon, theta0, theta1, h).map_err(|source| {
-                ArmspaceError::Scanline {
-                    during: "sweeping the wrist disk over a θ slice",
-                    source,
-                }
-            })?;
-            // Shift the offsets by the margin: slice cell p reads the extended grid at p + q + m.
-            let shifted: Vec<(i32, i32)> = swept.cells().map(|(dx, dy)| (dx + m, dy + m)).collect();
-            let shape = Shape::from_offsets(&shifted);
-            // The margin covers the swept disk by construction; should a shape cell still fall
-            // outside the extended grid (it would count as free), forbid the whole slice.
-            let inside = swept
-                .bbox()
-                .is_none_or(|((x0, y0), (x1, y1))| x0.min(y0) >= -m && x1.max(y1) <= m);
-            let forbidden: [Region; 4] = std::array::from_fn(|a| {
-                if !inside {
-                    return Region::full(frame.width, frame.height);
-                }
-                let mut slice = CspaceSlice::new(frame.width, frame.height);
-                if let Some(obstacles) = bad.get(a) {
-                    slice.add_obstacle(obstacles, &shape);
-                }
-                slice.finish()
+        for &theta in theta_slices {
+            let shape = slice_shape(&disk, theta, h, wrist.margin)?;
+            let forbidden: [Region; 4] = std::array::from_fn(|a| match (&shape, bad.get(a)) {
+                (Some(shape), Some(bad)) => slice_forbidden(bad, shape, frame),
+                _ => Region::full(frame.width, frame.height),
             });
             slices.push(forbidden);
         }
@@ -487,8 +447,328 @@ impl ArmSpace {
     }
 }
 
+/// `Ok` for a finite increasing θ slice, else [`ArmspaceError::InvalidThetaSlice`].
+fn check_theta(index: usize, (theta0, theta1): (f64, f64)) -> Result<()> {
+    if theta0.is_finite() && theta1.is_finite() && theta0 <= theta1 {
+        Ok(())
+    } else {
+        Err(ArmspaceError::InvalidThetaSlice {
+            index,
+            theta0,
+            theta1,
+        })
+    }
+}
+
+/// An octagon circumscribing the disk of radius `h/√2` (a reference cell's circumcircle)
+/// around the wrist point `d0` (θ = 0, relative to the reference point).
+fn wrist_disk(d0: [f64; 2], h: f64) -> Polygon {
+    let apothem = h * std::f64::consts::FRAC_1_SQRT_2 * (1.0 + 1e-9);
+    let r = apothem / (std::f64::consts::PI / 8.0).cos();
+    Polygon::from_ring(
+        (0..8)
+            .map(|i| {
+                let a = (f64::from(i) + 0.5) * std::f64::consts::FRAC_PI_4;
+                [d0[0] + r * a.cos(), d0[1] + r * a.sin()]
+            })
+            .collect(),
+    )
+}
+
+/// The wrist disk swept over a θ slice, its offsets shifted by the extended frame's `margin`
+/// (reference cell `p` of the grasp-plane frame reads the extended grid at `p + q + margin`).
+/// `None` when a shape cell would fall outside the extended grid (it would count as free in
+/// [`CspaceSlice`]): the whole slice is then forbidden. The margin covers the swept disk by
+/// construction, so this does not happen in practice.
+fn slice_shape(
+    disk: &Polygon,
+    (theta0, theta1): (f64, f64),
+    h: f64,
+    margin: u32,
+) -> Result<Option<Shape>> {
+    let swept =
+        Shape::swept(disk, theta0, theta1, h).map_err(|source| ArmspaceError::Scanline {
+            during: "sweeping the wrist disk over a θ slice",
+            source,
+        })?;
+    let m = margin as i32;
+    let inside = swept
+        .bbox()
+        .is_none_or(|((x0, y0), (x1, y1))| x0.min(y0) >= -m && x1.max(y1) <= m);
+    if !inside {
+        return Ok(None);
+    }
+    let shifted: Vec<(i32, i32)> = swept.cells().map(|(dx, dy)| (dx + m, dy + m)).collect();
+    Ok(Some(Shape::from_offsets(&shifted)))
+}
+
+/// Forbidden reference cells of `frame`: the C-space obstacle of the shifted swept `shape`
+/// among the illegal wrist cells `bad` (on the extended frame).
+fn slice_forbidden(bad: &Region, shape: &Shape, frame: &Frame) -> Region {
+    let mut slice = CspaceSlice::new(frame.width, frame.height);
+    slice.add_obstacle(bad, shape);
+    slice.finish()
+}
+
+/// The arm constraint of one grasp frame evaluated on demand: per θ slice, arm branch and mask
+/// of reference cells, exactly the cells of [`ArmSpace::arm_constraint`]'s
+/// [`forbidden`](ArmConstraint::forbidden) within the mask, evaluating only the wrist cells
+/// the mask's swept wrist disks can touch. Wrist-cell legality (all refinement levels) is
+/// cached per arm branch across calls, so the answers do not depend on the call order.
+///
+/// Made by [`ArmSpace::lazy_wrist_plane`]; query it with that same [`ArmSpace`] (or a clone).
+#[derive(Clone)]
+pub struct LazyWristPlane {
+    frame: Frame,
+    disk: Polygon,
+    cells: WristCells,
+    space_id: u64,
+}
+
+impl std::fmt::Debug for LazyWristPlane {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LazyWristPlane")
+            .field("frame", &self.frame)
+            .field("wrist_frame", &self.cells.frame)
+            .field("stats", &self.stats())
+            .finish_non_exhaustive()
+    }
+}
+
+impl LazyWristPlane {
+    /// The grasp-plane frame (of the reference cells).
+    pub fn frame(&self) -> &Frame {
+        &self.frame
+    }
+
+    /// The extended frame of the wrist cells (as [`WristPlane::frame`]).
+    pub fn wrist_frame(&self) -> &Frame {
+        &self.cells.frame
+    }
+
+    /// Work done so far (cumulative over all calls): wrist cells evaluated, position-IK
+    /// solves.
+    pub fn stats(&self) -> ArmStats {
+        self.cells.stats()
+    }
+
+    /// Forbidden reference points of the θ slice `theta = (θ0, θ1)` for a full IK branch (the
+    /// wrist flip does not matter), among the cells of `mask`: a set cell is a forbidden
+    /// reference point; cells outside `mask` are never set. Equal, cell for cell, to
+    /// `arm_constraint(..).forbidden(k, branch) ∩ mask` for a slice `k` equal to `theta`.
+    /// `mask` is read on [`frame`](Self::frame) (a mask of other dimensions is clipped or
+    /// padded with unset cells).
+    ///
+    /// `space` must be the [`ArmSpace`] that made this plane (or a clone of it).
+    ///
+    /// # Errors
+    /// [`ArmspaceError::InvalidThetaSlice`] for a non-finite or decreasing `theta`,
+    /// [`ArmspaceError::ForeignArmSpace`] for another arm space, [`ArmspaceError::Scanline`]
+    /// if the swept shape cannot be built.
+    pub fn forbidden(
+        &mut self,
+        space: &mut ArmSpace,
+        theta: (f64, f64),
+        branch: Branch,
+        mask: &Region,
+    ) -> Result<Region> {
+        self.forbidden_arm(space, theta, ArmBranch::of(branch), mask)
+    }
+
+    /// [`forbidden`](Self::forbidden) for an arm branch.
+    ///
+    /// # Errors
+    /// As [`forbidden`](Self::forbidden).
+    pub fn forbidden_arm(
+        &mut self,
+        space: &mut ArmSpace,
+        theta: (f64, f64),
+        arm: ArmBranch,
+        mask: &Region,
+    ) -> Result<Region> {
+        check_theta(0, theta)?;
+        if space.id != self.space_id {
+            return Err(ArmspaceError::ForeignArmSpace {
+                made_by: self.space_id,
+                given: space.id,
+            });
+        }
+        let (w, h) = (self.frame.width, self.frame.height);
+        let resized;
+        let mask = if mask.width() == w && mask.height() == h {
+            mask
+        } else {
+            resized = mask.resized(w, h);
+            &resized
+        };
+        if mask.is_empty() {
+            return Ok(Region::empty(w, h));
+        }
+        let Some(shape) = slice_shape(&self.disk, theta, self.frame.cell, self.cells.margin)?
+        else {
+            return Ok(mask.clone());
+        };
+        // The wrist cells the mask's reference cells read: p + q + margin for p in the mask, q
+        // in the shape, i.e. the C-space obstacle of the reflected shape among the mask.
+        let ext = self.cells.frame;
+        let mut needed = CspaceSlice::new(ext.width, ext.height);
+        needed.add_obstacle(mask, &shape.reflected());
+        let needed = needed.finish();
+        let a = arm.index() & 3;
+        self.cells.ensure(&mut space.regions, 1 << a, &needed);
+        // Illegal wrist cells among the needed ones: every cell a mask cell reads is there, so
+        // the C-space op gives the eager answer on the mask.
+        let bad = needed.difference(&self.cells.legal_region(a, &needed));
+        Ok(slice_forbidden(&bad, &shape, &self.frame).intersection(mask))
+    }
+}
+
+/// The wrist cells of one grasp frame, evaluated on demand and cached per arm branch (shared
+/// by [`ArmSpace::wrist_plane`] and [`LazyWristPlane`]).
+///
+/// Level 0 cells are the `k`-squares of the extended frame; a level-`l` cell (side `k >> l`)
+/// is legal for a branch when its parent (level `l − 1`) is, or when the parent is illegal, one
+/// of the parent's 8 same-level neighbours is legal and the cell's own test passes. A frame
+/// cell's legality is that of the finest-level cell containing it.
+#[derive(Clone)]
+struct WristCells {
+    frame: Frame,
+    margin: u32,
+    n_offset: f64,
+    d0: [f64; 2],
+    k: u32,
+    /// Refinement levels used (at most `log2 k`).
+    levels: usize,
+    /// Per level: cells across and down.
+    dims: Vec<(usize, usize)>,
+    /// Per level and cell: bits 0–3 = arm branch evaluated, bits 4–7 = legal.
+    memo: Vec<Vec<u8>>,
+    lattice: Lattice,
+    eval: CellEval,
+}
+
+impl WristCells {
+    fn stats(&self) -> ArmStats {
+        let mut s = self.eval.stats;
+        s.ik_solves = self.lattice.nodes.len() as u64;
+        s
+    }
+
+    /// Side of the finest-level cells, frame cells.
+    fn finest(&self) -> usize {
+        (self.k as usize) >> self.levels
+    }
+
+    /// Evaluates the branches `bits` of every finest-level cell meeting `region` (on the
+    /// extended frame).
+    fn ensure(&mut self, regions: &mut JointRegions, bits: u8, region: &Region) {
+        let s = self.finest();
+        for (j, x0, x1) in region.runs() {
+            let (j, x0, x1) = (j as usize, x0 as usize, x1 as usize);
+            for ci in x0 / s..x1.div_ceil(s) {
+                self.state(regions, self.levels, ci, j / s, bits);
+            }
+        }
+    }
+
+    /// The legal frame cells of arm branch `a` within `within` (whose cells must have been
+    /// [`ensure`](Self::ensure)d for that branch; others count as illegal).
+    fn legal_region(&self, a: usize, within: &Region) -> Region {
+        let s = self.finest();
+        let bit = 0x10u8 << a;
+        let (gw, memo) = match (self.dims.get(self.levels), self.memo.get(self.levels)) {
+            (Some(&(gw, _)), Some(memo)) => (gw, memo.as_slice()),
+            _ => (0, &[][..]),
+        };
+        let mut b = RegionBuilder::new(self.frame.width, self.frame.height);
+        for (j, x0, x1) in within.runs() {
+            let (row, x0, x1) = ((j as usize / s) * gw, x0 as usize, x1 as usize);
+            let mut start: Option<usize> = None;
+            for ci in x0 / s..x1.div_ceil(s) {
+                let on = memo.get(row + ci).is_some_and(|m| m & bit != 0);
+                let c0 = (ci * s).max(x0);
+                match (on, start) {
+                    (true, None) => start = Some(c0),
+                    (false, Some(s0)) => {
+                        b.push(i64::from(j), s0 as i64, c0 as i64);
+                        start = None;
+                    }
+                    _ => {}
+                }
+            }
+            if let Some(s0) = start {
+                b.push(i64::from(j), s0 as i64, x1 as i64);
+            }
+        }
+        b.build()
+    }
+
+    /// Legal bits among `bits` of cell `(ci, cj)` of level `l`, evaluating what is missing
+    /// (recursion depth at most `levels` ≤ 12).
+    fn state(
+        &mut self,
+        regions: &mut JointRegions,
+        l: usize,
+        ci: usize,
+        cj: usize,
+        bits: u8,
+    ) -> u8 {
+        let Some(&(gw, gh)) = self.dims.get(l) else {
+            return 0;
+        };
+        if ci >= gw || cj >= gh {
+            return 0;
+        }
+        let idx = cj * gw + ci;
+        // Safe default: memo has gw·gh entries per level.
+        let m = self
+            .memo
+            .get(l)
+            .and_then(|v| v.get(idx))
+            .copied()
+            .unwrap_or(0x0f);
+        let missing = bits & !m & 0x0f;
+        if missing == 0 {
+            return (m >> 4) & bits;
+        }
+        let size = (self.k as usize) >> l;
+        let (i0, j0) = (ci * size, cj * size);
+        let legal = if l == 0 {
+            self.eval
+                .cell(regions, &mut self.lattice, i0, j0, size, missing)
+        } else {
+            let (pi, pj) = (ci / 2, cj / 2);
+            let own = self.state(regions, l - 1, pi, pj, missing);
+            let need = missing & !own;
+            let mut ring = 0u8;
+            'ring: for nj in pj.saturating_sub(1)..=pj + 1 {
+                for ni in pi.saturating_sub(1)..=pi + 1 {
+                    if ring & need == need {
+                        break 'ring;
+                    }
+                    if (ni, nj) != (pi, pj) {
+                        ring |= self.state(regions, l - 1, ni, nj, need & !ring);
+                    }
+                }
+            }
+            let candidates = ring & need;
+            let fresh = if candidates == 0 {
+                0
+            } else {
+                self.eval
+                    .cell(regions, &mut self.lattice, i0, j0, size, candidates)
+            };
+            own | fresh
+        };
+        if let Some(e) = self.memo.get_mut(l).and_then(|v| v.get_mut(idx)) {
+            *e |= missing | ((legal & missing) << 4);
+        }
+        ((m >> 4) | legal) & bits
+    }
+}
 /// The lattice of wrist-plane points at half-frame-cell spacing, with their position IK solved
 /// on first use: node `(a, b)` is the wrist-plane point `origin + (a, b)·h/2`.
+#[derive(Clone)]
 struct Lattice {
     pose_base_grasp: DAffine3,
     origin: [f64; 2],
@@ -532,6 +812,7 @@ const MAX_LATTICE_NODES: u64 = 1 << 26;
 const CURVATURE: f64 = 50.0;
 
 /// The legality test of one wrist cell.
+#[derive(Clone)]
 struct CellEval {
     span: f64,
     sign: f64,
@@ -624,23 +905,6 @@ impl CellEval {
         }
         out
     }
-}
-
-/// Union of the branch bits of the fine cells just outside the `size`-square at `(i0, j0)`.
-fn ring_mask(legal: &[u8], w: usize, h: usize, i0: usize, j0: usize, size: usize) -> u8 {
-    let mut m = 0u8;
-    let get = |i: isize, j: isize| -> u8 {
-        if i < 0 || j < 0 || i as usize >= w || j as usize >= h {
-            0
-        } else {
-            legal.get(j as usize * w + i as usize).copied().unwrap_or(0)
-        }
-    };
-    let (i0, j0, s) = (i0 as isize, j0 as isize, size as isize);
-    for t in -1..=s {
-        m |= get(i0 + t, j0 - 1) | get(i0 + t, j0 + s) | get(i0 - 1, j0 + t) | get(i0 + s, j0 + t);
-    }
-    m
 }
 
 /// Wraps an angle to (−π, π].

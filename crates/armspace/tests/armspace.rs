@@ -10,7 +10,7 @@ use handey_armspace::{
     Phase, WristPlane, gripper_wrist_offset, phase_obstacles, uniform_theta_slices,
 };
 use handey_kinematics::{Robot, affine_to_parry};
-use handey_scanline::Frame;
+use handey_scanline::{Frame, Region, RegionBuilder};
 use handey_scene::{Gripper, pose_grasp_gripper};
 use parry3d_f64::query::intersection_test;
 use parry3d_f64::shape::SharedShape;
@@ -639,6 +639,156 @@ fn lazy_fill_touches_only_needed_cells() {
         n1 * n2
     );
     assert_eq!(r.filled_cells(), 0);
+}
+
+// --- The lazy arm constraint against the eager one -----------------------------------------
+
+/// A random mask of reference cells: a union of rectangles, scattered cells, or everything.
+fn random_mask(rng: &mut SplitMix, frame: &Frame) -> Region {
+    let (w, h) = (frame.width, frame.height);
+    let kind = (rng.next() * 4.0) as u32;
+    let mut b = RegionBuilder::new(w, h);
+    match kind {
+        0 => return Region::full(w, h),
+        1 => {
+            // ~20 % of the cells, scattered.
+            for j in 0..i64::from(h) {
+                for i in 0..i64::from(w) {
+                    if rng.next() < 0.2 {
+                        b.push_cell(i, j);
+                    }
+                }
+            }
+        }
+        _ => {
+            for _ in 0..(1 + (rng.next() * 4.0) as u32) {
+                let i0 = (rng.next() * f64::from(w)) as i64;
+                let j0 = (rng.next() * f64::from(h)) as i64;
+                let i1 = i0 + 1 + (rng.next() * 0.4 * f64::from(w)) as i64;
+                let j1 = j0 + 1 + (rng.next() * 0.4 * f64::from(h)) as i64;
+                for j in j0..j1 {
+                    b.push(j, i0, i1);
+                }
+            }
+        }
+    }
+    b.build()
+}
+
+/// `LazyWristPlane::forbidden` on a mask equals the eager constraint on that mask, cell for
+/// cell, for uniform and odd θ slices, every branch, random masks and two call orders (each
+/// with its own arm space, so the joint caches fill in different orders too); a small mask
+/// evaluates fewer wrist cells than the eager plane.
+#[test]
+fn lazy_constraint_equals_eager_on_the_mask() {
+    let coarse = ArmResolution {
+        wrist_cell: 0.016,
+        refine_levels: 3,
+        ..ArmResolution::default()
+    };
+    let cases = [
+        (code_vertical(), ArmResolution::default()),
+        (code_horizontal(), ArmResolution::default()),
+        (fig6(), ArmResolution::default()),
+        (fig6(), coarse),
+    ];
+    for (case, (fx, resolution)) in cases.into_iter().enumerate() {
+        let robot = puma();
+        let wrist = gripper_wrist_offset(&robot, &fx.pose_flange_gripper);
+        let mut slices = uniform_theta_slices(16);
+        slices.extend([(1.2, 1.35), (-0.4, 0.3), (3.0, 3.0), (5.9, 6.6)]);
+        let mut eager_space =
+            ArmSpace::new(&robot, fx.pose_world_base, &fx.obstacles, resolution).unwrap();
+        let eager = eager_space
+            .arm_constraint(&fx.pose_world_grasp, &fx.frame, wrist, &slices)
+            .unwrap();
+        let eager_cells = eager_space.stats().wrist_cells;
+        let mut rng = SplitMix(0x1a2b_u64.wrapping_add(case as u64));
+        // Mostly (slice, branch) pairs whose answer is neither empty nor everything.
+        let area = u64::from(fx.frame.width * fx.frame.height);
+        let interesting: Vec<(usize, ArmBranch)> = (0..slices.len())
+            .flat_map(|k| ArmBranch::ALL.map(|arm| (k, arm)))
+            .filter(|&(k, arm)| {
+                let a = eager.forbidden_arm(k, arm).unwrap().area();
+                a > 0 && a < area
+            })
+            .collect();
+        assert!(interesting.len() >= 4, "{}: {interesting:?}", fx.name);
+        let queries: Vec<(usize, ArmBranch, Region)> = (0..14)
+            .map(|_| {
+                let (k, arm) = if rng.next() < 0.75 {
+                    interesting[(rng.next() * interesting.len() as f64) as usize]
+                } else {
+                    (
+                        (rng.next() * slices.len() as f64) as usize,
+                        ArmBranch::ALL[(rng.next() * 4.0) as usize],
+                    )
+                };
+                (k, arm, random_mask(&mut rng, &fx.frame))
+            })
+            .collect();
+        for order in [false, true] {
+            let mut space =
+                ArmSpace::new(&robot, fx.pose_world_base, &fx.obstacles, resolution).unwrap();
+            let mut lazy = space
+                .lazy_wrist_plane(&fx.pose_world_grasp, &fx.frame, wrist)
+                .unwrap();
+            assert_eq!(lazy.stats().wrist_cells, 0);
+            let mut idx: Vec<usize> = (0..queries.len()).collect();
+            if order {
+                idx.reverse();
+            }
+            let mut nonempty = 0;
+            for q in idx {
+                let (k, arm, mask) = &queries[q];
+                let got = lazy
+                    .forbidden_arm(&mut space, slices[*k], *arm, mask)
+                    .unwrap();
+                let want = eager.forbidden_arm(*k, *arm).unwrap().intersection(mask);
+                assert_eq!(
+                    got,
+                    want,
+                    "{} case {case}: slice {k} {:?} branch {arm}, order {order}: {} cells differ",
+                    fx.name,
+                    slices[*k],
+                    got.symmetric_difference(&want).area()
+                );
+                nonempty += usize::from(!want.is_empty() && want != *mask);
+            }
+            assert!(nonempty > 0, "{}: every answer trivial", fx.name);
+        }
+        // The full-frame answer through a full mask, for every branch, via a Branch.
+        let mut space =
+            ArmSpace::new(&robot, fx.pose_world_base, &fx.obstacles, resolution).unwrap();
+        let mut lazy = space
+            .lazy_wrist_plane(&fx.pose_world_grasp, &fx.frame, wrist)
+            .unwrap();
+        let full = Region::full(fx.frame.width, fx.frame.height);
+        let one = Region::rect(fx.frame.width, fx.frame.height, 10, 10, 11, 11);
+        let k = 4;
+        let b0 = handey_kinematics::Branch::from_index(0).unwrap();
+        let single = lazy.forbidden(&mut space, slices[k], b0, &one).unwrap();
+        assert_eq!(single, eager.forbidden(k, b0).unwrap().intersection(&one));
+        let small = lazy.stats().wrist_cells;
+        assert!(
+            small > 0 && small * 4 < eager_cells,
+            "{}: one reference cell evaluated {small} wrist cells, eager {eager_cells}",
+            fx.name
+        );
+        for arm in ArmBranch::ALL {
+            let got = lazy
+                .forbidden_arm(&mut space, slices[k], arm, &full)
+                .unwrap();
+            assert_eq!(&got, eager.forbidden_arm(k, arm).unwrap(), "{}", fx.name);
+        }
+        // Another arm space is refused.
+        let mut other =
+            ArmSpace::new(&robot, fx.pose_world_base, &fx.obstacles, resolution).unwrap();
+        assert!(
+            lazy.forbidden_arm(&mut other, slices[k], ArmBranch::ALL[0], &full)
+                .is_err()
+        );
+    }
 }
 
 /// The phase obstacles: the part at the phase's pose, then every scene object.
