@@ -183,7 +183,7 @@ pub fn figures(outcome: &PlanOutcome, num_slices: usize) -> Vec<(String, String)
             faces(&mut p, d);
             s14.push(p);
             let mut p = Panel::new(
-                format!("(b) {phase}: arm (kinematics, links 1-3), branch {b}"),
+                format!("(b) {phase}: arm (kinematics, links 1-3), {}", name(pi, b)),
                 frame,
             );
             p.region("arm constraint", &arm, Fill::ScanLines(ARM));
