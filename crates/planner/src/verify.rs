@@ -9,6 +9,11 @@ use handey_scene::{GraspFrame, Gripper, GripperPart, pose_grasp_gripper};
 use crate::search::Config;
 use crate::world::{Phase, World};
 
+/// Gap (m) between a closed finger and its face in the closed-grasp check: touching counts as
+/// a collision, and the grasped faces are touched by design (the projection's contact
+/// tolerance).
+const CLOSED_GAP_M: f64 = 1e-6;
+
 /// The arm as the verification needs it.
 #[derive(Debug, Clone, Copy)]
 pub struct ArmModel<'a> {
@@ -118,10 +123,24 @@ impl Verifier<'_> {
         branch_pickup: Option<Branch>,
         branch_putdown: Option<Branch>,
     ) -> Verification {
-        let a = self.check_path("approach", Phase::Pickup, approach, branch_pickup);
-        let d = self.check_path("departure", Phase::Putdown, departure, branch_putdown);
+        let mut a = self.check_path("approach", Phase::Pickup, approach, branch_pickup);
+        let mut d = self.check_path("departure", Phase::Putdown, departure, branch_putdown);
+        // The grasp itself (the approach's end, the departure's start): the fingers closed on
+        // the faces.
+        for (check, phase, grasp) in [
+            (&mut a, Phase::Pickup, approach.last()),
+            (&mut d, Phase::Putdown, departure.first()),
+        ] {
+            if let (true, Some(g)) = (check.passed, grasp)
+                && let Some(msg) = self.closed_hit(phase, g)
+            {
+                check.passed = false;
+                check.failure = Some(msg);
+            }
+        }
         let mut checks = vec![
             "gripper boxes (fingers open by the clearance, body, flange) vs every solid, parry3d-f64, surface and containment",
+            "fingers closed on the faces (1 µm off) at the grasp vs every solid",
         ];
         if self.arm.is_some() {
             checks.push("IK within joint limits in one branch, continuous between samples");
@@ -134,6 +153,32 @@ impl Verifier<'_> {
             checks,
             transit: "not_checked",
         }
+    }
+
+    /// The first solid a finger closed on the faces (each 1 µm off its face, as the
+    /// projection's contact tolerance) touches at the grasp `c`, as a failure message.
+    fn closed_hit(&self, phase: Phase, c: &Config) -> Option<String> {
+        let world = match phase {
+            Phase::Pickup => self.pickup,
+            Phase::Putdown => self.putdown,
+        };
+        let pose = self.pose_world_gripper(phase, c);
+        let closed = self.feature_distance + 2.0 * CLOSED_GAP_M;
+        [GripperPart::FingerPos, GripperPart::FingerNeg]
+            .into_iter()
+            .find_map(|part| {
+                let b = self.gripper.part_box(part, closed);
+                let pose_box = pose * DAffine3::from_translation(b.centre);
+                world.box_hit(&pose_box, b.half_extents).map(|hit| {
+                    format!(
+                        "gripper {} closed at the grasp hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
+                        part.name(),
+                        c.x,
+                        c.y,
+                        c.theta
+                    )
+                })
+            })
     }
 
     fn check_path(
@@ -307,4 +352,83 @@ pub fn joint_distance(a: &[f64; 6], b: &[f64; 6]) -> f64 {
         .zip(b)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use handey_scene::Scene;
+
+    /// A 4 × 4 × 3 cm box on the table; at pickup a 2 mm plate stands 2 mm from its +x face:
+    /// inside the closed finger's slab, outside the open one's.
+    const SCENE: &str = r#"Scene(
+        name: "plate",
+        part: (name: "box", shape: Box(size: (0.04, 0.04, 0.03)),
+            pickup: (translation: (0.5, 0.1, -0.385)), putdown: (translation: (0.5, -0.1, -0.385))),
+        obstacles: [
+            (name: "table", role: Table, shape: Box(size: (0.7, 0.9, 0.05)), pose: (translation: (0.55, 0.0, -0.425))),
+            (name: "plate", shape: Box(size: (0.002, 0.04, 0.03)), pose: (translation: (0.523, 0.1, -0.385))),
+        ],
+        robot: (urdf: "../robots/puma560.urdf", base: (translation: (0.0, 0.0, -0.6718))),
+        gripper: File("../grippers/parallel-jaw.ron"),
+        resolution: (cell: 0.002, theta_slices: 64),
+    )"#;
+
+    #[test]
+    fn the_grasp_is_checked_with_the_fingers_closed() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/plate.ron"
+        );
+        let scene = Scene::from_str(SCENE, path).unwrap();
+        let pickup = scene.part.pickup.to_affine();
+        let putdown = scene.part.putdown.to_affine();
+        let pair = scene
+            .feature_pairs
+            .iter()
+            .find(|p| pickup.transform_vector3(p.normal).x.abs() > 0.999)
+            .unwrap();
+        let worlds = [
+            World::new(&scene, Phase::Pickup).unwrap(),
+            World::new(&scene, Phase::Putdown).unwrap(),
+        ];
+        let verifier = Verifier {
+            gripper: &scene.gripper,
+            frame: &pair.frame,
+            feature_distance: pair.distance,
+            pose_world_part_pickup: pickup,
+            pose_world_part_putdown: putdown,
+            pickup: &worlds[0],
+            putdown: &worlds[1],
+            arm: None,
+            options: VerifyOptions::default(),
+        };
+        // From above, 8 mm below the top: fingertips 7 mm above the table, the body 8 mm above
+        // the box and the plate.
+        let pose_world_grasp = pickup * pair.frame.pose_object_grasp;
+        let p = pose_world_grasp
+            .inverse()
+            .transform_point3(glam::DVec3::new(0.5, 0.1, -0.378));
+        let r = pose_world_grasp.matrix3;
+        let grasp = Config {
+            x: p.x,
+            y: p.y,
+            theta: r.y_axis.z.atan2(r.x_axis.z),
+        };
+        let up = verifier
+            .pose_world_gripper(Phase::Pickup, &grasp)
+            .transform_vector3(glam::DVec3::NEG_Z);
+        assert!((up - glam::DVec3::Z).length() < 1e-9);
+        let v = verifier.verify(&[grasp], &[grasp], None, None);
+        let failure = v.paths[0].failure.clone().unwrap_or_default();
+        assert!(
+            !v.passed && failure.contains("closed") && failure.contains("'plate'"),
+            "{v:?}"
+        );
+        // Open (the whole approach) it is free, and at putdown, without the plate, so is the
+        // closed grasp.
+        assert_eq!(v.paths[0].samples, 1);
+        assert!(v.paths[1].passed, "{v:?}");
+    }
 }
