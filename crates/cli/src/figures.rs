@@ -163,6 +163,16 @@ pub fn figures(outcome: &PlanOutcome, num_slices: usize) -> Vec<(String, String)
             format!("Figure 14 — gripper and arm constraints at slice {k}"),
             3,
         );
+        let names = outcome
+            .report
+            .branch
+            .as_ref()
+            .map(|b| (b.pickup.clone(), b.putdown.clone()));
+        let name = |pi: usize, b: usize| match &names {
+            Some((p, _)) if pi == 0 => p.clone(),
+            Some((_, d)) => d.clone(),
+            None => format!("branch {b}"),
+        };
         for (phase, pi, b) in [
             ("pickup", 0usize, c.branch_pickup),
             ("putdown", 1, c.branch_putdown),
