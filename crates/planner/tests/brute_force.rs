@@ -254,7 +254,14 @@ struct Brute {
     grasp_cells: usize,
 }
 
-fn brute_force(problem: &Problem, scene: &Scene, pair: &FeaturePair, margin: i64) -> Brute {
+/// `free_cache` keeps the free-cell arrays (independent of the margin) between calls.
+fn brute_force(
+    problem: &Problem,
+    scene: &Scene,
+    pair: &FeaturePair,
+    margin: i64,
+    free_cache: &mut Option<[Vec<bool>; 2]>,
+) -> Brute {
     let projection = project(scene, pair).unwrap();
     let frame = projection.frame;
     let (w, h) = (i64::from(frame.width), i64::from(frame.height));
@@ -281,10 +288,13 @@ fn brute_force(problem: &Problem, scene: &Scene, pair: &FeaturePair, margin: i64
     // Free cells at 2n θ samples: slice k's centre is sample 2k, its ends samples 2k ± 1.
     let n2 = 2 * n;
     let idx2 = |s: i64, j: i64, i: i64| ((s * h + j) * w + i) as usize;
-    let mut free = [
-        vec![false; (n2 * h * w) as usize],
-        vec![false; (n2 * h * w) as usize],
-    ];
+    let compute_free = free_cache.is_none();
+    let mut free = free_cache.take().unwrap_or_else(|| {
+        [
+            vec![false; (n2 * h * w) as usize],
+            vec![false; (n2 * h * w) as usize],
+        ]
+    });
     let mut goal = [vec![false; (h * w) as usize], vec![false; (h * w) as usize]];
     let r_circ = g.circumscribed_radius() + m;
     for (pi, putdown) in [false, true].into_iter().enumerate() {
@@ -296,12 +306,14 @@ fn brute_force(problem: &Problem, scene: &Scene, pair: &FeaturePair, margin: i64
                 if !inside_window(p) {
                     continue;
                 }
-                for s2 in 0..n2 {
-                    let theta =
-                        slice_centre(0, n as usize) + s2 as f64 * std::f64::consts::PI / n as f64;
-                    let pose = pair.frame.pose_world_gripper(&pose_part, p.x, p.y, theta);
-                    free[pi][idx2(s2, j, i)] =
-                        !collides(&gripper_boxes(scene, pair.distance, &pose, None), &solids);
+                if compute_free {
+                    for s2 in 0..n2 {
+                        let theta = slice_centre(0, n as usize)
+                            + s2 as f64 * std::f64::consts::PI / n as f64;
+                        let pose = pair.frame.pose_world_gripper(&pose_part, p.x, p.y, theta);
+                        free[pi][idx2(s2, j, i)] =
+                            !collides(&gripper_boxes(scene, pair.distance, &pose, None), &solids);
+                    }
                 }
                 // Approach/departure: the circumscribed finger disk clear of both faces and
                 // (a square around it, in both finger slabs) of every solid.
@@ -398,6 +410,7 @@ fn brute_force(problem: &Problem, scene: &Scene, pair: &FeaturePair, margin: i64
         seen
     };
     let (rp, rd) = (reach_of(0), reach_of(1));
+    *free_cache = Some(free);
     let r_in = g.inscribed_radius() + m;
     let mut grasp_cells = 0;
     let mut feasible = false;
@@ -534,8 +547,9 @@ fn check(problem: &Problem) -> Outcome {
     if report.feasible {
         recheck(problem, &scene, &pair, &report);
     }
-    let clear = brute_force(problem, &scene, &pair, 2);
-    let plain = brute_force(problem, &scene, &pair, 0);
+    let mut free = None;
+    let clear = brute_force(problem, &scene, &pair, 2, &mut free);
+    let plain = brute_force(problem, &scene, &pair, 0, &mut free);
     assert!(plain.grasp_cells >= clear.grasp_cells);
     assert!(!clear.feasible || plain.feasible);
     assert!(
