@@ -49,8 +49,12 @@ impl Lane for i32 {
     }
 }
 
-/// Neutral entries after each chain (the min/max loops run in blocks of `PAD`).
+/// Neutral entries before and after each chain; the min/max loops compute blocks of `PAD`
+/// output rows and read up to `PAD − 1` rows past either end of an obstacle chain.
 pub(crate) const PAD: usize = 16;
+
+/// Obstacle chains at least this long use [`chain_pair_long`].
+const LONG_CHAIN: usize = 2 * PAD;
 
 /// Largest magnitude of run ends and shape offsets handled with `i16` lanes.
 pub(crate) const I16_REACH: i64 = 8000;
@@ -91,9 +95,9 @@ impl Chain {
         &v[self.start as usize..(self.start + self.len) as usize]
     }
 
-    /// This chain's part of a per-run array with the padding after it.
+    /// This chain's part of a per-run array with the padding before and after it.
     pub(crate) fn padded<'a, T>(&self, v: &'a [T]) -> &'a [T] {
-        &v[self.start as usize..self.start as usize + self.len as usize + PAD]
+        &v[self.start as usize - PAD..self.start as usize + self.len as usize + PAD]
     }
 }
 
@@ -168,9 +172,9 @@ impl Chains {
         }
         // Lay the chains out contiguously (entries are in row order, so each chain's runs stay
         // in row order).
-        // Each chain is followed by PAD neutral entries so the loops run in whole blocks.
+        // PAD neutral entries before the first chain and after every chain.
         self.cursor.clear();
-        let mut at = 0u32;
+        let mut at = PAD as u32;
         for c in &mut self.chains {
             c.start = at;
             self.cursor.push(at);
@@ -207,13 +211,57 @@ impl Chains {
 }
 
 /// Merged intervals of obstacle chain (`a`, `b`: run starts and ends of its `np` rows `yo0 ..`,
-/// each followed by [`PAD`] neutral entries) and shape chain (`c`, `d`: rows `dy0 ..`): on
-/// return, for every output row index `t < np + nq − 1` (output row
-/// `y = yo0 − dy0 − (nq − 1) + t`), `lo[t]` / `hi[t]` hold `min(a − d) + 1` / `max(b − c)` over
-/// the run pairs landing in that row (unclipped); `lo`, `hi` need `np + nq − 1 + PAD` entries.
-/// Every pair is evaluated (rows outside the slice are dropped by the caller); returns
-/// `np · nq`.
+/// with [`PAD`] neutral entries before and after: `a[PAD + k]` is row `yo0 + k`) and shape chain
+/// (`c`, `d`: rows `dy0 ..`): on return, for every output row index `t` in `t_lo .. t_hi`
+/// (output row `y = yo0 − dy0 − (nq − 1) + t`, `t_hi <= np + nq − 1`), `lo[t]` / `hi[t]` hold
+/// `min(a − d) + 1` / `max(b − c)` over the run pairs landing in that row (unclipped); `lo`,
+/// `hi` need `t_hi + PAD` entries. Returns `np · nq`.
+///
+/// Blocks of `PAD` consecutive rows are accumulated in registers: pair `(k, j)` lands at
+/// `t = k + off` with `off = nq − 1 − j`, so for a block starting at `tb` and one `off` the
+/// obstacle rows are the contiguous `k = tb − off ..`; rows outside the chain read padding.
 pub(crate) fn chain_pair<T: Lane>(
+    (a, b, np): (&[T], &[T], usize),
+    (c, d): (&[T], &[T]),
+    (t_lo, t_hi): (usize, usize),
+    lo: &mut [T],
+    hi: &mut [T],
+) -> u64 {
+    // A block of PAD rows evaluates about np + PAD offsets for all its lanes: cheap for short
+    // obstacle chains, twice the pairs for long ones (measured crossover about 2 PAD).
+    if np >= LONG_CHAIN {
+        return chain_pair_long((a, b, np), (c, d), lo, hi);
+    }
+    let nq = c.len();
+    let mut tb = t_lo;
+    while tb < t_hi {
+        // Offsets with some lane's k = tb + i - off in 0..np, i in 0..PAD.
+        let off_lo = (tb + 1).saturating_sub(np);
+        let off_hi = (tb + PAD - 1).min(nq - 1);
+        let mut acc_l = [T::MAX; PAD];
+        let mut acc_h = [T::MIN; PAD];
+        for off in off_lo..=off_hi {
+            let j = nq - 1 - off;
+            let (dj, cj) = (d[j] - T::ONE, c[j]);
+            // Index of lane 0: PAD + tb - off >= 1 (off <= tb + PAD - 1); lane PAD - 1 reads
+            // at most PAD + np + PAD - 1 (off >= tb + 1 - np).
+            let k0 = PAD + tb - off;
+            let (xa, xb) = (&a[k0..k0 + PAD], &b[k0..k0 + PAD]);
+            for i in 0..PAD {
+                acc_l[i] = acc_l[i].min(xa[i] - dj);
+                acc_h[i] = acc_h[i].max(xb[i] - cj);
+            }
+        }
+        lo[tb..tb + PAD].copy_from_slice(&acc_l);
+        hi[tb..tb + PAD].copy_from_slice(&acc_h);
+        tb += PAD;
+    }
+    (np * nq) as u64
+}
+
+/// [`chain_pair`] for long obstacle chains: one pass over the obstacle chain per shape row
+/// (contiguous blocks, every pair evaluated once), computing every `t < np + nq − 1`.
+fn chain_pair_long<T: Lane>(
     (a, b, np): (&[T], &[T], usize),
     (c, d): (&[T], &[T]),
     lo: &mut [T],
@@ -222,7 +270,7 @@ pub(crate) fn chain_pair<T: Lane>(
     let nq = c.len();
     // Whole blocks of PAD; entries past np are the chain's neutral padding.
     let np_pad = np.div_ceil(PAD) * PAD;
-    let (a, b) = (&a[..np_pad], &b[..np_pad]);
+    let (a, b) = (&a[PAD..PAD + np_pad], &b[PAD..PAD + np_pad]);
     let n = nq - 1 + np_pad;
     lo[..n].fill(T::MAX);
     hi[..n].fill(T::MIN);

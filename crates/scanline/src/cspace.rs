@@ -479,7 +479,7 @@ fn merge_chains<T: Lane>(
                 hi.resize(n, T::MIN);
             }
             let (t_lo, t_hi) = (t_lo as usize, t_hi as usize);
-            pairs += chain_pair(pr, qr, lo, hi);
+            pairs += chain_pair(pr, qr, (t_lo, t_hi), lo, hi);
             // Output rows y0 .. y0 + (t_hi - t_lo), all inside 0..h by the choice of t_lo, t_hi.
             let y0 = (ymin + t_lo as i64) as usize;
             let rows = &mut out.bits[y0 * words..(y0 + t_hi - t_lo) * words];
@@ -582,6 +582,38 @@ mod tests {
                     .cspace(&shape)
                     .union(&Bitmap::from_region(&o).dilate_disk(2.0))
             );
+        }
+    }
+
+    #[test]
+    fn long_chains_match_dense() {
+        // Chains of up to 100 rows (both the block and the long-chain loops run), slanted and
+        // ragged, with diagonal contacts, against the dense reference and the per-pair merge.
+        let (w, h) = (90u32, 100u32);
+        let mut b = crate::RegionBuilder::new(w, h);
+        for j in 0..i64::from(h) {
+            b.push(j, j / 2 + 5, j / 2 + 12 + j % 7);
+            b.push(j, 80 - j * 3 / 4, 84 - j * 3 / 4 + (j % 3));
+            if j % 11 < 6 {
+                b.push(j, 40 + (j % 5) * 3, 45 + (j % 5) * 3);
+            }
+        }
+        let o = b.build();
+        let bar: Vec<(i32, i32)> = (-30..30)
+            .flat_map(|t: i32| (0..3).map(move |k| (t * 2 / 3 + k, t)))
+            .collect();
+        for shape in [
+            Shape::disk(18.0),
+            Shape::from_offsets(&bar),
+            Shape::disk(3.0),
+        ] {
+            let (c, st) = cspace_obstacle(&o, &shape);
+            assert_eq!(
+                Bitmap::from_region(&c),
+                Bitmap::from_region(&o).cspace(&shape)
+            );
+            assert_eq!(c, cspace_obstacle_per_pair(&o, &shape).0);
+            assert!(st.intervals > 0 && !c.is_full());
         }
     }
 

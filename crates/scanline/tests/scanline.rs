@@ -355,6 +355,55 @@ mod cspace {
         }
     }
 
+    /// A tall ragged shape: 16..48 rows of one or two runs with random ends (long chains).
+    fn tall_shape_strategy() -> impl Strategy<Value = Shape> {
+        (
+            -20i32..0,
+            prop::collection::vec((-3i32..4, 1i32..9, 0i32..3), 16..48),
+        )
+            .prop_map(|(y0, rows)| {
+                let mut cells = Vec::new();
+                let mut x = 0;
+                for (k, (dx, len, gap)) in rows.into_iter().enumerate() {
+                    x += dx;
+                    let y = y0 + k as i32;
+                    cells.extend((x..x + len).map(|c| (c, y)));
+                    if gap > 0 {
+                        cells.extend((x + len + gap..x + 2 * len + gap).map(|c| (c, y)));
+                    }
+                }
+                Shape::from_offsets(&cells)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+
+        /// Tall grids and tall shapes: chains long enough for every block lane and for the
+        /// long-chain loop, against the dense loop.
+        #[test]
+        fn long_chains_match_dense(
+            o in (1u32..40, 20u32..90).prop_flat_map(|(w, h)| {
+                prop::collection::vec((0..h as i64, -3..w as i64 + 3, 0i64..14, 1i64..40, -2i64..3), 1..8)
+                    .prop_map(move |bands| {
+                        // Slanted bands of ragged runs over many rows.
+                        let mut b = RegionBuilder::new(w, h);
+                        for (j0, x0, len, rows, slope) in bands {
+                            for r in 0..rows {
+                                let x = x0 + r * slope / 2;
+                                b.push(j0 + r, x, x + len + (r * 7) % 5);
+                            }
+                        }
+                        b.build()
+                    })
+            }),
+            s in tall_shape_strategy(),
+        ) {
+            let (fast, _) = cspace_obstacle(&o, &s);
+            prop_assert_eq!(Bitmap::from_region(&fast), Bitmap::from_region(&o).cspace(&s));
+        }
+    }
+
     #[test]
     fn shape_larger_than_frame() {
         let o = Region::rect(6, 6, 5, 5, 6, 6);
