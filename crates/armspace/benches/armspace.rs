@@ -1,9 +1,10 @@
-//! Benchmark: the arm constraint for one phase (pickup) of fig6-sample, all 64 θ slices.
+//! Benchmark: the arm constraint for one phase (pickup) of fig6-sample: all 64 θ slices
+//! (eager), and the lazy form for the planner's use (3 slices, gripper-free masks).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use glam::{DAffine3, DVec2, DVec3};
 use handey_armspace::{
-    ArmResolution, ArmSpace, Obstacle, Phase, gripper_wrist_offset, phase_obstacles,
+    ArmBranch, ArmResolution, ArmSpace, Obstacle, Phase, gripper_wrist_offset, phase_obstacles,
     uniform_theta_slices,
 };
 use handey_kinematics::Robot;
@@ -154,5 +155,153 @@ fn fig6_legal_q3_100_cells(bencher: divan::Bencher) {
             }
         }
         divan::black_box(n);
+    });
+}
+
+// --- The lazy form, as the planner uses it ---------------------------------------------------
+
+/// The planner's inputs of fig6-sample at pickup, best pair: the projection window, and per
+/// slice around θ = π/2 (the planner's slices `k` of 64: `−π + 2πk/64 ± π/64`, k = 47..=49)
+/// the reference cells where the gripper is free (the mask the planner asks the arm constraint
+/// for).
+struct PlannerSetup {
+    s: Setup,
+    frame: Frame,
+    slices: Vec<(f64, f64)>,
+    masks: Vec<handey_scanline::Region>,
+}
+
+fn planner_setup() -> PlannerSetup {
+    use handey_scanline::{CspaceSlice, Polygon, Shape};
+    use handey_scene::GripperPart;
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/scenes/fig6-sample.ron"
+    );
+    let scene = Scene::load(path).unwrap();
+    let projection = handey_projection::project(&scene, &scene.feature_pairs[0]).unwrap();
+    let frame = projection.frame;
+    let n = 64;
+    let slices: Vec<(f64, f64)> = (47..=49)
+        .map(|k| {
+            let c = -std::f64::consts::PI + std::f64::consts::TAU * f64::from(k) / f64::from(n);
+            let half = std::f64::consts::PI / f64::from(n);
+            (c - half, c + half)
+        })
+        .collect();
+    // The planner's footprints: each part's bounding rectangle grown by half a cell diagonal.
+    let grow = frame.cell * std::f64::consts::FRAC_1_SQRT_2;
+    let polygons: Vec<Polygon> = GripperPart::ALL
+        .iter()
+        .map(|&p| {
+            let (lo, hi) = handey_projection::part_polygon(&scene.gripper, p)
+                .bbox()
+                .unwrap();
+            Polygon::rect([lo[0] - grow, lo[1] - grow], [hi[0] + grow, hi[1] + grow])
+        })
+        .collect();
+    let masks = slices
+        .iter()
+        .map(|&(t0, t1)| {
+            let mut slice = CspaceSlice::new(frame.width, frame.height);
+            for (part, poly) in GripperPart::ALL.iter().zip(&polygons) {
+                let shape = Shape::swept(poly, t0, t1, frame.cell).unwrap();
+                slice.add_obstacle(projection.pickup.part(*part), &shape);
+            }
+            slice.finish().complement()
+        })
+        .collect();
+    PlannerSetup {
+        s: setup(),
+        frame,
+        slices,
+        masks,
+    }
+}
+
+/// Eager: every slice on the projection window (what the planner computes today per phase).
+#[divan::bench(sample_count = 20)]
+fn fig6_pickup_eager_projection_window(bencher: divan::Bencher) {
+    let p = planner_setup();
+    let slices = uniform_theta_slices(64);
+    bencher.bench_local(|| {
+        let mut space = ArmSpace::new(
+            &p.s.robot,
+            p.s.pose_world_base,
+            &p.s.obstacles,
+            ArmResolution::default(),
+        )
+        .unwrap();
+        divan::black_box(
+            space
+                .arm_constraint(&p.s.pose_world_grasp, &p.frame, p.s.wrist, &slices)
+                .unwrap(),
+        );
+    });
+}
+
+/// Lazy: 3 slices around θ = π/2, all four arm branches, masks = gripper-free cells; fresh
+/// arm space every iteration.
+#[divan::bench(sample_count = 20)]
+fn fig6_pickup_lazy_3_slices_4_arms(bencher: divan::Bencher) {
+    let p = planner_setup();
+    let mut printed = false;
+    bencher.bench_local(|| {
+        let mut space = ArmSpace::new(
+            &p.s.robot,
+            p.s.pose_world_base,
+            &p.s.obstacles,
+            ArmResolution::default(),
+        )
+        .unwrap();
+        let mut lazy = space
+            .lazy_wrist_plane(&p.s.pose_world_grasp, &p.frame, p.s.wrist)
+            .unwrap();
+        let mut area = 0;
+        for (theta, mask) in p.slices.iter().zip(&p.masks) {
+            for arm in ArmBranch::ALL {
+                area += lazy
+                    .forbidden_arm(&mut space, *theta, arm, mask)
+                    .unwrap()
+                    .area();
+            }
+        }
+        if !printed {
+            printed = true;
+            eprintln!(
+                "frame {}x{}, mask areas {:?}, lazy stats {:?}, forbidden area {area}",
+                p.frame.width,
+                p.frame.height,
+                p.masks.iter().map(|m| m.area()).collect::<Vec<_>>(),
+                lazy.stats()
+            );
+        }
+        divan::black_box(area);
+    });
+}
+
+/// Lazy: the same for the front-up arm branch only.
+#[divan::bench(sample_count = 20)]
+fn fig6_pickup_lazy_3_slices_1_arm(bencher: divan::Bencher) {
+    let p = planner_setup();
+    bencher.bench_local(|| {
+        let mut space = ArmSpace::new(
+            &p.s.robot,
+            p.s.pose_world_base,
+            &p.s.obstacles,
+            ArmResolution::default(),
+        )
+        .unwrap();
+        let mut lazy = space
+            .lazy_wrist_plane(&p.s.pose_world_grasp, &p.frame, p.s.wrist)
+            .unwrap();
+        let mut area = 0;
+        for (theta, mask) in p.slices.iter().zip(&p.masks) {
+            area += lazy
+                .forbidden_arm(&mut space, *theta, ArmBranch::ALL[0], mask)
+                .unwrap()
+                .area();
+        }
+        divan::black_box(area);
     });
 }

@@ -365,7 +365,8 @@ impl ArmSpace {
             half_cell: 0.5 * h,
             n_offset,
             stride: 2 * ext.width as usize + 1,
-            index: vec![u32::MAX; (2 * ext.width as usize + 1) * (2 * ext.height as usize + 1)],
+            // Zeroed (calloc'd): pages are only touched where nodes are solved.
+            index: vec![0; (2 * ext.width as usize + 1) * (2 * ext.height as usize + 1)],
             nodes: Vec::new(),
         };
         let eval = CellEval {
@@ -383,6 +384,10 @@ impl ArmSpace {
             })
             .collect();
         let memo = dims.iter().map(|&(gw, gh)| vec![0u8; gw * gh]).collect();
+        let cand = dims[..levels]
+            .iter()
+            .map(|&(gw, gh)| vec![0u8; gw * gh])
+            .collect();
         Ok(WristCells {
             frame: ext,
             margin,
@@ -392,6 +397,7 @@ impl ArmSpace {
             levels,
             dims,
             memo,
+            cand,
             lattice,
             eval,
         })
@@ -643,6 +649,9 @@ struct WristCells {
     dims: Vec<(usize, usize)>,
     /// Per level and cell: bits 0–3 = arm branch evaluated, bits 4–7 = legal.
     memo: Vec<Vec<u8>>,
+    /// Per level below `levels` and cell: bits 0–3 = arm branch's refinement candidacy known,
+    /// bits 4–7 = candidate (see [`candidates`](Self::candidates)).
+    cand: Vec<Vec<u8>>,
     lattice: Lattice,
     eval: CellEval,
 }
@@ -663,10 +672,38 @@ impl WristCells {
     /// extended frame).
     fn ensure(&mut self, regions: &mut JointRegions, bits: u8, region: &Region) {
         let s = self.finest();
+        let l = self.levels;
+        let gw = self.dims.get(l).map_or(0, |d| d.0);
         for (j, x0, x1) in region.runs() {
-            let (j, x0, x1) = (j as usize, x0 as usize, x1 as usize);
-            for ci in x0 / s..x1.div_ceil(s) {
-                self.state(regions, self.levels, ci, j / s, bits);
+            let (cj, x0, x1) = (j as usize / s, x0 as usize, x1 as usize);
+            let (c0, c1) = (x0 / s, x1.div_ceil(s));
+            if l == 0 {
+                for ci in c0..c1 {
+                    self.state(regions, l, ci, cj, bits);
+                }
+                continue;
+            }
+            // By parent cells: where the parent is no refinement candidate (most cells), the
+            // children take its state without a test of their own (as `state_slow` would).
+            let pj = cj / 2;
+            for pi in c0 / 2..c1.div_ceil(2) {
+                let own = self.state(regions, l - 1, pi, pj, bits);
+                let need = bits & !own;
+                let candidates = if need == 0 {
+                    0
+                } else {
+                    self.candidates(regions, l - 1, pi, pj, need)
+                };
+                for ci in (2 * pi).max(c0)..(2 * pi + 2).min(c1) {
+                    if candidates == 0 {
+                        if let Some(e) = self.memo.get_mut(l).and_then(|v| v.get_mut(cj * gw + ci))
+                        {
+                            *e |= bits | (own << 4);
+                        }
+                    } else {
+                        self.state(regions, l, ci, cj, bits);
+                    }
+                }
             }
         }
     }
@@ -703,9 +740,34 @@ impl WristCells {
         b.build()
     }
 
-    /// Legal bits among `bits` of cell `(ci, cj)` of level `l`, evaluating what is missing
-    /// (recursion depth at most `levels` ≤ 12).
+    /// Legal bits among `bits` of cell `(ci, cj)` of level `l` (0 for a cell outside the
+    /// level's grid), evaluating what is missing (recursion depth at most `levels` ≤ 12).
+    #[inline]
     fn state(
+        &mut self,
+        regions: &mut JointRegions,
+        l: usize,
+        ci: usize,
+        cj: usize,
+        bits: u8,
+    ) -> u8 {
+        // Fast path: already known (most calls).
+        if let (Some(&(gw, gh)), Some(memo)) = (self.dims.get(l), self.memo.get(l)) {
+            if ci >= gw || cj >= gh {
+                return 0;
+            }
+            if let Some(&m) = memo.get(cj * gw + ci)
+                && m & bits == bits
+            {
+                return (m >> 4) & bits;
+            }
+        }
+        self.state_slow(regions, l, ci, cj, bits)
+    }
+
+    /// [`state`](Self::state) for a cell with branches still to evaluate.
+    #[inline(never)]
+    fn state_slow(
         &mut self,
         regions: &mut JointRegions,
         l: usize,
@@ -740,18 +802,11 @@ impl WristCells {
             let (pi, pj) = (ci / 2, cj / 2);
             let own = self.state(regions, l - 1, pi, pj, missing);
             let need = missing & !own;
-            let mut ring = 0u8;
-            'ring: for nj in pj.saturating_sub(1)..=pj + 1 {
-                for ni in pi.saturating_sub(1)..=pi + 1 {
-                    if ring & need == need {
-                        break 'ring;
-                    }
-                    if (ni, nj) != (pi, pj) {
-                        ring |= self.state(regions, l - 1, ni, nj, need & !ring);
-                    }
-                }
-            }
-            let candidates = ring & need;
+            let candidates = if need == 0 {
+                0
+            } else {
+                self.candidates(regions, l - 1, pi, pj, need)
+            };
             let fresh = if candidates == 0 {
                 0
             } else {
@@ -766,6 +821,59 @@ impl WristCells {
         ((m >> 4) | legal) & bits
     }
 }
+
+impl WristCells {
+    /// Refinement candidates among `bits` of cell `(ci, cj)` of level `l < levels`: the
+    /// branches illegal in the cell with a legal cell among its 8 same-level neighbours (its
+    /// four children are then tested). Cached in `cand`.
+    #[inline]
+    fn candidates(
+        &mut self,
+        regions: &mut JointRegions,
+        l: usize,
+        ci: usize,
+        cj: usize,
+        bits: u8,
+    ) -> u8 {
+        let Some(&(gw, gh)) = self.dims.get(l) else {
+            return 0;
+        };
+        if ci >= gw || cj >= gh {
+            return 0;
+        }
+        let idx = cj * gw + ci;
+        // Safe default: cand has gw·gh entries for every level below `levels`.
+        let c = self
+            .cand
+            .get(l)
+            .and_then(|v| v.get(idx))
+            .copied()
+            .unwrap_or(0x0f);
+        let missing = bits & !c & 0x0f;
+        if missing == 0 {
+            return (c >> 4) & bits;
+        }
+        let own = self.state(regions, l, ci, cj, missing);
+        let need = missing & !own;
+        let mut ring = 0u8;
+        'ring: for nj in cj.saturating_sub(1)..=cj + 1 {
+            for ni in ci.saturating_sub(1)..=ci + 1 {
+                if ring & need == need {
+                    break 'ring;
+                }
+                if (ni, nj) != (ci, cj) {
+                    ring |= self.state(regions, l, ni, nj, need & !ring);
+                }
+            }
+        }
+        let fresh = ring & need;
+        if let Some(e) = self.cand.get_mut(l).and_then(|v| v.get_mut(idx)) {
+            *e |= missing | (fresh << 4);
+        }
+        ((c >> 4) | fresh) & bits
+    }
+}
+
 /// The lattice of wrist-plane points at half-frame-cell spacing, with their position IK solved
 /// on first use: node `(a, b)` is the wrist-plane point `origin + (a, b)·h/2`.
 #[derive(Clone)]
@@ -776,7 +884,7 @@ struct Lattice {
     n_offset: f64,
     /// Lattice width in nodes (`2·width + 1` of the extended frame).
     stride: usize,
-    /// Per node: index into `nodes`, or `u32::MAX` when not solved yet.
+    /// Per node: 1 + index into `nodes`, or 0 when not solved yet.
     index: Vec<u32>,
     nodes: Vec<ArmSolutions>,
 }
@@ -787,8 +895,8 @@ impl Lattice {
     fn node(&mut self, regions: &JointRegions, a: usize, b: usize) -> Option<usize> {
         let slot = (a < self.stride).then(|| b * self.stride + a)?;
         let entry = *self.index.get(slot)?;
-        if entry != u32::MAX {
-            return Some(entry as usize);
+        if entry != 0 {
+            return Some(entry as usize - 1);
         }
         let x = self.origin[0] + a as f64 * self.half_cell;
         let y = self.origin[1] + b as f64 * self.half_cell;
@@ -798,7 +906,8 @@ impl Lattice {
         let i = self.nodes.len();
         self.nodes.push(regions.arm_position_ik(p_base));
         if let Some(e) = self.index.get_mut(slot) {
-            *e = i as u32;
+            // Fewer than MAX_LATTICE_NODES = 2^26 nodes, so i + 1 fits.
+            *e = i as u32 + 1;
         }
         Some(i)
     }

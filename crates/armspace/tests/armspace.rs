@@ -681,9 +681,21 @@ fn random_mask(rng: &mut SplitMix, frame: &Frame) -> Region {
 /// evaluates fewer wrist cells than the eager plane.
 #[test]
 fn lazy_constraint_equals_eager_on_the_mask() {
+    // Wrist cells of 4 frame cells refined twice, of 8 refined three times, of 4 refined once
+    // (finest cells of 2 frame cells), and the default (2 frame cells refined once at 4 mm).
     let coarse = ArmResolution {
         wrist_cell: 0.016,
         refine_levels: 3,
+        ..ArmResolution::default()
+    };
+    let deep = ArmResolution {
+        wrist_cell: 0.032,
+        refine_levels: 3,
+        ..ArmResolution::default()
+    };
+    let shallow = ArmResolution {
+        wrist_cell: 0.016,
+        refine_levels: 1,
         ..ArmResolution::default()
     };
     let cases = [
@@ -691,6 +703,8 @@ fn lazy_constraint_equals_eager_on_the_mask() {
         (code_horizontal(), ArmResolution::default()),
         (fig6(), ArmResolution::default()),
         (fig6(), coarse),
+        (code_vertical(), deep),
+        (code_horizontal(), shallow),
     ];
     for (case, (fx, resolution)) in cases.into_iter().enumerate() {
         let robot = puma();
