@@ -290,6 +290,8 @@ impl ArmSpace {
             disk: wrist_disk(cells.d0, frame.cell),
             cells,
             space_id: self.id,
+            shapes: Vec::new(),
+            last_needed: None,
         })
     }
 
@@ -529,7 +531,16 @@ pub struct LazyWristPlane {
     disk: Polygon,
     cells: WristCells,
     space_id: u64,
+    /// Swept shapes by θ slice (bit patterns of θ0, θ1): `None` = whole slice forbidden, else
+    /// the shifted shape and its reflection.
+    shapes: Vec<(ThetaKey, Option<(Shape, Shape)>)>,
+    /// The last needed-wrist-cell region: θ slice, mask, region (branches of one slice
+    /// usually share the mask).
+    last_needed: Option<(ThetaKey, Region, Region)>,
 }
+
+/// A θ slice's bit patterns `(θ0, θ1)`, as a cache key.
+type ThetaKey = (u64, u64);
 
 impl std::fmt::Debug for LazyWristPlane {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -610,22 +621,41 @@ impl LazyWristPlane {
         if mask.is_empty() {
             return Ok(Region::empty(w, h));
         }
-        let Some(shape) = slice_shape(&self.disk, theta, self.frame.cell, self.cells.margin)?
-        else {
+        let key = (theta.0.to_bits(), theta.1.to_bits());
+        let slot = match self.shapes.iter().position(|(k, _)| *k == key) {
+            Some(i) => i,
+            None => {
+                let shape = slice_shape(&self.disk, theta, self.frame.cell, self.cells.margin)?
+                    .map(|s| {
+                        let r = s.reflected();
+                        (s, r)
+                    });
+                self.shapes.push((key, shape));
+                self.shapes.len() - 1
+            }
+        };
+        let Some((_, Some((shape, reflected)))) = self.shapes.get(slot) else {
             return Ok(mask.clone());
         };
         // The wrist cells the mask's reference cells read: p + q + margin for p in the mask, q
         // in the shape, i.e. the C-space obstacle of the reflected shape among the mask.
-        let ext = self.cells.frame;
-        let mut needed = CspaceSlice::new(ext.width, ext.height);
-        needed.add_obstacle(mask, &shape.reflected());
-        let needed = needed.finish();
+        let needed = match &self.last_needed {
+            Some((k, m, needed)) if *k == key && m == mask => needed.clone(),
+            _ => {
+                let ext = self.cells.frame;
+                let mut slice = CspaceSlice::new(ext.width, ext.height);
+                slice.add_obstacle(mask, reflected);
+                let needed = slice.finish();
+                self.last_needed = Some((key, mask.clone(), needed.clone()));
+                needed
+            }
+        };
         let a = arm.index() & 3;
         self.cells.ensure(&mut space.regions, 1 << a, &needed);
         // Illegal wrist cells among the needed ones: every cell a mask cell reads is there, so
         // the C-space op gives the eager answer on the mask.
         let bad = needed.difference(&self.cells.legal_region(a, &needed));
-        Ok(slice_forbidden(&bad, &shape, &self.frame).intersection(mask))
+        Ok(slice_forbidden(&bad, shape, &self.frame).intersection(mask))
     }
 }
 
@@ -849,10 +879,27 @@ impl WristCells {
             .and_then(|v| v.get(idx))
             .copied()
             .unwrap_or(0x0f);
-        let missing = bits & !c & 0x0f;
-        if missing == 0 {
+        if c & bits == bits {
             return (c >> 4) & bits;
         }
+        self.candidates_slow(regions, l, ci, cj, bits, idx, c)
+    }
+
+    /// [`candidates`](Self::candidates) for a cell with branches still unknown (`c` its cache
+    /// entry at `idx`).
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)] // the fast path's lookups, passed on
+    fn candidates_slow(
+        &mut self,
+        regions: &mut JointRegions,
+        l: usize,
+        ci: usize,
+        cj: usize,
+        bits: u8,
+        idx: usize,
+        c: u8,
+    ) -> u8 {
+        let missing = bits & !c & 0x0f;
         let own = self.state(regions, l, ci, cj, missing);
         let need = missing & !own;
         let mut ring = 0u8;
