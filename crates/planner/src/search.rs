@@ -256,13 +256,14 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                     self.advance(Stage::NoDepartureConnection);
                     let (gi, gj) = (grasp_cell.i, grasp_cell.j);
                     let mut found = None;
+                    // Seeds known to fail in every putdown branch: in a branch whose search
+                    // failed, those in the grasp's component; in a branch where the grasp is
+                    // not free (untested), only those not free in it either.
                     let mut dead = Region::full(seeds.width(), seeds.height());
                     for bd in 0..nb {
-                        if !self
-                            .putdown
-                            .free(k, bd, self.shapes, self.constraints)?
-                            .contains(i64::from(gi), i64::from(gj))
-                        {
+                        let free_d = self.putdown.free(k, bd, self.shapes, self.constraints)?;
+                        if !free_d.contains(i64::from(gi), i64::from(gj)) {
+                            dead.subtract(free_d);
                             continue;
                         }
                         match self.putdown_search(k, bd, gi, gj)? {
@@ -665,6 +666,103 @@ mod tests {
         };
         let found = search.run(|_| Ok(true)).unwrap();
         (search.stage, found.is_some())
+    }
+
+    /// Putdown constraints of two branches: branch 0 allows only `island` (no departure point
+    /// in it), branch 1 forbids the cells of `half`.
+    struct IslandAndHalf {
+        island: Region,
+        half: Region,
+    }
+
+    impl GraspPlaneConstraints for IslandAndHalf {
+        fn branches(&self) -> usize {
+            2
+        }
+        fn branch_name(&self, b: usize) -> String {
+            format!("b{b}")
+        }
+        fn forbidden(
+            &mut self,
+            phase: Phase,
+            _k: usize,
+            b: usize,
+        ) -> Result<BranchConstraint, PlannerError> {
+            if phase == Phase::Pickup {
+                return Ok(BranchConstraint::default());
+            }
+            let arm = if b == 0 {
+                self.island.complement()
+            } else {
+                self.half.clone()
+            };
+            Ok(BranchConstraint {
+                kinematic: None,
+                arm: Some(arm),
+            })
+        }
+    }
+
+    /// A grasp whose departure fails in one branch and which is not free in the other must
+    /// not rule out the seeds that are free in the other branch.
+    #[test]
+    fn an_untested_putdown_branch_keeps_its_seeds() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig6-sample.ron"
+        );
+        let scene = Scene::load(path).unwrap();
+        let pair = enumerate_feature_pairs(&scene.part.solid, &scene.gripper)
+            .into_iter()
+            .next()
+            .unwrap();
+        let projection = project(&scene, &pair).unwrap();
+        let n = scene.resolution.theta_slices as usize;
+        let (w, h) = (projection.frame.width, projection.frame.height);
+        // Branch 0 at putdown: everything but the departure points (so its search always
+        // fails, having reached every seed of the grasp's component).
+        let island = projection.departure_candidates.complement();
+        let run = |half: Region| {
+            let mut constraints = IslandAndHalf {
+                island: island.clone(),
+                half,
+            };
+            let mut shapes = SliceShapes::new(&scene.gripper, n, scene.resolution.cell);
+            let mut search = PairSearch {
+                pair: &pair,
+                projection: &projection,
+                pickup: PhaseCspace::new(Phase::Pickup, &projection.pickup, w, h, n, 2),
+                putdown: PhaseCspace::new(Phase::Putdown, &projection.putdown, w, h, n, 2),
+                shapes: &mut shapes,
+                constraints: &mut constraints,
+                preferred_theta: std::f64::consts::FRAC_PI_2,
+                options: SearchOptions::default(),
+                stage: Stage::NoGraspRegion,
+            };
+            let found = search.run(|_| Ok(true)).unwrap();
+            (found, search.stage)
+        };
+        // Branch 1 unconstrained: the first grasp fails in branch 0 and departs in branch 1.
+        let (found, _) = run(Region::empty(w, h));
+        let c = found.unwrap();
+        assert_eq!(c.branch_putdown, 1);
+        let (gi, gj, slice) = (
+            i64::from(c.departure_cells[0].i),
+            i64::from(c.departure_cells[0].j),
+            c.departure_cells[0].slice,
+        );
+        // Branch 1 now forbids a 5 × 5 box around that grasp: the grasp is untested in branch 1,
+        // the other seeds are free there and must still be tried.
+        let (found, stage) = run(Region::rect(w, h, gi - 2, gj - 2, gi + 3, gj + 3));
+        let c = found.unwrap_or_else(|| panic!("no plan: {stage:?}"));
+        assert_eq!(c.branch_putdown, 1);
+        let g2 = (
+            i64::from(c.departure_cells[0].i),
+            i64::from(c.departure_cells[0].j),
+        );
+        assert!((g2.0 - gi).abs() > 2 || (g2.1 - gj).abs() > 2);
+        // In the same slice: the failed grasp did not rule out the slice's other seeds.
+        assert_eq!(c.departure_cells[0].slice, slice);
     }
 
     #[test]
