@@ -305,3 +305,22 @@ fn fig6_pickup_lazy_3_slices_1_arm(bencher: divan::Bencher) {
         divan::black_box(area);
     });
 }
+
+/// The fixed part of the lazy form: a fresh arm space and lazy wrist plane, nothing asked.
+#[divan::bench(sample_count = 20)]
+fn fig6_pickup_lazy_setup_only(bencher: divan::Bencher) {
+    let p = planner_setup();
+    bencher.bench_local(|| {
+        let space = ArmSpace::new(
+            &p.s.robot,
+            p.s.pose_world_base,
+            &p.s.obstacles,
+            ArmResolution::default(),
+        )
+        .unwrap();
+        let lazy = space
+            .lazy_wrist_plane(&p.s.pose_world_grasp, &p.frame, p.s.wrist)
+            .unwrap();
+        divan::black_box((space, lazy));
+    });
+}

@@ -237,9 +237,9 @@ impl ArmSpace {
     /// [`JointRegions::box_free_with_arm_angle`]. Each wrist point lies on the wrist circle of
     /// exactly its (q1, q2), so this intersects the wrist circles of the legal regions with the
     /// plane. Then, [`ArmResolution::refine_levels`] times, every cell that is illegal after the
-    /// previous level while one of its 8 neighbours of the same size is legal (the boundary of
-    /// `wrist_ok` as it was after the previous level) is split into four cells tested the same
-    /// way. (Each cell's result depends only on its neighbourhood, not on an evaluation order:
+    /// previous level while a cell of the same size within 2 cells of it (its 24 neighbours) is
+    /// legal (a band along the boundary of `wrist_ok` as it was after the previous level) is
+    /// split into four cells tested the same way. (Each cell's result depends only on its neighbourhood, not on an evaluation order:
     /// [`ArmSpace::lazy_wrist_plane`] evaluates the same cells on demand.)
     ///
     /// Conservative (every point of a legal cell is reachable in its branch, within the joint
@@ -539,6 +539,10 @@ pub struct LazyWristPlane {
     last_needed: Option<(ThetaKey, Region, Region)>,
 }
 
+/// Reach of the refinement ring, in cells of the parent level: a cell illegal after a level
+/// is split when a cell within this many cells (Chebyshev distance) of it is legal.
+const RING: usize = 2;
+
 /// A θ slice's bit patterns `(θ0, θ1)`, as a cache key.
 type ThetaKey = (u64, u64);
 
@@ -664,7 +668,8 @@ impl LazyWristPlane {
 ///
 /// Level 0 cells are the `k`-squares of the extended frame; a level-`l` cell (side `k >> l`)
 /// is legal for a branch when its parent (level `l − 1`) is, or when the parent is illegal, one
-/// of the parent's 8 same-level neighbours is legal and the cell's own test passes. A frame
+/// of the parent's same-level neighbours within [`RING`] cells is legal and the cell's own test
+/// passes. A frame
 /// cell's legality is that of the finest-level cell containing it.
 #[derive(Clone)]
 struct WristCells {
@@ -854,7 +859,7 @@ impl WristCells {
 
 impl WristCells {
     /// Refinement candidates among `bits` of cell `(ci, cj)` of level `l < levels`: the
-    /// branches illegal in the cell with a legal cell among its 8 same-level neighbours (its
+    /// branches illegal in the cell with a legal same-level cell within [`RING`] cells (its
     /// four children are then tested). Cached in `cand`.
     #[inline]
     fn candidates(
@@ -903,8 +908,8 @@ impl WristCells {
         let own = self.state(regions, l, ci, cj, missing);
         let need = missing & !own;
         let mut ring = 0u8;
-        'ring: for nj in cj.saturating_sub(1)..=cj + 1 {
-            for ni in ci.saturating_sub(1)..=ci + 1 {
+        'ring: for nj in cj.saturating_sub(RING)..=cj + RING {
+            for ni in ci.saturating_sub(RING)..=ci + RING {
                 if ring & need == need {
                     break 'ring;
                 }
