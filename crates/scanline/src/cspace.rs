@@ -8,8 +8,9 @@ use crate::{Region, Run, Shape};
 /// Work counters of a C-space computation.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub struct CspaceStats {
-    /// Number of (obstacle run, shape run) pairs evaluated (each is one Figure 13 interval,
-    /// taken into its chain pair's min and max; see [`CspaceSlice`]).
+    /// Number of (obstacle run, shape run) pairs: all pairs of every (obstacle chain, shape
+    /// chain) pair that reaches the slice (each is one Figure 13 interval, taken into its chain
+    /// pair's min and max; see [`CspaceSlice`]).
     pub run_pairs: u64,
     /// Number of runs in the output region (set by `finish`).
     pub output_runs: u64,

@@ -277,9 +277,13 @@ pub(crate) fn rasterize_impl(
     let mut out = RegionBuilder::new(frame.width, frame.height);
     let mut scratch = Scratch::default();
     for p in polygons {
-        centre_spans(p, frame, &mut scratch, &mut out);
-        if let Some(m) = margin {
-            edge_spans(p, frame, m, &mut out);
+        match margin {
+            Some(m) if is_convex_ring(p) => convex_spans(p, frame, m, &mut out),
+            Some(m) => {
+                centre_spans(p, frame, &mut scratch, &mut out);
+                edge_spans(p, frame, m, &mut out);
+            }
+            None => centre_spans(p, frame, &mut scratch, &mut out),
         }
     }
     Ok(out.build())
@@ -367,6 +371,107 @@ fn centre_spans(poly: &Polygon, frame: &Frame, scratch: &mut Scratch, out: &mut 
     }
 }
 
+/// True for one non-empty ring that bounds a convex set (or is a point or segment): no turn
+/// of opposite signs, and each coordinate's direction changes sign at most twice round the
+/// ring (which rules out star polygons that turn the same way throughout).
+fn is_convex_ring(poly: &Polygon) -> bool {
+    let [ring] = &poly.rings[..] else {
+        return false;
+    };
+    let n = ring.len();
+    if n == 0 {
+        return false;
+    }
+    let (mut pos, mut neg) = (false, false);
+    let (mut flips_x, mut flips_y) = (0, 0);
+    let (mut last_sx, mut last_sy) = (0.0f64, 0.0f64);
+    let mut prev: Option<[f64; 2]> = None;
+    // Two passes over the edges so the closing turn and the first flips are seen.
+    for k in 0..2 * n {
+        let (p, q) = (ring[k % n], ring[(k + 1) % n]);
+        let e = [q[0] - p[0], q[1] - p[1]];
+        if e == [0.0, 0.0] {
+            continue;
+        }
+        if let Some(d) = prev {
+            let cross = d[0] * e[1] - d[1] * e[0];
+            pos |= cross > 0.0;
+            neg |= cross < 0.0;
+        }
+        prev = Some(e);
+        if k < n {
+            continue;
+        }
+        for (v, last, flips) in [
+            (e[0], &mut last_sx, &mut flips_x),
+            (e[1], &mut last_sy, &mut flips_y),
+        ] {
+            if v != 0.0 {
+                let sv = v.signum();
+                if *last != 0.0 && sv != *last {
+                    *flips += 1;
+                }
+                *last = sv;
+            }
+        }
+    }
+    !(pos && neg) && flips_x <= 2 && flips_y <= 2
+}
+
+/// Conservative cells of a convex polygon: per row, the polygon's part inside the row's grown
+/// band is convex, so the cells meeting it are those whose grown x-range meets its x-extent,
+/// the hull of the per-edge extents of [`edge_spans`] (same formulas, so the same cells as
+/// edge and centre spans together).
+fn convex_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
+    let Some((lo, hi)) = poly.bbox() else {
+        return;
+    };
+    let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
+    let inv_h = 1.0 / h;
+    let (nw, nh) = (i64::from(frame.width), i64::from(frame.height));
+    let j0 = first_true(nh, (lo[1] - m - oy) * inv_h, |j| {
+        boundary_coord(oy, h, j + 1) + m >= lo[1]
+    });
+    let j1 = first_true(nh, (hi[1] + m - oy) * inv_h + 1.0, |j| {
+        boundary_coord(oy, h, j) - m > hi[1]
+    });
+    for j in j0..j1 {
+        let (band_lo, band_hi) = (
+            boundary_coord(oy, h, j) - m,
+            boundary_coord(oy, h, j + 1) + m,
+        );
+        let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (p, q) in poly.edges() {
+            let (xlo, xhi) = (p[0].min(q[0]), p[0].max(q[0]));
+            let (ylo, yhi) = (p[1].min(q[1]), p[1].max(q[1]));
+            // The rows edge_spans gives this edge.
+            if !(band_hi >= ylo && band_lo <= yhi) {
+                continue;
+            }
+            let (xl, xr) = if p[1] == q[1] {
+                (xlo, xhi)
+            } else {
+                let line = EdgeLine::new(p, q);
+                let xa = line.x_at(band_lo.max(ylo)).clamp(xlo, xhi);
+                let xb = line.x_at(band_hi.min(yhi)).clamp(xlo, xhi);
+                (xa.min(xb), xa.max(xb))
+            };
+            x0 = x0.min(xl);
+            x1 = x1.max(xr);
+        }
+        if x0 > x1 {
+            continue;
+        }
+        let i0 = first_true(nw, (x0 - m - ox) * inv_h, |i| {
+            boundary_coord(ox, h, i + 1) + m >= x0
+        });
+        let i1 = first_true(nw, (x1 + m - ox) * inv_h + 1.0, |i| {
+            boundary_coord(ox, h, i) - m > x1
+        });
+        out.push(j, i0, i1);
+    }
+}
+
 /// Pushes the cells whose closed squares, grown by `m`, meet an edge of the polygon.
 fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
     let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
@@ -414,6 +519,41 @@ mod tests {
 
     fn frame(w: u32, h: u32) -> Frame {
         Frame::new([0.0, 0.0], 1.0, w, h).unwrap()
+    }
+
+    #[test]
+    fn convex_ring_detection() {
+        let ring = |v: &[[f64; 2]]| Polygon::from_ring(v.to_vec());
+        let star: Vec<[f64; 2]> = (0..5)
+            .map(|k| {
+                let a = std::f64::consts::TAU * f64::from(k * 2) / 5.0;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        assert!(
+            !is_convex_ring(&ring(&star)),
+            "pentagram turns one way but is not convex"
+        );
+        assert!(is_convex_ring(&Polygon::rect([0.0, 0.0], [2.0, 1.0])));
+        assert!(is_convex_ring(&ring(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])));
+        assert!(is_convex_ring(&ring(&[[0.0, 0.0], [1.0, 1.0]])));
+        assert!(is_convex_ring(&ring(&[[0.5, 0.5]])));
+        let l = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ];
+        assert!(!is_convex_ring(&ring(&l)));
+        assert!(!is_convex_ring(&Polygon::default()));
+        // Two rings (a hole) never take the convex path.
+        let holed = Polygon::new(vec![
+            vec![[0.0, 0.0], [3.0, 0.0], [3.0, 3.0], [0.0, 3.0]],
+            vec![[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]],
+        ]);
+        assert!(!is_convex_ring(&holed));
     }
 
     #[test]

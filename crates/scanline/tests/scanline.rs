@@ -160,6 +160,36 @@ mod rasterisation {
         }
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Convex polygons (the per-row hull path of conservative coverage): random triangles
+        /// (also degenerate), rotated rectangles, regular polygons, against the per-cell test.
+        #[test]
+        fn convex_conservative_matches_dense(
+            kind in 0usize..3,
+            pts in prop::collection::vec((-1.5..1.5f64, -1.5..1.5f64), 3),
+            (cx, cy, r, n, th) in (-1.0..1.0f64, -1.0..1.0f64, 0.0..1.2f64, 1usize..9, 0.0..std::f64::consts::TAU),
+            frame in frame_strategy(),
+        ) {
+            let poly = match kind {
+                0 => Polygon::from_ring(pts.iter().map(|&(x, y)| [x, y]).collect()),
+                1 => Polygon::rect([cx - r, cy - r / 3.0], [cx + r, cy + r / 3.0]).rotated(th),
+                _ => Polygon::from_ring(
+                    (0..n)
+                        .map(|k| {
+                            let a = th + std::f64::consts::TAU * k as f64 / n as f64;
+                            [cx + r * a.cos(), cy + r * a.sin()]
+                        })
+                        .collect(),
+                ),
+            };
+            let fast = rasterize(&poly, &frame, Coverage::Conservative).unwrap();
+            let slow = Bitmap::rasterize(std::slice::from_ref(&poly), &frame, Coverage::Conservative).unwrap();
+            prop_assert_eq!(Bitmap::from_region(&fast), slow);
+        }
+    }
+
     #[test]
     fn non_finite_coordinates_are_clear_errors() {
         let frame = Frame::new([0.0, 0.0], 0.1, 10, 10).unwrap();
