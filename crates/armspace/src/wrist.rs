@@ -993,22 +993,36 @@ impl CellEval {
         size: usize,
         mask: u8,
     ) -> u8 {
-        let mut nine = [None; 9];
-        for db in 0..3 {
-            for da in 0..3 {
-                if let Some(slot) = nine.get_mut(db * 3 + da) {
-                    *slot = lattice.node(regions, 2 * i0 + da * size, 2 * j0 + db * size);
-                }
-            }
+        // The centre first: without a solution of a branch asked for, the cell is illegal for
+        // all of them (the other 8 points need not be solved).
+        let centre = lattice.node(regions, 2 * i0 + size, 2 * j0 + size);
+        let reachable = centre
+            .and_then(|i| lattice.nodes.get(i))
+            .is_some_and(|sols| {
+                sols.iter()
+                    .flatten()
+                    .any(|(_, b)| mask & (1u8 << b.index()) != 0)
+            });
+        if !reachable {
+            return 0;
         }
-        let nodes = &lattice.nodes;
-        let solution = |t: usize, f: usize| -> Option<([f64; 3], ArmBranch)> {
-            let i = (*nine.get(t)?)?;
-            *nodes.get(i)?.get(f)?
+        // The 9 points, solved on first use (a failing point spares the rest).
+        let mut nine: [Option<Option<usize>>; 9] = [None; 9];
+        let mut solution = |lattice: &mut Lattice, regions: &JointRegions, t: usize, f: usize| {
+            let slot = nine.get_mut(t)?;
+            let i = match *slot {
+                Some(i) => i,
+                None => {
+                    let i = lattice.node(regions, 2 * i0 + (t % 3) * size, 2 * j0 + (t / 3) * size);
+                    *slot = Some(i);
+                    i
+                }
+            }?;
+            *lattice.nodes.get(i)?.get(f)?
         };
         let mut out = 0u8;
         for f in 0..4 {
-            let Some((qc, branch)) = solution(4, f) else {
+            let Some((qc, branch)) = solution(lattice, regions, 4, f) else {
                 continue;
             };
             let bit = 1u8 << branch.index();
@@ -1020,7 +1034,7 @@ impl CellEval {
             let mut hi = [0.0f64; 4];
             let mut ok = true;
             for t in 0..9 {
-                match solution(t, f) {
+                match solution(lattice, regions, t, f) {
                     Some((q, b)) if b == branch => {
                         let mut d = [0.0; 4];
                         for i in 0..3 {
