@@ -285,9 +285,15 @@ fn fig2_obvious_grasp_has_no_ik_at_putdown() {
     let n = naive(&scene);
     assert_eq!((n.pair.face_a, n.pair.face_b), (0, 1));
     assert_fine_at_pickup(&scene, &n);
-    // At putdown the hand points back at the robot: no IK solution within the joint limits.
-    // (The gripper's 6 cm flange, horizontal there, also touches the table: the wedge's centre
-    // of mass is only 2 cm above it at putdown.)
+    // At putdown the hand points back at the robot: collision-free (the wedge stands on a
+    // pedestal narrower than itself, so the horizontal flange passes beside it), but no IK
+    // solution within the joint limits.
+    for opening in [closed(&n.pair), open(&scene, &n.pair)] {
+        assert_eq!(
+            hit_at(&scene, &n.pair, Phase::Putdown, &n.grasp, opening),
+            None
+        );
+    }
     assert_eq!(ik_count(&scene, &n.pair, Phase::Putdown, &n.grasp), 0);
     let pose = n.pair.frame.pose_world_gripper(
         &scene.part.putdown.to_affine(),
