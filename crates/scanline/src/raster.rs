@@ -278,7 +278,7 @@ pub(crate) fn rasterize_impl(
     let mut scratch = Scratch::default();
     for p in polygons {
         match margin {
-            Some(m) if is_convex_ring(p) => convex_spans(p, frame, m, &mut out),
+            Some(m) if is_convex_ring(p) => convex_spans(p, frame, m, &mut scratch, &mut out),
             Some(m) => {
                 centre_spans(p, frame, &mut scratch, &mut out);
                 edge_spans(p, frame, m, &mut out);
@@ -299,6 +299,8 @@ struct Scratch {
     counts: Vec<u32>,
     /// Crossing x values bucketed by row.
     xs: Vec<f64>,
+    /// Per edge of a convex ring: x range, y range, and the line (`None` when horizontal).
+    edges: Vec<([f64; 2], [f64; 2], Option<EdgeLine>)>,
 }
 
 fn centre_spans(poly: &Polygon, frame: &Frame, scratch: &mut Scratch, out: &mut RegionBuilder) {
@@ -306,6 +308,7 @@ fn centre_spans(poly: &Polygon, frame: &Frame, scratch: &mut Scratch, out: &mut 
         crossings,
         counts,
         xs,
+        ..
     } = scratch;
     let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
     // Only for first estimates; exact cell bounds come from comparisons with `center_coord` and
@@ -422,10 +425,25 @@ fn is_convex_ring(poly: &Polygon) -> bool {
 /// band is convex, so the cells meeting it are those whose grown x-range meets its x-extent,
 /// the hull of the per-edge extents of [`edge_spans`] (same formulas, so the same cells as
 /// edge and centre spans together).
-fn convex_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
+fn convex_spans(
+    poly: &Polygon,
+    frame: &Frame,
+    m: f64,
+    scratch: &mut Scratch,
+    out: &mut RegionBuilder,
+) {
     let Some((lo, hi)) = poly.bbox() else {
         return;
     };
+    let edges = &mut scratch.edges;
+    edges.clear();
+    edges.extend(poly.edges().map(|(p, q)| {
+        (
+            [p[0].min(q[0]), p[0].max(q[0])],
+            [p[1].min(q[1]), p[1].max(q[1])],
+            (p[1] != q[1]).then(|| EdgeLine::new(p, q)),
+        )
+    }));
     let (ox, oy, h) = (frame.origin[0], frame.origin[1], frame.cell);
     let inv_h = 1.0 / h;
     let (nw, nh) = (i64::from(frame.width), i64::from(frame.height));
@@ -441,20 +459,18 @@ fn convex_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) 
             boundary_coord(oy, h, j + 1) + m,
         );
         let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (p, q) in poly.edges() {
-            let (xlo, xhi) = (p[0].min(q[0]), p[0].max(q[0]));
-            let (ylo, yhi) = (p[1].min(q[1]), p[1].max(q[1]));
+        for &([xlo, xhi], [ylo, yhi], line) in edges.iter() {
             // The rows edge_spans gives this edge.
             if !(band_hi >= ylo && band_lo <= yhi) {
                 continue;
             }
-            let (xl, xr) = if p[1] == q[1] {
-                (xlo, xhi)
-            } else {
-                let line = EdgeLine::new(p, q);
-                let xa = line.x_at(band_lo.max(ylo)).clamp(xlo, xhi);
-                let xb = line.x_at(band_hi.min(yhi)).clamp(xlo, xhi);
-                (xa.min(xb), xa.max(xb))
+            let (xl, xr) = match line {
+                None => (xlo, xhi),
+                Some(line) => {
+                    let xa = line.x_at(band_lo.max(ylo)).clamp(xlo, xhi);
+                    let xb = line.x_at(band_hi.min(yhi)).clamp(xlo, xhi);
+                    (xa.min(xb), xa.max(xb))
+                }
             };
             x0 = x0.min(xl);
             x1 = x1.max(xr);
