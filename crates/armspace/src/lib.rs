@@ -37,6 +37,12 @@
 //! // Gripper pointing down (wrist above, θ = 90°): the front-up arm reaches every placement.
 //! let down = c.forbidden(2, Branch::from_index(0).unwrap()).unwrap();
 //! assert!(down.is_empty());
+//! // The same answer on demand, for the reference cells of a mask only.
+//! let mut lazy = space.lazy_wrist_plane(&pose_world_grasp, &frame, wrist)?;
+//! let mask = handey_scanline::Region::rect(20, 20, 0, 0, 10, 20);
+//! let front_up = Branch::from_index(0).unwrap();
+//! let lazy_down = lazy.forbidden(&mut space, c.theta_slices[2], front_up, &mask)?;
+//! assert_eq!(lazy_down, down.intersection(&mask));
 //! # let _ = gripper_wrist_offset;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
