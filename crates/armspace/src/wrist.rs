@@ -386,7 +386,7 @@ impl ArmSpace {
             })
             .collect();
         let memo = dims.iter().map(|&(gw, gh)| vec![0u8; gw * gh]).collect();
-        let cand = dims[..levels]
+        let cand: Vec<Vec<u8>> = dims[..levels]
             .iter()
             .map(|&(gw, gh)| vec![0u8; gw * gh])
             .collect();
@@ -399,6 +399,7 @@ impl ArmSpace {
             levels,
             dims,
             memo,
+            row_or: cand.clone(),
             cand,
             lattice,
             eval,
@@ -687,6 +688,9 @@ struct WristCells {
     /// Per level below `levels` and cell: bits 0–3 = arm branch's refinement candidacy known,
     /// bits 4–7 = candidate (see [`candidates`](Self::candidates)).
     cand: Vec<Vec<u8>>,
+    /// Per level below `levels` and cell: bits 0–3 = branch known, bits 4–7 = some cell of the
+    /// row within [`RING`] cells legal (see [`row_or`](Self::row_or)).
+    row_or: Vec<Vec<u8>>,
     lattice: Lattice,
     eval: CellEval,
 }
@@ -907,19 +911,59 @@ impl WristCells {
         let missing = bits & !c & 0x0f;
         let own = self.state(regions, l, ci, cj, missing);
         let need = missing & !own;
+        // The (2·RING + 1)² window as RING-wide row ORs (the cell itself is illegal for
+        // `need`, so including it changes nothing).
         let mut ring = 0u8;
-        'ring: for nj in cj.saturating_sub(RING)..=cj + RING {
-            for ni in ci.saturating_sub(RING)..=ci + RING {
-                if ring & need == need {
-                    break 'ring;
-                }
-                if (ni, nj) != (ci, cj) {
-                    ring |= self.state(regions, l, ni, nj, need & !ring);
-                }
+        for nj in cj.saturating_sub(RING)..=cj + RING {
+            if ring & need == need {
+                break;
             }
+            ring |= self.row_or(regions, l, ci, nj, need & !ring);
         }
         let fresh = ring & need;
         if let Some(e) = self.cand.get_mut(l).and_then(|v| v.get_mut(idx)) {
+            *e |= missing | (fresh << 4);
+        }
+        ((c >> 4) | fresh) & bits
+    }
+
+    /// OR of the legal bits among `bits` of the level-`l` cells `ci − RING ..= ci + RING` of
+    /// row `cj` (cells outside the grid count as illegal). Cached in `row_or`.
+    fn row_or(
+        &mut self,
+        regions: &mut JointRegions,
+        l: usize,
+        ci: usize,
+        cj: usize,
+        bits: u8,
+    ) -> u8 {
+        let Some(&(gw, gh)) = self.dims.get(l) else {
+            return 0;
+        };
+        if ci >= gw || cj >= gh {
+            return 0;
+        }
+        let idx = cj * gw + ci;
+        // Safe default: row_or has gw·gh entries for every level below `levels`.
+        let c = self
+            .row_or
+            .get(l)
+            .and_then(|v| v.get(idx))
+            .copied()
+            .unwrap_or(0x0f);
+        let missing = bits & !c & 0x0f;
+        if missing == 0 {
+            return (c >> 4) & bits;
+        }
+        let mut or = 0u8;
+        for ni in ci.saturating_sub(RING)..=ci + RING {
+            if or & missing == missing {
+                break;
+            }
+            or |= self.state(regions, l, ni, cj, missing & !or);
+        }
+        let fresh = or & missing;
+        if let Some(e) = self.row_or.get_mut(l).and_then(|v| v.get_mut(idx)) {
             *e |= missing | (fresh << 4);
         }
         ((c >> 4) | fresh) & bits
