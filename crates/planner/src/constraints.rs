@@ -107,7 +107,7 @@ pub struct RobotConstraints<'s> {
     kin_cache: Vec<Option<Region>>,
     arm_spaces: Option<&'s mut [handey_armspace::ArmSpace; 2]>,
     p_gripper_wrist: DVec3,
-    arm: [Option<handey_armspace::ArmConstraint>; 2],
+    lazy: [Option<handey_armspace::LazyWristPlane>; 2],
     build_ms: f64,
 }
 
@@ -144,37 +144,59 @@ impl<'s> RobotConstraints<'s> {
                 arm.robot,
                 &scene.gripper.pose_flange_gripper(),
             ),
-            arm: [None, None],
+            lazy: [None, None],
             build_ms: 0.0,
         }
     }
 
-    fn arm_constraint(
+    /// Forbidden reference cells of slice `k`, branch `b`, among `mask`, from the lazily
+    /// evaluated wrist plane of phase `pi` (built on first use).
+    fn arm_masked(
         &mut self,
         pi: usize,
-    ) -> Result<Option<&handey_armspace::ArmConstraint>, PlannerError> {
+        k: usize,
+        b: usize,
+        mask: &Region,
+    ) -> Result<Option<Region>, PlannerError> {
         let Some(spaces) = self.arm_spaces.as_deref_mut() else {
             return Ok(None);
         };
-        if self.arm[pi].is_none() {
-            let thetas: Vec<(f64, f64)> = (0..self.num_slices)
-                .map(|k| slice_range(k, self.num_slices))
-                .collect();
-            let (Some(space), Some(pose)) = (spaces.get_mut(pi), self.poses_world_grasp.get(pi))
-            else {
-                return Err(PlannerError::Internal {
-                    what: "phase index",
-                });
-            };
-            let c = space
-                .arm_constraint(pose, &self.frame, self.p_gripper_wrist, &thetas)
-                .map_err(|e| PlannerError::Constraint {
-                    what: "arm constraint",
-                    message: e.to_string(),
-                })?;
-            self.arm[pi] = Some(c);
+        let err = |e: handey_armspace::ArmspaceError| PlannerError::Constraint {
+            what: "arm constraint",
+            message: e.to_string(),
+        };
+        let (Some(space), Some(pose), Some(slot)) = (
+            spaces.get_mut(pi),
+            self.poses_world_grasp.get(pi),
+            self.lazy.get_mut(pi),
+        ) else {
+            return Err(PlannerError::Internal {
+                what: "phase index",
+            });
+        };
+        if slot.is_none() {
+            *slot = Some(
+                space
+                    .lazy_wrist_plane(pose, &self.frame, self.p_gripper_wrist)
+                    .map_err(err)?,
+            );
         }
-        Ok(self.arm[pi].as_ref())
+        let Some(plane) = slot.as_mut() else {
+            return Err(PlannerError::Internal {
+                what: "wrist plane",
+            });
+        };
+        let branch =
+            u8::try_from(b)
+                .ok()
+                .and_then(Branch::from_index)
+                .ok_or(PlannerError::Internal {
+                    what: "branch index",
+                })?;
+        let r = plane
+            .forbidden(space, slice_range(k, self.num_slices), branch, mask)
+            .map_err(err)?;
+        Ok(Some(r))
     }
 }
 
@@ -199,6 +221,19 @@ impl GraspPlaneConstraints for RobotConstraints<'_> {
 
     fn build_ms(&self) -> f64 {
         self.build_ms
+    }
+
+    fn arm_within(
+        &mut self,
+        phase: Phase,
+        k: usize,
+        b: usize,
+        mask: &Region,
+    ) -> Result<Option<Region>, PlannerError> {
+        let t0 = std::time::Instant::now();
+        let r = self.arm_masked(phase_index(phase), k, b, mask);
+        self.build_ms += t0.elapsed().as_secs_f64() * 1e3;
+        r
     }
 
     fn forbidden(
@@ -246,17 +281,11 @@ impl RobotConstraints<'_> {
                 self.kin_cache.get(idx).cloned().flatten()
             }
         };
-        let branch =
-            u8::try_from(b)
-                .ok()
-                .and_then(Branch::from_index)
-                .ok_or(PlannerError::Internal {
-                    what: "branch index",
-                })?;
-        let arm = self
-            .arm_constraint(pi)?
-            .and_then(|a| a.forbidden(k, branch).cloned());
-        Ok(BranchConstraint { kinematic, arm })
+        // The arm part comes lazily, on the cells that matter: see `arm_within`.
+        Ok(BranchConstraint {
+            kinematic,
+            arm: None,
+        })
     }
 }
 

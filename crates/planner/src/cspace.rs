@@ -113,6 +113,23 @@ pub trait GraspPlaneConstraints {
         k: usize,
         b: usize,
     ) -> Result<BranchConstraint, PlannerError>;
+    /// The arm-collision part for the cells of `mask` only (the cells still free once the
+    /// gripper and the kinematic constraint are applied); cells outside `mask` may be left
+    /// unset. The default takes the `arm` part of [`forbidden`](Self::forbidden); a source
+    /// that can work lazily on the mask overrides it.
+    ///
+    /// # Errors
+    /// Whatever the constraint source reports.
+    fn arm_within(
+        &mut self,
+        phase: Phase,
+        k: usize,
+        b: usize,
+        mask: &Region,
+    ) -> Result<Option<Region>, PlannerError> {
+        let _ = mask;
+        Ok(self.forbidden(phase, k, b)?.arm)
+    }
     /// Milliseconds spent building constraints so far (for the timing breakdown).
     fn build_ms(&self) -> f64 {
         0.0
@@ -274,6 +291,7 @@ impl<'a> PhaseCspace<'a> {
                 constraints.forbidden(self.phase, k, b)?
             };
             let t0 = std::time::Instant::now();
+            let mut t_rest = t0;
             let mut free = if full {
                 Region::empty(self.width, self.height)
             } else {
@@ -287,6 +305,15 @@ impl<'a> PhaseCspace<'a> {
                 }
                 if let Some(arm) = &c.arm {
                     f.subtract(arm);
+                }
+                if !f.is_empty() {
+                    let build = t0.elapsed().as_secs_f64() * 1e3;
+                    let arm = constraints.arm_within(self.phase, k, b, &f)?;
+                    self.build_ms += build;
+                    if let Some(arm) = arm {
+                        f.subtract(&arm);
+                    }
+                    t_rest = std::time::Instant::now();
                 }
                 f
             };
@@ -302,7 +329,7 @@ impl<'a> PhaseCspace<'a> {
                         what: "branch index out of range",
                     })?;
             *slot = Some(free);
-            self.build_ms += t0.elapsed().as_secs_f64() * 1e3;
+            self.build_ms += t_rest.elapsed().as_secs_f64() * 1e3;
         }
         self.free
             .get(k)
