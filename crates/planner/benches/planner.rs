@@ -135,8 +135,7 @@ fn plan_gripper_only() -> bool {
         .feasible
 }
 
-/// The full C-space of the best pair: all θ slices, both phases, every branch's constraints
-/// (as `handey cspace` computes it: also the border-less gripper slices and the footprints).
+/// The full C-space of the best pair: all θ slices, both phases, every branch's constraints.
 #[divan::bench(sample_count = 10, args = [false, true])]
 fn full_cspace(arm_collisions: bool) -> usize {
     let f = fixture();
@@ -146,7 +145,7 @@ fn full_cspace(arm_collisions: bool) -> usize {
         PlanOptions::default(),
     );
     let pair = planner.feature_pairs().unwrap().remove(0);
-    planner.cspace_dump(&pair).unwrap().full[0].len()
+    planner.full_cspace(&pair).unwrap().full[0].len()
 }
 
 /// The gripper part of the full C-space alone: every slice, both phases.
@@ -155,7 +154,7 @@ fn full_cspace_gripper_only() -> usize {
     let f = fixture();
     let planner = Planner::new(&f.scene, None, PlanOptions::default());
     let pair = planner.feature_pairs().unwrap().remove(0);
-    planner.cspace_dump(&pair).unwrap().full[0].len()
+    planner.full_cspace(&pair).unwrap().full[0].len()
 }
 
 /// The sampling baseline on the same grid and slices (IK and parry at both ends, straight

@@ -406,6 +406,24 @@ impl Planner<'_> {
     /// # Errors
     /// As [`Planner::plan`].
     pub fn cspace_dump(&self, pair: &FeaturePair) -> Result<CspaceDump, PlannerError> {
+        self.build_cspace(pair, true)
+    }
+
+    /// The full C-space of `pair` as the planner builds it: every θ slice of both phases, every
+    /// branch (gripper, border, kinematic and arm constraints). Like [`Planner::cspace_dump`]
+    /// without the border-less gripper slices (`gripper` is empty).
+    ///
+    /// # Errors
+    /// As [`Planner::plan`].
+    pub fn full_cspace(&self, pair: &FeaturePair) -> Result<CspaceDump, PlannerError> {
+        self.build_cspace(pair, false)
+    }
+
+    fn build_cspace(
+        &self,
+        pair: &FeaturePair,
+        gripper_slices: bool,
+    ) -> Result<CspaceDump, PlannerError> {
         let scene = self.scene;
         let n = scene.resolution.theta_slices as usize;
         let projection = project(scene, pair).map_err(|e| PlannerError::Projection {
@@ -447,11 +465,13 @@ impl Planner<'_> {
         {
             let mut cs = PhaseCspace::new(phase, obstacles, w, h, n, nb);
             for (k, parts) in part_shapes.iter().enumerate() {
-                let mut slice = handey_scanline::CspaceSlice::new(w, h);
-                for (part, shape) in handey_scene::GripperPart::ALL.iter().zip(parts) {
-                    slice.add_obstacle(obstacles.part(*part), shape);
+                if gripper_slices {
+                    let mut slice = handey_scanline::CspaceSlice::new(w, h);
+                    for (part, shape) in handey_scene::GripperPart::ALL.iter().zip(parts) {
+                        slice.add_obstacle(obstacles.part(*part), shape);
+                    }
+                    gripper[pi].push(slice.finish());
                 }
-                gripper[pi].push(slice.finish());
                 let mut any_free = handey_scanline::Region::empty(w, h);
                 for b in 0..nb {
                     any_free.union_with(cs.free(k, b, &mut shapes, constraints.as_mut())?);
