@@ -44,6 +44,23 @@ pub enum SceneError {
         /// The offending value.
         value: f64,
     },
+    /// A coordinate or size is beyond [`MAX_COORDINATE`](crate::MAX_COORDINATE) metres (far past
+    /// any robot cell, where `f64` spacing would swamp the grid).
+    #[error(
+        "{path}: object `{object}`, field `{field}`: value {value} m is beyond the limit of ±{limit} m; scenes are in metres, keep every object within {limit} m of the world origin"
+    )]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// The object the number belongs to.
+        object: String,
+        /// The field.
+        field: String,
+        /// The offending value.
+        value: f64,
+        /// The limit (metres).
+        limit: f64,
+    },
     /// A quaternion of (near) zero length, which is no rotation at all.
     #[error(
         "{path}: object `{object}`, field `{field}`: quaternion has zero length; use Quat(0, 0, 0, 1) for no rotation"

@@ -8,6 +8,7 @@ use parry3d_f64::shape::{ConvexPolyhedron, TriMesh};
 
 use crate::error::SceneError;
 use crate::geom2;
+use crate::pose::MAX_COORDINATE;
 
 /// Largest number of faces accepted in one solid (resource limit: feature-pair enumeration is
 /// quadratic in the number of faces).
@@ -84,6 +85,15 @@ impl Polyhedron {
                         object: o(),
                         field: format!("vertices[{i}].{axis}"),
                         value: *c,
+                    });
+                }
+                if c.abs() > MAX_COORDINATE {
+                    return Err(SceneError::OutOfRange {
+                        path: p(),
+                        object: o(),
+                        field: format!("vertices[{i}].{axis}"),
+                        value: *c,
+                        limit: MAX_COORDINATE,
                     });
                 }
             }
@@ -494,6 +504,15 @@ fn check_sizes(sizes: &[f64], field: &str, path: &Path, object: &str) -> Result<
                 value: *s,
             });
         }
+        if *s > 2.0 * MAX_COORDINATE {
+            return Err(SceneError::OutOfRange {
+                path: path.to_path_buf(),
+                object: object.to_string(),
+                field: f,
+                value: *s,
+                limit: 2.0 * MAX_COORDINATE,
+            });
+        }
         if *s <= 0.0 {
             return Err(SceneError::InvalidShape {
                 path: path.to_path_buf(),
@@ -560,6 +579,29 @@ mod tests {
 
     fn p() -> &'static Path {
         Path::new("t.ron")
+    }
+
+    #[test]
+    fn huge_sizes_and_vertices_refused_with_the_limit() {
+        let e = Polyhedron::cuboid([0.05, 1e300, 0.05], p(), "b").unwrap_err();
+        assert!(matches!(&e, SceneError::OutOfRange { field, limit, .. }
+            if field == "size.y" && *limit == 2.0 * MAX_COORDINATE));
+        let tet = |x: f64| {
+            Polyhedron::new(
+                vec![
+                    DVec3::ZERO,
+                    DVec3::new(x, 0.0, 0.0),
+                    DVec3::new(0.0, 0.04, 0.0),
+                    DVec3::new(0.0, 0.0, 0.04),
+                ],
+                vec![vec![0, 2, 1], vec![0, 1, 3], vec![1, 2, 3], vec![0, 3, 2]],
+                p(),
+                "tet",
+            )
+        };
+        assert!(tet(0.04).is_ok());
+        let e = tet(2e3).unwrap_err();
+        assert!(matches!(&e, SceneError::OutOfRange { field, .. } if field == "vertices[1].x"));
     }
 
     #[test]

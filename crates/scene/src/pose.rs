@@ -7,6 +7,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
 
+/// Largest accepted absolute value of a translation component, vertex coordinate or size (m):
+/// 1 km, far beyond any robot cell, while `f64` still resolves 1e-13 m there.
+pub const MAX_COORDINATE: f64 = 1000.0;
+
 /// Squared quaternion norms below this are refused as "zero".
 const MIN_QUAT_NORM_SQUARED: f64 = 1e-12;
 
@@ -184,6 +188,15 @@ impl Pose {
                     value: *v,
                 });
             }
+            if v.abs() > MAX_COORDINATE {
+                return Err(SceneError::OutOfRange {
+                    path: path.to_path_buf(),
+                    object: object.to_string(),
+                    field: format!("{field}.translation.{axis}"),
+                    value: *v,
+                    limit: MAX_COORDINATE,
+                });
+            }
         }
         self.rotation
             .validate(path, object, &format!("{field}.rotation"))
@@ -211,6 +224,25 @@ mod tests {
         assert!((q * DVec3::Y - DVec3::Z).length() < 1e-12);
         // z -> -y (roll) -> x (yaw).
         assert!((q * DVec3::Z - DVec3::X).length() < 1e-12);
+    }
+
+    #[test]
+    fn huge_translation_refused_with_the_limit() {
+        let mut pose = Pose {
+            translation: [0.5, -1e300, 0.0],
+            rotation: Rotation::IDENTITY,
+        };
+        let e = pose
+            .validate(Path::new("s.ron"), "part", "pickup")
+            .unwrap_err();
+        assert!(matches!(&e, SceneError::OutOfRange { field, value, .. }
+            if field == "pickup.translation.y" && *value == -1e300));
+        assert!(e.to_string().contains("±1000 m"), "{e}");
+        let mut edge = Pose {
+            translation: [MAX_COORDINATE, -MAX_COORDINATE, 0.0],
+            rotation: Rotation::IDENTITY,
+        };
+        assert!(edge.validate(Path::new("s.ron"), "part", "pickup").is_ok());
     }
 
     #[test]

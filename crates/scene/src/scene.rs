@@ -243,6 +243,14 @@ fn read_text(path: &Path) -> Result<String, SceneError> {
 }
 
 fn parse<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, SceneError> {
+    if text.trim().is_empty() {
+        return Err(SceneError::Parse {
+            path: path.to_path_buf(),
+            line: 1,
+            col: 1,
+            message: "the file is empty; expected a RON value such as `Scene(...)`".into(),
+        });
+    }
     ron::from_str(text).map_err(|e| SceneError::Parse {
         path: path.to_path_buf(),
         line: e.span.start.line,
@@ -457,5 +465,31 @@ impl Scene {
     /// The best candidate feature pair (the list is never empty for a loaded scene).
     pub fn best_feature_pair(&self) -> Option<&FeaturePair> {
         self.feature_pairs.first()
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_says_so() {
+        for text in ["", "  \n\t\n"] {
+            let e = Scene::from_str(text, "empty.ron").unwrap_err();
+            assert!(matches!(
+                &e,
+                SceneError::Parse {
+                    line: 1,
+                    col: 1,
+                    ..
+                }
+            ));
+            assert!(
+                e.to_string()
+                    .starts_with("empty.ron:1:1: the file is empty"),
+                "{e}"
+            );
+        }
     }
 }
