@@ -108,6 +108,8 @@ pub struct RobotConstraints<'s> {
     arm_spaces: Option<&'s mut [handey_armspace::ArmSpace; 2]>,
     p_gripper_wrist: DVec3,
     lazy: [Option<handey_armspace::LazyWristPlane>; 2],
+    /// Per (phase, slice, arm branch): the mask cells asked so far and their forbidden cells.
+    arm_cache: Vec<Option<(Region, Region)>>,
     build_ms: f64,
 }
 
@@ -145,6 +147,7 @@ impl<'s> RobotConstraints<'s> {
                 &scene.gripper.pose_flange_gripper(),
             ),
             lazy: [None, None],
+            arm_cache: vec![None; 2 * num_slices * 4],
             build_ms: 0.0,
         }
     }
@@ -193,10 +196,29 @@ impl<'s> RobotConstraints<'s> {
                 .ok_or(PlannerError::Internal {
                     what: "branch index",
                 })?;
-        let r = plane
-            .forbidden(space, slice_range(k, self.num_slices), branch, mask)
-            .map_err(err)?;
-        Ok(Some(r))
+        // Both wrist branches of an arm branch share links 1-3: ask the wrist plane only for
+        // the mask cells not covered yet for this (phase, slice, arm branch).
+        let idx = (pi * self.num_slices + k) * 4 + usize::from(branch.index() >> 1);
+        let theta = slice_range(k, self.num_slices);
+        let forbidden = match self.arm_cache.get_mut(idx) {
+            Some(Some((covered, forbidden))) => {
+                let todo = mask.difference(covered);
+                if !todo.is_empty() {
+                    let more = plane.forbidden(space, theta, branch, &todo).map_err(err)?;
+                    forbidden.union_with(&more);
+                    covered.union_with(&todo);
+                }
+                forbidden.intersection(mask)
+            }
+            _ => {
+                let r = plane.forbidden(space, theta, branch, mask).map_err(err)?;
+                if let Some(slot) = self.arm_cache.get_mut(idx) {
+                    *slot = Some((mask.clone(), r.clone()));
+                }
+                r
+            }
+        };
+        Ok(Some(forbidden))
     }
 }
 
