@@ -47,7 +47,7 @@ pub enum SceneError {
     /// A coordinate or size is beyond [`MAX_COORDINATE`](crate::MAX_COORDINATE) metres (far past
     /// any robot cell, where `f64` spacing would swamp the grid).
     #[error(
-        "{path}: object `{object}`, field `{field}`: value {value} m is beyond the limit of ±{limit} m; scenes are in metres, keep every object within {limit} m of the world origin"
+        "{path}: object `{object}`, field `{field}`: value {value:e} m is beyond the limit of {limit} m; scenes are in metres and a robot cell spans a few metres"
     )]
     OutOfRange {
         /// The file.

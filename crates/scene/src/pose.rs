@@ -237,7 +237,11 @@ mod tests {
             .unwrap_err();
         assert!(matches!(&e, SceneError::OutOfRange { field, value, .. }
             if field == "pickup.translation.y" && *value == -1e300));
-        assert!(e.to_string().contains("±1000 m"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("value -1e300 m is beyond the limit of 1000 m"),
+            "{e}"
+        );
         let mut edge = Pose {
             translation: [MAX_COORDINATE, -MAX_COORDINATE, 0.0],
             rotation: Rotation::IDENTITY,

@@ -242,6 +242,14 @@ fn read_text(path: &Path) -> Result<String, SceneError> {
     })
 }
 
+/// The 1-based (line, column) just past the last non-whitespace character of `text`.
+fn end_position(text: &str) -> (usize, usize) {
+    let trimmed = text.trim_end();
+    let line = trimmed.lines().count().max(1);
+    let last = trimmed.rsplit('\n').next().unwrap_or("");
+    (line, last.chars().count() + 1)
+}
+
 fn parse<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, SceneError> {
     if text.trim().is_empty() {
         return Err(SceneError::Parse {
@@ -251,11 +259,19 @@ fn parse<T: serde::de::DeserializeOwned>(text: &str, path: &Path) -> Result<T, S
             message: "the file is empty; expected a RON value such as `Scene(...)`".into(),
         });
     }
-    ron::from_str(text).map_err(|e| SceneError::Parse {
-        path: path.to_path_buf(),
-        line: e.span.start.line,
-        col: e.span.start.col,
-        message: e.code.to_string(),
+    ron::from_str(text).map_err(|e| {
+        let (line, col) = (e.span.start.line, e.span.start.col);
+        let mut message = e.code.to_string();
+        let end = end_position(text);
+        if (line, col) >= end || (e.span.end.line, e.span.end.col) >= end {
+            message.push_str(" at the end of the file; it looks truncated");
+        }
+        SceneError::Parse {
+            path: path.to_path_buf(),
+            line,
+            col,
+            message,
+        }
     })
 }
 
@@ -491,5 +507,19 @@ mod tests {
                 "{e}"
             );
         }
+    }
+
+    #[test]
+    fn truncated_file_says_so() {
+        let full = "Gripper(finger: (thickness: 0.008, width: 0.012, length: 0.03),\n  body: (0.10, 0.04, 0.05), flange: (0.06, 0.06, 0.015), max_opening: 0.085, clearance: 0.008)";
+        assert!(Gripper::from_str_at(full, Path::new("g.ron")).is_ok());
+        for cut in [20, 40, 70, 100, full.len() - 1] {
+            let e = Gripper::from_str_at(&full[..cut], Path::new("g.ron")).unwrap_err();
+            assert!(e.to_string().contains("looks truncated"), "cut {cut}: {e}");
+        }
+        // An error before the end is not called a truncation.
+        let e =
+            Gripper::from_str_at(&full.replace("0.012", "\"x\""), Path::new("g.ron")).unwrap_err();
+        assert!(!e.to_string().contains("truncated"), "{e}");
     }
 }
