@@ -32,6 +32,8 @@ struct KinematicTiles {
     tiles_x: u32,
     tiles_y: u32,
     ranges: Vec<Option<ThetaRanges>>,
+    /// Forbidden regions by tile pattern (bit per tile).
+    memo: std::collections::BTreeMap<Vec<u64>, Region>,
 }
 
 impl KinematicTiles {
@@ -57,26 +59,40 @@ impl KinematicTiles {
             tiles_x,
             tiles_y,
             ranges,
+            memo: std::collections::BTreeMap::new(),
         }
     }
 
     /// Cells of tiles where slice `[t0, t1]` is not inside a legal range of `branch`.
-    fn forbidden(&self, frame: &Frame, branch: usize, t0: f64, t1: f64) -> Region {
+    /// Neighbouring slices often forbid the same tiles: regions are memoised by tile pattern.
+    fn forbidden(&mut self, frame: &Frame, branch: usize, t0: f64, t1: f64) -> Region {
+        let n = (self.tiles_x * self.tiles_y) as usize;
+        let mut pattern = vec![0u64; n.div_ceil(64)];
+        for (idx, r) in self.ranges.iter().enumerate() {
+            let ok = r
+                .as_ref()
+                .and_then(|r| r.per_branch.get(branch))
+                .is_some_and(|r| interval_inside(r, t0, t1));
+            if !ok && let Some(w) = pattern.get_mut(idx / 64) {
+                *w |= 1 << (idx % 64);
+            }
+        }
+        if let Some(r) = self.memo.get(&pattern) {
+            return r.clone();
+        }
         let t = i64::from(KINEMATIC_TILE_CELLS);
+        let bit = |idx: usize| {
+            pattern
+                .get(idx / 64)
+                .is_some_and(|w| (w >> (idx % 64)) & 1 == 1)
+        };
         let mut b = RegionBuilder::new(frame.width, frame.height);
         let mut runs: Vec<(i64, i64)> = Vec::new();
         for ty in 0..self.tiles_y {
             // Forbidden tiles of this tile row as merged runs, then pushed for its cell rows.
             runs.clear();
             for tx in 0..self.tiles_x {
-                let idx = (ty * self.tiles_x + tx) as usize;
-                let ok = self
-                    .ranges
-                    .get(idx)
-                    .and_then(Option::as_ref)
-                    .and_then(|r| r.per_branch.get(branch))
-                    .is_some_and(|r| interval_inside(r, t0, t1));
-                if !ok {
+                if bit((ty * self.tiles_x + tx) as usize) {
                     let x0 = i64::from(tx) * t;
                     match runs.last_mut() {
                         Some(last) if last.1 == x0 => last.1 = x0 + t,
@@ -91,7 +107,9 @@ impl KinematicTiles {
                 }
             }
         }
-        b.build()
+        let region = b.build();
+        self.memo.insert(pattern, region.clone());
+        region
     }
 }
 
@@ -292,7 +310,7 @@ impl RobotConstraints<'_> {
                 }
                 let idx = (pi * self.num_slices + k) * 8 + b;
                 if self.kin_cache.get(idx).is_some_and(Option::is_none)
-                    && let Some(tiles) = &self.kinematic[pi]
+                    && let Some(tiles) = &mut self.kinematic[pi]
                 {
                     let (t0, t1) = slice_range(k, self.num_slices);
                     let r = tiles.forbidden(&self.frame, b, t0, t1);
