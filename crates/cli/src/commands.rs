@@ -136,7 +136,9 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
         arm_inputs(&loaded, &args.problem),
         PlanOptions::default(),
     );
-    let outcome = planner.plan()?;
+    let outcome = planner
+        .plan()
+        .map_err(CliError::planner(&args.problem.scene))?;
     let json = to_json(&outcome.report)
         .map_err(|e| CliError::Usage(format!("cannot format plan.json: {e}")))?;
     let mut outputs = Outputs::default();
@@ -235,7 +237,9 @@ pub fn cspace(args: &CspaceArgs) -> Result<(), CliError> {
         arm_inputs(&loaded, &args.problem),
         PlanOptions::default(),
     );
-    let pairs = planner.feature_pairs()?;
+    let pairs = planner
+        .feature_pairs()
+        .map_err(CliError::planner(&args.problem.scene))?;
     let pair = pairs.get(args.pair).ok_or_else(|| {
         CliError::Usage(format!(
             "--pair {}: the part has {} graspable feature pairs (0 ..= {})",
@@ -244,7 +248,9 @@ pub fn cspace(args: &CspaceArgs) -> Result<(), CliError> {
             pairs.len().saturating_sub(1)
         ))
     })?;
-    let dump = planner.cspace_dump(pair)?;
+    let dump = planner
+        .cspace_dump(pair)
+        .map_err(CliError::planner(&args.problem.scene))?;
     let frame = dump.projection.frame;
     let n = dump.part_shapes.len();
     let mut outputs = Outputs::default();

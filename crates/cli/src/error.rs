@@ -12,9 +12,15 @@ pub enum CliError {
     /// The robot or its table is unusable.
     #[error(transparent)]
     Kinematics(#[from] handey_kinematics::KinematicsError),
-    /// Planning failed (malformed geometry, not the absence of a plan).
-    #[error(transparent)]
-    Planner(#[from] handey_planner::PlannerError),
+    /// Planning failed (malformed geometry or a grid over the resource limits, not the absence
+    /// of a plan); the message names the scene file.
+    #[error("{}: {source}", scene.display())]
+    Planner {
+        /// The scene file being planned.
+        scene: PathBuf,
+        /// The planner's error.
+        source: handey_planner::PlannerError,
+    },
     /// A file could not be written.
     #[error("cannot {action} {}: {source}", path.display())]
     Io {
@@ -31,6 +37,13 @@ pub enum CliError {
 }
 
 impl CliError {
+    pub(crate) fn planner(scene: &Path) -> impl FnOnce(handey_planner::PlannerError) -> CliError {
+        move |source| CliError::Planner {
+            scene: scene.to_path_buf(),
+            source,
+        }
+    }
+
     pub(crate) fn io(action: &'static str, path: &Path, source: std::io::Error) -> CliError {
         CliError::Io {
             action,
