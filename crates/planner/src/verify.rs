@@ -1,6 +1,6 @@
 //! Exact verification of a candidate plan, independent of the rasters: the gripper's four boxes
 //! against every solid at fine steps, IK within the joint limits in one continuous branch, and
-//! links 1-3 free of collision.
+//! every robot link free of collision.
 
 use glam::DAffine3;
 use handey_kinematics::{Branch, Robot};
@@ -144,7 +144,7 @@ impl Verifier<'_> {
         ];
         if self.arm.is_some() {
             checks.push("IK within joint limits in one branch, continuous between samples");
-            checks.push("robot links 1-3 (URDF collision geometry) vs every solid");
+            checks.push("every moving robot link (URDF links 1-6: the arm up to the wrist centre and the wrist; URDF collision geometry) vs every solid");
         }
         Verification {
             passed: a.passed && d.passed,
@@ -301,7 +301,9 @@ impl Verifier<'_> {
             }
             let links = arm.robot.link_poses_world(&arm.pose_world_base, &sol.q);
             let shapes = arm.robot.link_collision_shapes();
-            for link in 1..=3 {
+            // Every moving link (the paper's links 1-3 are URDF links 1-4, up to the wrist
+            // centre; the wrist links 5-6 are checked too).
+            for link in 1..links.len() {
                 let (Some(pose_link), Some(link_shapes)) = (links.get(link), shapes.get(link))
                 else {
                     continue;
@@ -312,8 +314,15 @@ impl Verifier<'_> {
                         fail(
                             &mut check,
                             format!(
-                                "robot link {link} hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
-                                c.x, c.y, c.theta
+                                "robot link '{}' hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
+                                arm.robot
+                                    .chain()
+                                    .link_names()
+                                    .get(link)
+                                    .map_or("?", String::as_str),
+                                c.x,
+                                c.y,
+                                c.theta
                             ),
                         );
                         return check;
