@@ -1,6 +1,6 @@
 //! SVG figures of grasp-plane regions, C-space slices and plans, drawn from the real data.
 //!
-//! A [`Sheet`] is a grid of [`Panel`]s; each panel shows one scan-line [`Frame`] (grasp-plane
+//! A [`Sheet`] is a grid of [`Panel`]s; each panel shows one scan-line [`Frame`](handey_scanline::Frame) (grasp-plane
 //! metres, y up) with layers drawn in order: regions (solid fill or the paper's horizontal
 //! scan lines, one line per run), polygon outlines, paths and markers. Every panel carries a
 //! legend and a scale bar. The crate only builds SVG text; writing files is the caller's job.
