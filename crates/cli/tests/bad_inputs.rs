@@ -217,6 +217,25 @@ fn resolution_and_resource_limits() {
             "coarser cell size",
         ],
     );
+    // `handey cspace` goes through the same checks.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_handey"))
+        .args(["cspace", "--gripper-only"])
+        .arg(bad("huge-grid.ron"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.starts_with("error: ")
+            && stderr.contains("huge-grid.ron")
+            && stderr.contains("514337041 cells"),
+        "{stderr}"
+    );
+    assert!(nothing_in(&out));
     // --slices over the limit is a usage error (exit 2), checked before anything is planned.
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
