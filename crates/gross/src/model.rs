@@ -1,0 +1,621 @@
+//! The joint-space collision model: robot links, an attached gripper and a held part, tested
+//! exactly against fixed obstacles; motion checks at a stated resolution.
+
+use glam::{DAffine3, DVec3};
+use handey_armspace::Obstacle;
+use handey_kinematics::{Robot, affine_to_parry};
+use handey_scene::{Gripper, GripperPart, Polyhedron};
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::math::Pose;
+use parry3d_f64::query::intersection_test;
+use parry3d_f64::shape::{ConvexPolyhedron, Shape, SharedShape};
+
+use crate::error::{Endpoint, GrossError, Result};
+
+/// A moving body of the model, for messages.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Body {
+    /// A robot link (1..=6, numbered as in `Robot::link_poses`), with its URDF name.
+    Link {
+        /// Link index, 1..=6.
+        index: usize,
+        /// The URDF link name.
+        name: String,
+    },
+    /// One of the gripper's four boxes.
+    Gripper(GripperPart),
+    /// The held part, with its name.
+    HeldPart(String),
+}
+
+impl std::fmt::Display for Body {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Body::Link { index, name } => write!(f, "robot link {index} (`{name}`)"),
+            Body::Gripper(part) => write!(f, "gripper {}", part.name()),
+            Body::HeldPart(name) => write!(f, "held part `{name}`"),
+        }
+    }
+}
+
+/// A contact found by the model: which moving body touches which obstacle.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Contact {
+    /// The moving body.
+    pub body: Body,
+    /// The obstacle's name.
+    pub obstacle: String,
+}
+
+/// The resolution at which a straight joint-space motion is checked.
+///
+/// A motion from `qa` to `qb` is split into `n` equal joint-space steps, `n` the smallest
+/// integer such that both bounds hold for every step, and the `n` configurations after `qa`
+/// are checked exactly:
+/// - `max_joint_step`: no joint moves more than this (radians) in one step;
+/// - `max_point_step`: no point of any moving body (links 1–6, gripper, held part) moves more
+///   than this (metres) in one step. The bound used is `Σᵢ |Δqᵢ| · Rᵢ`, `Rᵢ` an upper bound of
+///   the distance from joint `i`'s axis to any point moved by it ([`CollisionModel::sweep_radii`]),
+///   which bounds the length of every point's path, so it is rigorous.
+///
+/// Obstacles thinner than `max_point_step` can therefore be missed between two checks; the
+/// default is 0.01 rad and 5 mm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Resolution {
+    /// Largest joint step between checks, radians.
+    pub max_joint_step: f64,
+    /// Largest displacement of any point of a moving body between checks, metres.
+    pub max_point_step: f64,
+}
+
+impl Default for Resolution {
+    fn default() -> Self {
+        Self {
+            max_joint_step: 0.01,
+            max_point_step: 0.005,
+        }
+    }
+}
+
+impl Resolution {
+    pub(crate) fn validate(&self) -> Result<()> {
+        for (field, value) in [
+            ("max_joint_step", self.max_joint_step),
+            ("max_point_step", self.max_point_step),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(GrossError::InvalidSettings {
+                    field,
+                    value,
+                    problem: "must be a finite positive step",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A solid in its own frame, ready for exact tests.
+#[derive(Clone)]
+struct Solid {
+    shape: SharedShape,
+    /// A point inside the solid (own frame), for containment tests.
+    interior: DVec3,
+    /// For triangle meshes (non-convex solids): the triangles, own frame, for ray parity.
+    triangles: Option<Vec<[DVec3; 3]>>,
+}
+
+impl Solid {
+    fn new(shape: SharedShape) -> Self {
+        let triangles = shape
+            .as_trimesh()
+            .map(|m| m.triangles().map(|t| [t.a, t.b, t.c]).collect::<Vec<_>>());
+        let interior = if let Some(m) = shape.as_trimesh() {
+            // Any surface point is in the closed solid; a vertex is a surface point.
+            m.vertices().first().copied().unwrap_or(DVec3::ZERO)
+        } else if let Some(c) = shape.as_convex_polyhedron() {
+            c.points().first().copied().unwrap_or(DVec3::ZERO)
+        } else {
+            // Primitive shapes (ball, cuboid, cylinder, capsule, ...) are centred on the origin.
+            DVec3::ZERO
+        };
+        Self {
+            shape,
+            interior,
+            triangles,
+        }
+    }
+
+    /// A solid polyhedron: its hull when convex, else its closed triangle mesh.
+    fn from_polyhedron(what: &str, solid: &Polyhedron) -> Result<Self> {
+        let hull: Option<ConvexPolyhedron> = if solid.is_convex() {
+            solid.to_convex_hull()
+        } else {
+            None
+        };
+        let shape = match hull {
+            Some(h) => SharedShape::new(h),
+            None => SharedShape::new(solid.to_trimesh().map_err(|e| GrossError::InvalidSolid {
+                what: what.to_string(),
+                problem: format!("cannot build its triangle mesh ({e}); check the solid"),
+            })?),
+        };
+        Ok(Self::new(shape))
+    }
+}
+
+/// An obstacle placed in the world.
+#[derive(Clone)]
+struct Placed {
+    name: String,
+    solid: Solid,
+    pose_world_obstacle: Pose,
+    aabb: Aabb,
+    interior_world: DVec3,
+    triangles_world: Option<Vec<[DVec3; 3]>>,
+}
+
+/// A body rigidly attached to the flange (gripper box or held part).
+#[derive(Clone)]
+struct Attached {
+    body: Body,
+    solid: Solid,
+    /// Flange ← body.
+    pose_flange_body: DAffine3,
+}
+
+/// The collision model of a 6-DOF arm among fixed obstacles, in joint space.
+///
+/// Moving bodies: the collision shapes of links 1–6 (the base, link 0, is fixed and not
+/// checked), optionally the gripper's four boxes ([`CollisionModel::with_gripper`]) and a held
+/// part ([`CollisionModel::with_held_part`]). Every moving body is tested exactly against
+/// every obstacle with parry3d-f64 (`intersection_test`: touching counts as collision), after
+/// an axis-aligned box broad phase. Triangle-mesh solids (non-convex polyhedra) are closed
+/// solids: a body lying inside a mesh obstacle, or an obstacle inside a mesh body, collides
+/// (even-odd ray parity of one interior point). Shape pairs parry cannot test count as
+/// collisions (conservative). Self-collisions of the arm are not checked.
+#[derive(Clone)]
+pub struct CollisionModel {
+    robot: Robot,
+    pose_world_base: DAffine3,
+    /// Link 6 ← flange.
+    pose_link6_flange: DAffine3,
+    obstacles: Vec<Placed>,
+    attached: Vec<Attached>,
+    /// Per joint: an upper bound of the distance from its axis to any point it moves.
+    sweep_radii: [f64; 6],
+}
+
+impl std::fmt::Debug for CollisionModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CollisionModel")
+            .field("robot", &self.robot.name())
+            .field("pose_world_base", &self.pose_world_base)
+            .field(
+                "obstacles",
+                &self.obstacles.iter().map(|o| &o.name).collect::<Vec<_>>(),
+            )
+            .field(
+                "attached",
+                &self.attached.iter().map(|a| &a.body).collect::<Vec<_>>(),
+            )
+            .field("sweep_radii", &self.sweep_radii)
+            .finish_non_exhaustive()
+    }
+}
+
+impl CollisionModel {
+    /// The bare arm (links 1–6) with its base at `pose_world_base` among `obstacles`
+    /// (world poses). For the empty-gripper motions of a pick-and-place task pass
+    /// `handey_armspace::phase_obstacles(&scene, phase)` (the part is an obstacle); while the
+    /// part is held, pass the scene's obstacles without it ([`scene_obstacles`]).
+    ///
+    /// # Errors
+    /// [`GrossError::InvalidSolid`] when an obstacle pose or the base pose is not finite.
+    pub fn new(robot: &Robot, pose_world_base: DAffine3, obstacles: &[Obstacle]) -> Result<Self> {
+        if !pose_world_base.is_finite() {
+            return Err(GrossError::InvalidSolid {
+                what: "robot base".into(),
+                problem: format!("pose world ← base is not finite ({pose_world_base:?})"),
+            });
+        }
+        let mut placed = Vec::with_capacity(obstacles.len());
+        for o in obstacles {
+            if !o.pose_world_obstacle.is_finite() {
+                return Err(GrossError::InvalidSolid {
+                    what: format!("obstacle `{}`", o.name),
+                    problem: format!("pose is not finite ({:?})", o.pose_world_obstacle),
+                });
+            }
+            let pose = affine_to_parry(&o.pose_world_obstacle);
+            let solid = Solid::new(o.shape.clone());
+            let aabb = solid.shape.compute_aabb(&pose);
+            let triangles_world = solid
+                .triangles
+                .as_ref()
+                .map(|ts| ts.iter().map(|t| t.map(|p| pose * p)).collect());
+            placed.push(Placed {
+                name: o.name.clone(),
+                interior_world: pose * solid.interior,
+                solid,
+                pose_world_obstacle: pose,
+                aabb,
+                triangles_world,
+            });
+        }
+        let mut model = Self {
+            robot: robot.clone(),
+            pose_world_base,
+            pose_link6_flange: robot.chain().pose_link6_flange(),
+            obstacles: placed,
+            attached: Vec::new(),
+            sweep_radii: [0.0; 6],
+        };
+        model.sweep_radii = model.compute_sweep_radii();
+        Ok(model)
+    }
+
+    /// Attaches the gripper's four boxes (fingers with their inner faces `opening` apart, body,
+    /// flange) at the robot's flange: world ← box = world ← flange · flange ← gripper ·
+    /// gripper ← box, flange ← gripper = [`Gripper::pose_flange_gripper`].
+    ///
+    /// # Errors
+    /// [`GrossError::InvalidSettings`] when `opening` is negative or not finite.
+    pub fn with_gripper(mut self, gripper: &Gripper, opening: f64) -> Result<Self> {
+        if !(opening.is_finite() && opening >= 0.0) {
+            return Err(GrossError::InvalidSettings {
+                field: "gripper opening",
+                value: opening,
+                problem: "must be a finite opening >= 0 m",
+            });
+        }
+        let pose_flange_gripper = gripper.pose_flange_gripper();
+        for part in [
+            GripperPart::FingerPos,
+            GripperPart::FingerNeg,
+            GripperPart::Body,
+            GripperPart::Flange,
+        ] {
+            let b = gripper.part_box(part, opening);
+            self.attached.push(Attached {
+                body: Body::Gripper(part),
+                solid: Solid::new(SharedShape::cuboid(
+                    b.half_extents.x,
+                    b.half_extents.y,
+                    b.half_extents.z,
+                )),
+                pose_flange_body: pose_flange_gripper * DAffine3::from_translation(b.centre),
+            });
+        }
+        self.sweep_radii = self.compute_sweep_radii();
+        Ok(self)
+    }
+
+    /// Attaches a held part rigidly to the gripper: `pose_gripper_part` is gripper ← part,
+    /// `pose_flange_gripper` flange ← gripper (normally [`Gripper::pose_flange_gripper`]). The
+    /// part must not be among the obstacles.
+    ///
+    /// # Errors
+    /// [`GrossError::InvalidSolid`] when the poses are not finite or parry refuses the solid.
+    pub fn with_held_part(
+        mut self,
+        name: &str,
+        solid: &Polyhedron,
+        pose_flange_gripper: DAffine3,
+        pose_gripper_part: DAffine3,
+    ) -> Result<Self> {
+        let what = format!("held part `{name}`");
+        let pose_flange_part = pose_flange_gripper * pose_gripper_part;
+        if !pose_flange_part.is_finite() {
+            return Err(GrossError::InvalidSolid {
+                what,
+                problem: format!("pose flange ← part is not finite ({pose_flange_part:?})"),
+            });
+        }
+        self.attached.push(Attached {
+            body: Body::HeldPart(name.to_string()),
+            solid: Solid::from_polyhedron(&what, solid)?,
+            pose_flange_body: pose_flange_part,
+        });
+        self.sweep_radii = self.compute_sweep_radii();
+        Ok(self)
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// World ← robot base.
+    pub fn pose_world_base(&self) -> DAffine3 {
+        self.pose_world_base
+    }
+
+    /// The obstacles' names, in the order given.
+    pub fn obstacle_names(&self) -> Vec<&str> {
+        self.obstacles.iter().map(|o| o.name.as_str()).collect()
+    }
+
+    /// Per joint `i` (0-based): an upper bound `Rᵢ` of the distance from the joint's axis to
+    /// any point of the bodies it moves (links after it, gripper, held part), metres. Computed
+    /// from the fixed distances between consecutive joint frames and each body's bounding
+    /// sphere about its link frame, so valid at every configuration.
+    pub fn sweep_radii(&self) -> [f64; 6] {
+        self.sweep_radii
+    }
+
+    fn compute_sweep_radii(&self) -> [f64; 6] {
+        // Frame k (1..=6) has its origin on joint k-1's axis (0-based joints); the distance
+        // between consecutive frame origins does not depend on q.
+        let poses = self.robot.link_poses(&[0.0; 6]);
+        let shapes = self.robot.link_collision_shapes();
+        let mut rho = [0.0f64; 7];
+        for (k, slot) in rho.iter_mut().enumerate().skip(1) {
+            for s in shapes.get(k).map(Vec::as_slice).unwrap_or(&[]) {
+                *slot = slot.max(bounding_radius(
+                    s.shape.as_ref(),
+                    &s.parry_pose_link_shape(),
+                ));
+            }
+        }
+        for a in &self.attached {
+            let pose_link6_body = affine_to_parry(&(self.pose_link6_flange * a.pose_flange_body));
+            rho[6] = rho[6].max(bounding_radius(a.solid.shape.as_ref(), &pose_link6_body));
+        }
+        let mut d = [0.0f64; 7];
+        for k in 1..6 {
+            d[k] = poses[k + 1].translation.distance(poses[k].translation);
+        }
+        let mut radii = [0.0f64; 6];
+        for (i, r) in radii.iter_mut().enumerate() {
+            // Joint i moves frames i+1..=6.
+            let mut along = 0.0;
+            for j in (i + 1)..=6 {
+                *r = r.max(along + rho[j]);
+                along += d[j];
+            }
+        }
+        radii
+    }
+
+    /// The number of equal steps a straight motion from `qa` to `qb` is split into at
+    /// `resolution` (at least 1).
+    pub fn steps(&self, qa: &[f64; 6], qb: &[f64; 6], resolution: &Resolution) -> usize {
+        let mut max_dq = 0.0f64;
+        let mut sweep = 0.0;
+        for i in 0..6 {
+            let dq = (qb[i] - qa[i]).abs();
+            max_dq = max_dq.max(dq);
+            sweep += dq * self.sweep_radii[i];
+        }
+        let n = (max_dq / resolution.max_joint_step)
+            .ceil()
+            .max((sweep / resolution.max_point_step).ceil())
+            .max(1.0);
+        // Finite inputs give a finite count; the cast saturates otherwise.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let n = n as usize;
+        n.max(1)
+    }
+
+    /// The first contact at configuration `q` (moving bodies in order: links 1–6, gripper
+    /// boxes, held part; obstacles in the order given), or `None` when `q` is collision-free.
+    pub fn collision(&self, q: &[f64; 6]) -> Option<Contact> {
+        let poses = self.robot.link_poses_world(&self.pose_world_base, q);
+        let shapes = self.robot.link_collision_shapes();
+        for (k, link_shapes) in shapes.iter().enumerate().skip(1) {
+            let Some(pose_world_link) = poses.get(k) else {
+                continue;
+            };
+            for s in link_shapes {
+                let pose = s.parry_pose_world_shape(pose_world_link);
+                // Link shapes are centred primitives: the origin is interior.
+                if let Some(o) = self.hit(s.shape.as_ref(), &pose, DVec3::ZERO, None) {
+                    return Some(Contact {
+                        body: Body::Link {
+                            index: k,
+                            name: self
+                                .robot
+                                .chain()
+                                .link_names()
+                                .get(k)
+                                .cloned()
+                                .unwrap_or_default(),
+                        },
+                        obstacle: o.to_string(),
+                    });
+                }
+            }
+        }
+        if !self.attached.is_empty() {
+            let pose_world_flange = poses[6] * self.pose_link6_flange;
+            for a in &self.attached {
+                let pose = affine_to_parry(&(pose_world_flange * a.pose_flange_body));
+                if let Some(o) = self.hit(
+                    a.solid.shape.as_ref(),
+                    &pose,
+                    a.solid.interior,
+                    a.solid.triangles.as_deref(),
+                ) {
+                    return Some(Contact {
+                        body: a.body.clone(),
+                        obstacle: o.to_string(),
+                    });
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether `q` is collision-free.
+    pub fn is_free(&self, q: &[f64; 6]) -> bool {
+        self.collision(q).is_none()
+    }
+
+    /// The first contact along the straight joint-space motion `qa → qb`, checked at the
+    /// configurations `qa + k/n · (qb − qa)`, `k = 1..=n`, `n` = [`CollisionModel::steps`]
+    /// (`qa` itself is not checked): the interpolation parameter `k/n` and the contact, or
+    /// `None` when every checked configuration is free.
+    pub fn motion_collision(
+        &self,
+        qa: &[f64; 6],
+        qb: &[f64; 6],
+        resolution: &Resolution,
+    ) -> Option<(f64, Contact)> {
+        let n = self.steps(qa, qb, resolution);
+        // usize → f64 is exact for any realistic step count.
+        #[allow(clippy::cast_precision_loss)]
+        let nf = n as f64;
+        for k in 1..=n {
+            #[allow(clippy::cast_precision_loss)]
+            let t = k as f64 / nf;
+            let q = lerp(qa, qb, t);
+            if let Some(c) = self.collision(&q) {
+                return Some((t, c));
+            }
+        }
+        None
+    }
+
+    /// Whether the straight motion `qa → qb` is free at `resolution` (see
+    /// [`CollisionModel::motion_collision`]).
+    pub fn motion_free(&self, qa: &[f64; 6], qb: &[f64; 6], resolution: &Resolution) -> bool {
+        self.motion_collision(qa, qb, resolution).is_none()
+    }
+
+    /// Checks that `q` is finite, within the joint limits and collision-free; the error names
+    /// `which` end and why.
+    ///
+    /// # Errors
+    /// [`GrossError::NonFinite`], [`GrossError::OutsideLimits`], [`GrossError::InCollision`].
+    pub fn check_endpoint(&self, which: Endpoint, q: &[f64; 6]) -> Result<()> {
+        let limits = self.robot.joint_limits();
+        for (i, &value) in q.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(GrossError::NonFinite {
+                    which,
+                    joint: i + 1,
+                    value,
+                });
+            }
+            let (lower, upper) = (limits.lower[i], limits.upper[i]);
+            if value < lower || value > upper {
+                return Err(GrossError::OutsideLimits {
+                    which,
+                    joint: i + 1,
+                    value,
+                    lower,
+                    upper,
+                });
+            }
+        }
+        if let Some(c) = self.collision(q) {
+            return Err(GrossError::InCollision {
+                which,
+                body: c.body,
+                obstacle: c.obstacle,
+            });
+        }
+        Ok(())
+    }
+
+    /// The name of the first obstacle the body (shape at `pose`, interior point and optional
+    /// closed triangle surface in its own frame) touches.
+    fn hit(
+        &self,
+        shape: &dyn Shape,
+        pose: &Pose,
+        interior: DVec3,
+        triangles: Option<&[[DVec3; 3]]>,
+    ) -> Option<&str> {
+        let aabb = shape.compute_aabb(pose);
+        for o in &self.obstacles {
+            if !aabb.intersects(&o.aabb) {
+                continue;
+            }
+            let touches =
+                intersection_test(pose, shape, &o.pose_world_obstacle, o.solid.shape.as_ref())
+                    .map(|r| r.intersecting)
+                    // Unsupported pairs count as collisions (conservative).
+                    .unwrap_or(true);
+            if touches {
+                return Some(&o.name);
+            }
+            // Surfaces apart: one solid may still contain the other.
+            if let Some(tris) = &o.triangles_world
+                && point_in_triangles(*pose * interior, tris)
+            {
+                return Some(&o.name);
+            }
+            if let Some(tris) = triangles
+                && point_in_triangles(pose.inverse() * o.interior_world, tris)
+            {
+                return Some(&o.name);
+            }
+        }
+        None
+    }
+}
+
+/// The scene's fixed obstacles (table included) without the part, for motions while the part
+/// is held.
+///
+/// # Errors
+/// As `handey_armspace::Obstacle::from_polyhedron`, reported as [`GrossError::InvalidSolid`].
+pub fn scene_obstacles(scene: &handey_scene::Scene) -> Result<Vec<Obstacle>> {
+    scene
+        .obstacles
+        .iter()
+        .map(|o| {
+            Obstacle::from_polyhedron(o.name.clone(), &o.solid, o.pose_world_object.to_affine())
+                .map_err(|e| GrossError::InvalidSolid {
+                    what: format!("obstacle `{}`", o.name),
+                    problem: e.to_string(),
+                })
+        })
+        .collect()
+}
+
+/// Radius of a sphere about the frame origin containing `shape` placed at `pose` (frame ←
+/// shape): the distance to its local box's centre plus the box's half diagonal.
+fn bounding_radius(shape: &dyn Shape, pose: &Pose) -> f64 {
+    let local = shape.compute_local_aabb();
+    let centre = *pose * local.center();
+    centre.length() + local.half_extents().length()
+}
+
+/// `qa + t (qb − qa)`.
+pub(crate) fn lerp(qa: &[f64; 6], qb: &[f64; 6], t: f64) -> [f64; 6] {
+    std::array::from_fn(|i| qa[i] + t * (qb[i] - qa[i]))
+}
+
+/// Even-odd ray-parity test of a point against a closed triangle surface (a ray in a fixed,
+/// generic direction, Möller–Trumbore intersections).
+pub(crate) fn point_in_triangles(p: DVec3, triangles: &[[DVec3; 3]]) -> bool {
+    let dir = DVec3::new(0.577_215_664_9, 0.331_127_093_5, 0.752_000_011_7).normalize();
+    let mut crossings = 0u32;
+    for [a, b, c] in triangles {
+        let e1 = *b - *a;
+        let e2 = *c - *a;
+        let pv = dir.cross(e2);
+        let det = e1.dot(pv);
+        if det.abs() < 1e-15 {
+            continue;
+        }
+        let inv = 1.0 / det;
+        let tv = p - *a;
+        let u = tv.dot(pv) * inv;
+        if !(0.0..=1.0).contains(&u) {
+            continue;
+        }
+        let qv = tv.cross(e1);
+        let v = dir.dot(qv) * inv;
+        if v < 0.0 || u + v > 1.0 {
+            continue;
+        }
+        if e2.dot(qv) * inv > 0.0 {
+            crossings += 1;
+        }
+    }
+    crossings % 2 == 1
+}
