@@ -619,3 +619,113 @@ pub(crate) fn point_in_triangles(p: DVec3, triangles: &[[DVec3; 3]]) -> bool {
     }
     crossings % 2 == 1
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn l_prism(size: f64) -> Polyhedron {
+        let s = size;
+        Polyhedron::prism(
+            &[
+                [0.0, 0.0],
+                [s, 0.0],
+                [s, 0.4 * s],
+                [0.4 * s, 0.4 * s],
+                [0.4 * s, s],
+                [0.0, s],
+            ],
+            0.6 * s,
+            Path::new("test"),
+            "L",
+        )
+        .unwrap()
+    }
+
+    fn placed(solid: &Solid, pose: &Pose) -> Placed {
+        Placed {
+            name: "o".into(),
+            solid: solid.clone(),
+            pose_world_obstacle: *pose,
+            aabb: solid.shape.compute_aabb(pose),
+            interior_world: *pose * solid.interior,
+            triangles_world: solid
+                .triangles
+                .as_ref()
+                .map(|ts| ts.iter().map(|t| t.map(|p| *pose * p)).collect()),
+        }
+    }
+
+    /// A model with no robot bodies needed: only `hit` is exercised.
+    fn hit_with(obstacle: Placed, body: &Solid, pose: &Pose) -> bool {
+        let urdf = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/puma560.urdf"
+        );
+        let robot = Robot::from_urdf_file(urdf).unwrap();
+        let mut model = CollisionModel::new(&robot, DAffine3::IDENTITY, &[]).unwrap();
+        model.obstacles.push(obstacle);
+        model
+            .hit(
+                body.shape.as_ref(),
+                pose,
+                body.interior,
+                body.triangles.as_deref(),
+            )
+            .is_some()
+    }
+
+    #[test]
+    fn mesh_against_mesh_surfaces_and_containment() {
+        let big = Solid::from_polyhedron("big", &l_prism(1.0)).unwrap();
+        let small = Solid::from_polyhedron("small", &l_prism(0.1)).unwrap();
+        assert!(big.triangles.is_some() && small.triangles.is_some());
+        let o = placed(&big, &Pose::IDENTITY);
+        // The small L deep inside the big L's corner block: surfaces apart, contained.
+        assert!(hit_with(
+            o.clone(),
+            &small,
+            &Pose::translation(0.1, 0.0, 0.1)
+        ));
+        // In the notch of the big L (outside the solid), clear of it.
+        assert!(!hit_with(
+            o.clone(),
+            &small,
+            &Pose::translation(0.6, 0.0, 0.6)
+        ));
+        // Straddling the big L's inner face: surfaces cross.
+        assert!(hit_with(o, &small, &Pose::translation(0.35, 0.0, 0.6)));
+        // The small L as the obstacle inside the big L as the moving body.
+        let inner = placed(&small, &Pose::translation(0.1, 0.0, 0.1));
+        assert!(hit_with(inner, &big, &Pose::IDENTITY));
+    }
+
+    #[test]
+    fn point_in_cuboid_mesh() {
+        let cube = Polyhedron::cuboid([0.2, 0.4, 0.6], Path::new("t"), "cube").unwrap();
+        let mesh = cube.to_trimesh().unwrap();
+        let tris: Vec<[DVec3; 3]> = mesh.triangles().map(|t| [t.a, t.b, t.c]).collect();
+        assert!(point_in_triangles(DVec3::ZERO, &tris));
+        assert!(point_in_triangles(DVec3::new(0.09, 0.19, -0.29), &tris));
+        assert!(!point_in_triangles(DVec3::new(0.11, 0.0, 0.0), &tris));
+        assert!(!point_in_triangles(DVec3::new(0.0, 0.0, 0.31), &tris));
+    }
+
+    #[test]
+    fn resolution_is_validated() {
+        assert!(Resolution::default().validate().is_ok());
+        let bad = Resolution {
+            max_joint_step: 0.0,
+            ..Resolution::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(GrossError::InvalidSettings {
+                field: "max_joint_step",
+                ..
+            })
+        ));
+    }
+}

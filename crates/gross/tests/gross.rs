@@ -449,3 +449,50 @@ proptest! {
 fn lerp(a: &[f64; 6], b: &[f64; 6], t: f64) -> [f64; 6] {
     std::array::from_fn(|i| a[i] + t * (b[i] - a[i]))
 }
+
+#[test]
+fn fixture_scene_transit_holding_the_part() {
+    let scene = handey_scene::Scene::load(format!("{FIXTURES}/scenes/fig6-sample.ron")).unwrap();
+    let robot = robot();
+    let pose_world_base = scene.robot.base.to_affine();
+    // Empty-hand motions see the part as an obstacle; the transit does not.
+    let pickup = handey_armspace::phase_obstacles(&scene, handey_armspace::Phase::Pickup).unwrap();
+    assert_eq!(pickup.len(), scene.obstacles.len() + 1);
+    let transit = handey_gross::scene_obstacles(&scene).unwrap();
+    assert_eq!(transit.len(), scene.obstacles.len());
+    let g = &scene.gripper;
+    // The part centred between the fingers.
+    let pose_gripper_part = DAffine3::from_translation(-scene.part.solid.centre_of_mass());
+    let model = CollisionModel::new(&robot, pose_world_base, &transit)
+        .unwrap()
+        .with_gripper(g, 0.03)
+        .unwrap()
+        .with_held_part(
+            &scene.part.name,
+            &scene.part.solid,
+            g.pose_flange_gripper(),
+            pose_gripper_part,
+        )
+        .unwrap();
+    // Hand down 30 cm above the table on either side of the workspace.
+    let start = [
+        -0.280_157_614,
+        0.479_291_762,
+        -3.143_629_29,
+        0.0,
+        -0.477_255_125,
+        0.0,
+    ];
+    let mut high = start;
+    high[2] += 0.6;
+    let mut goal = high;
+    goal[0] = 0.8;
+    let path = plan(&model, &high, &goal, &PlannerSettings::default()).unwrap();
+    let fine = Resolution {
+        max_joint_step: 0.002,
+        max_point_step: 0.001,
+    };
+    for w in path.configurations().windows(2) {
+        assert!(model.motion_free(&w[0], &w[1], &fine));
+    }
+}
