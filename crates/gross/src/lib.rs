@@ -65,6 +65,6 @@ mod rng;
 mod rrt;
 
 pub use error::{Endpoint, GrossError, Result};
-pub use model::{Body, CollisionModel, Contact, Resolution, scene_obstacles};
+pub use model::{Body, CollisionModel, Contact, Resolution, SELF_CHECK_LINKS, scene_obstacles};
 pub use path::{JointPath, joint_distance};
 pub use rrt::{PlannerSettings, plan};

@@ -43,9 +43,14 @@ impl std::fmt::Display for Body {
 pub struct Contact {
     /// The moving body.
     pub body: Body,
-    /// The obstacle's name.
+    /// The obstacle's name; for a self-contact of the gripper or the held part with the arm,
+    /// `robot link K (`NAME`)`.
     pub obstacle: String,
 }
+
+/// The gripper and the held part are also checked against the arm's own links 1..=this (the
+/// upper arm, forearm and their joints; the wrist links 5 and 6, next to the flange, are not).
+pub const SELF_CHECK_LINKS: usize = 4;
 
 /// The resolution at which a straight joint-space motion is checked.
 ///
@@ -173,7 +178,8 @@ struct Attached {
 /// an axis-aligned box broad phase. Triangle-mesh solids (non-convex polyhedra) are closed
 /// solids: a body lying inside a mesh obstacle, or an obstacle inside a mesh body, collides
 /// (even-odd ray parity of one interior point). Shape pairs parry cannot test count as
-/// collisions (conservative). Self-collisions of the arm are not checked.
+/// collisions (conservative). The gripper and the held part are also checked against the arm's
+/// links 1..=[`SELF_CHECK_LINKS`]; collisions among the arm's own links are not checked.
 #[derive(Clone)]
 pub struct CollisionModel {
     robot: Robot,
@@ -414,13 +420,7 @@ impl CollisionModel {
                     return Some(Contact {
                         body: Body::Link {
                             index: k,
-                            name: self
-                                .robot
-                                .chain()
-                                .link_names()
-                                .get(k)
-                                .cloned()
-                                .unwrap_or_default(),
+                            name: self.link_name(k),
                         },
                         obstacle: o.to_string(),
                     });
@@ -441,6 +441,46 @@ impl CollisionModel {
                         body: a.body.clone(),
                         obstacle: o.to_string(),
                     });
+                }
+                if let Some(k) = self.self_hit(a, &pose, &poses) {
+                    return Some(Contact {
+                        body: a.body.clone(),
+                        obstacle: format!("robot link {k} (`{}`)", self.link_name(k)),
+                    });
+                }
+            }
+        }
+        None
+    }
+
+    fn link_name(&self, k: usize) -> String {
+        self.robot
+            .chain()
+            .link_names()
+            .get(k)
+            .cloned()
+            .unwrap_or_default()
+    }
+
+    /// The first of links 1..=[`SELF_CHECK_LINKS`] that the attached body at `pose` touches.
+    fn self_hit(&self, a: &Attached, pose: &Pose, poses: &[DAffine3; 7]) -> Option<usize> {
+        let shapes = self.robot.link_collision_shapes();
+        for k in 1..=SELF_CHECK_LINKS {
+            let (Some(pose_world_link), Some(link_shapes)) = (poses.get(k), shapes.get(k)) else {
+                continue;
+            };
+            for s in link_shapes {
+                let pose_s = s.parry_pose_world_shape(pose_world_link);
+                let touches =
+                    intersection_test(pose, a.solid.shape.as_ref(), &pose_s, s.shape.as_ref())
+                        .map(|r| r.intersecting)
+                        .unwrap_or(true);
+                // A link inside a mesh body (link shapes are centred primitives).
+                let inside = a.solid.triangles.as_deref().is_some_and(|tris| {
+                    point_in_triangles(pose.inverse() * pose_s.translation, tris)
+                });
+                if touches || inside {
+                    return Some(k);
                 }
             }
         }
@@ -479,8 +519,36 @@ impl CollisionModel {
 
     /// Whether the straight motion `qa → qb` is free at `resolution` (see
     /// [`CollisionModel::motion_collision`]).
+    ///
+    /// Checks the same configurations as `motion_collision`, in coarse-to-fine order (the end
+    /// `qb` first, then halving the stride), so that blocked motions are rejected early.
     pub fn motion_free(&self, qa: &[f64; 6], qb: &[f64; 6], resolution: &Resolution) -> bool {
-        self.motion_collision(qa, qb, resolution).is_none()
+        let n = self.steps(qa, qb, resolution);
+        #[allow(clippy::cast_precision_loss)]
+        let nf = n as f64;
+        #[allow(clippy::cast_precision_loss)]
+        let at = |k: usize| lerp(qa, qb, k as f64 / nf);
+        if !self.is_free(&at(n)) {
+            return false;
+        }
+        // Every k in 1..n is 2^v · odd for exactly one v: visit v from the top down.
+        let mut stride = 1usize;
+        while stride.saturating_mul(2) <= n {
+            stride *= 2;
+        }
+        loop {
+            let mut k = stride;
+            while k < n {
+                if !self.is_free(&at(k)) {
+                    return false;
+                }
+                k += 2 * stride;
+            }
+            if stride == 1 {
+                return true;
+            }
+            stride /= 2;
+        }
     }
 
     /// Checks that `q` is finite, within the joint limits and collision-free; the error names

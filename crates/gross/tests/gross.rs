@@ -496,3 +496,41 @@ fn fixture_scene_transit_holding_the_part() {
         assert!(model.motion_free(&w[0], &w[1], &fine));
     }
 }
+
+#[test]
+fn held_part_against_the_arm_itself_is_a_collision() {
+    // A 40 cm rod held so that it reaches back from the fingers along the forearm.
+    let g = gripper();
+    let rod = Polyhedron::cuboid([0.02, 0.02, 0.4], Path::new("test"), "rod").unwrap();
+    let model = arm_with_gripper(&[])
+        .with_held_part(
+            "rod",
+            &rod,
+            g.pose_flange_gripper(),
+            DAffine3::from_translation(DVec3::new(0.0, 0.0, -0.25)),
+        )
+        .unwrap();
+    let q = [0.0, 0.5, -1.5, 0.0, 0.0, 0.0];
+    let c = model.collision(&q).expect("the rod runs into the forearm");
+    assert_eq!(c.body, Body::HeldPart("rod".into()));
+    assert!(c.obstacle.starts_with("robot link"), "{}", c.obstacle);
+    // Held normally (centred between the fingers), the same configuration is free.
+    assert!(arm_holding(&[]).is_free(&q));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The coarse-to-fine check and the in-order check agree.
+    #[test]
+    fn motion_free_matches_motion_collision(
+        da in proptest::array::uniform6(-0.8f64..0.8),
+        db in proptest::array::uniform6(-0.8f64..0.8),
+    ) {
+        let model = arm_holding(&wall_scene());
+        let qa: [f64; 6] = std::array::from_fn(|i| START[i] + da[i]);
+        let qb: [f64; 6] = std::array::from_fn(|i| GOAL[i] + db[i]);
+        let r = Resolution { max_joint_step: 0.05, max_point_step: 0.02 };
+        prop_assert_eq!(model.motion_free(&qa, &qb, &r), model.motion_collision(&qa, &qb, &r).is_none());
+    }
+}
