@@ -178,6 +178,15 @@ fn part_gripper_and_robot_errors() {
         ],
     );
     refused(
+        "huge-gripper.ron",
+        GRIPPER_ONLY,
+        "huge-gripper.ron",
+        &[
+            "gripper, field `max_opening`",
+            "exceeds the limit of 1000 m",
+        ],
+    );
+    refused(
         "missing-urdf.ron",
         GRIPPER_ONLY,
         "missing-urdf.ron",

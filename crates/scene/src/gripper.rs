@@ -6,6 +6,7 @@ use glam::{DAffine3, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
+use crate::pose::MAX_COORDINATE;
 
 /// Finger dimensions (metres), one finger; both fingers are equal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -230,6 +231,15 @@ impl Gripper {
             if v <= 0.0 {
                 return Err(bad(name, v, "must be positive (metres)"));
             }
+            if v > MAX_COORDINATE {
+                return Err(bad(
+                    name,
+                    v,
+                    &format!(
+                        "exceeds the limit of {MAX_COORDINATE} m; gripper sizes are in metres"
+                    ),
+                ));
+            }
         }
         let c = self.clearance;
         if !c.is_finite() || c < 0.0 {
@@ -250,6 +260,22 @@ impl Gripper {
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn huge_sizes_refused() {
+        let mut g = typical();
+        g.max_opening = 1e300;
+        let e = g.validate(Path::new("g.ron")).unwrap_err();
+        assert!(matches!(&e, SceneError::InvalidGripper { field, .. } if field == "max_opening"));
+        assert!(e.to_string().contains("exceeds the limit of 1000 m"), "{e}");
+        let mut g = typical();
+        g.finger.length = 2e3;
+        let e = g.validate(Path::new("g.ron")).unwrap_err();
+        assert!(matches!(&e, SceneError::InvalidGripper { field, .. } if field == "finger.length"));
+        let mut g = typical();
+        g.body[2] = MAX_COORDINATE;
+        assert!(g.validate(Path::new("g.ron")).is_ok());
+    }
 
     pub(crate) fn typical() -> Gripper {
         Gripper {
