@@ -429,11 +429,18 @@ impl CollisionModel {
         }
         if !self.attached.is_empty() {
             let pose_world_flange = poses[6] * self.pose_link6_flange;
-            for a in &self.attached {
-                let pose = affine_to_parry(&(pose_world_flange * a.pose_flange_body));
+            let placed: Vec<(Pose, Aabb)> = self
+                .attached
+                .iter()
+                .map(|a| {
+                    let pose = affine_to_parry(&(pose_world_flange * a.pose_flange_body));
+                    (pose, a.solid.shape.compute_aabb(&pose))
+                })
+                .collect();
+            for (a, (pose, _)) in self.attached.iter().zip(&placed) {
                 if let Some(o) = self.hit(
                     a.solid.shape.as_ref(),
-                    &pose,
+                    pose,
                     a.solid.interior,
                     a.solid.triangles.as_deref(),
                 ) {
@@ -442,12 +449,12 @@ impl CollisionModel {
                         obstacle: o.to_string(),
                     });
                 }
-                if let Some(k) = self.self_hit(a, &pose, &poses) {
-                    return Some(Contact {
-                        body: a.body.clone(),
-                        obstacle: format!("robot link {k} (`{}`)", self.link_name(k)),
-                    });
-                }
+            }
+            if let Some((body, k)) = self.self_hit(&placed, &poses) {
+                return Some(Contact {
+                    body,
+                    obstacle: format!("robot link {k} (`{}`)", self.link_name(k)),
+                });
             }
         }
         None
@@ -462,8 +469,14 @@ impl CollisionModel {
             .unwrap_or_default()
     }
 
-    /// The first of links 1..=[`SELF_CHECK_LINKS`] that the attached body at `pose` touches.
-    fn self_hit(&self, a: &Attached, pose: &Pose, poses: &[DAffine3; 7]) -> Option<usize> {
+    /// The first attached body (placed: pose and box, in [`Self::attached`] order) touching
+    /// one of links 1..=[`SELF_CHECK_LINKS`], and that link.
+    fn self_hit(&self, placed: &[(Pose, Aabb)], poses: &[DAffine3; 7]) -> Option<(Body, usize)> {
+        let mut union: Option<Aabb> = None;
+        for (_, b) in placed {
+            union = Some(union.map_or(*b, |u| u.merged(b)));
+        }
+        let union = union?;
         let shapes = self.robot.link_collision_shapes();
         for k in 1..=SELF_CHECK_LINKS {
             let (Some(pose_world_link), Some(link_shapes)) = (poses.get(k), shapes.get(k)) else {
@@ -471,16 +484,25 @@ impl CollisionModel {
             };
             for s in link_shapes {
                 let pose_s = s.parry_pose_world_shape(pose_world_link);
-                let touches =
-                    intersection_test(pose, a.solid.shape.as_ref(), &pose_s, s.shape.as_ref())
-                        .map(|r| r.intersecting)
-                        .unwrap_or(true);
-                // A link inside a mesh body (link shapes are centred primitives).
-                let inside = a.solid.triangles.as_deref().is_some_and(|tris| {
-                    point_in_triangles(pose.inverse() * pose_s.translation, tris)
-                });
-                if touches || inside {
-                    return Some(k);
+                let aabb_s = s.shape.compute_aabb(&pose_s);
+                if !union.intersects(&aabb_s) {
+                    continue;
+                }
+                for (a, (pose, aabb)) in self.attached.iter().zip(placed) {
+                    if !aabb.intersects(&aabb_s) {
+                        continue;
+                    }
+                    let touches =
+                        intersection_test(pose, a.solid.shape.as_ref(), &pose_s, s.shape.as_ref())
+                            .map(|r| r.intersecting)
+                            .unwrap_or(true);
+                    // A link inside a mesh body (link shapes are centred primitives).
+                    let inside = a.solid.triangles.as_deref().is_some_and(|tris| {
+                        point_in_triangles(pose.inverse() * pose_s.translation, tris)
+                    });
+                    if touches || inside {
+                        return Some((a.body.clone(), k));
+                    }
                 }
             }
         }
