@@ -200,7 +200,8 @@ pub fn plan(
 }
 
 /// Random shortcutting: two random points on the path (by arc length) are joined directly when
-/// the three resulting segments are free; consecutive duplicates are dropped.
+/// the three resulting segments are free; consecutive duplicates are dropped. Then a greedy
+/// pass removes every waypoint whose neighbours are joined by a free motion.
 fn shortcut(
     model: &CollisionModel,
     mut path: Vec<[f64; 6]>,
@@ -247,6 +248,15 @@ fn shortcut(
             next.extend_from_slice(path.get(j + 1..).unwrap_or(&[]));
             next.dedup();
             path = next;
+        }
+    }
+    // Drop waypoints whose neighbours see each other directly (shortcuts add two each).
+    let mut i = 0;
+    while let (Some(a), Some(c)) = (path.get(i).copied(), path.get(i + 2).copied()) {
+        if model.motion_free(&a, &c, resolution) {
+            path.remove(i + 1);
+        } else {
+            i += 1;
         }
     }
     path
