@@ -1,6 +1,6 @@
 //! A joint-space path: configurations with the time-free parameter s ∈ [0, 1].
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::error::{GrossError, Result};
 use crate::model::lerp;
@@ -8,8 +8,8 @@ use crate::model::lerp;
 /// A piecewise-linear joint-space path: configurations `q₀ … qₙ` (radians) and, for each, the
 /// time-free parameter `sₖ` ∈ [0, 1], the cumulative Euclidean joint distance from `q₀`
 /// divided by the total (`s₀ = 0`, `sₙ = 1`; a path of zero length has `sₖ = k / n`, and a
-/// single configuration `s₀ = 0`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// single configuration `s₀ = 0`). Serialises as `{configurations, s, length}`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct JointPath {
     configurations: Vec<[f64; 6]>,
     s: Vec<f64>,
