@@ -214,8 +214,11 @@ fn start_or_goal_in_collision_is_a_clear_error() {
         other => panic!("expected InCollision, got {other:?}"),
     }
     let text = e.to_string();
-    assert!(text.contains("start configuration in collision"), "{text}");
-    assert!(text.contains("`table`"), "{text}");
+    assert_eq!(
+        text,
+        "bad input: start configuration in collision: gripper finger_pos touches obstacle \
+         `table`; choose a collision-free start configuration"
+    );
     let e = plan(&model, &START, &low, &PlannerSettings::default()).unwrap_err();
     assert!(
         matches!(
