@@ -263,7 +263,8 @@ impl CollisionModel {
 
     /// Attaches the gripper's four boxes (fingers with their inner faces `opening` apart, body,
     /// flange) at the robot's flange: world ← box = world ← flange · flange ← gripper ·
-    /// gripper ← box, flange ← gripper = [`Gripper::pose_flange_gripper`].
+    /// gripper ← box, flange ← gripper = [`Gripper::pose_flange_gripper`]. Replaces a gripper
+    /// attached before (e.g. to change the opening).
     ///
     /// # Errors
     /// [`GrossError::InvalidSettings`] when `opening` is negative or not finite.
@@ -276,6 +277,8 @@ impl CollisionModel {
             });
         }
         let pose_flange_gripper = gripper.pose_flange_gripper();
+        self.attached
+            .retain(|a| !matches!(a.body, Body::Gripper(_)));
         for part in [
             GripperPart::FingerPos,
             GripperPart::FingerNeg,
@@ -299,7 +302,7 @@ impl CollisionModel {
 
     /// Attaches a held part rigidly to the gripper: `pose_gripper_part` is gripper ← part,
     /// `pose_flange_gripper` flange ← gripper (normally [`Gripper::pose_flange_gripper`]). The
-    /// part must not be among the obstacles.
+    /// part must not be among the obstacles. Replaces a part held before.
     ///
     /// # Errors
     /// [`GrossError::InvalidSolid`] when the poses are not finite or parry refuses the solid.
@@ -318,6 +321,8 @@ impl CollisionModel {
                 problem: format!("pose flange ← part is not finite ({pose_flange_part:?})"),
             });
         }
+        self.attached
+            .retain(|a| !matches!(a.body, Body::HeldPart(_)));
         self.attached.push(Attached {
             body: Body::HeldPart(name.to_string()),
             solid: Solid::from_polyhedron(&what, solid)?,

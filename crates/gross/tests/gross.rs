@@ -537,3 +537,31 @@ proptest! {
         prop_assert_eq!(model.motion_free(&qa, &qb, &r), model.motion_collision(&qa, &qb, &r).is_none());
     }
 }
+
+#[test]
+fn attaching_again_replaces() {
+    let g = gripper();
+    let once = arm_holding(&[]);
+    let twice = arm_holding(&[])
+        .with_gripper(&g, OPENING)
+        .unwrap()
+        .with_held_part(
+            "rod",
+            &held_block(),
+            g.pose_flange_gripper(),
+            DAffine3::IDENTITY,
+        )
+        .unwrap();
+    let text = format!("{twice:?}");
+    assert_eq!(text.matches("Gripper(").count(), 4, "{text}");
+    assert_eq!(text.matches("HeldPart(").count(), 1, "{text}");
+    assert_eq!(once.sweep_radii(), twice.sweep_radii());
+    // The held rod enlarges the sweep radius of every joint over the bare arm's.
+    let bare = CollisionModel::new(&robot(), base(), &[]).unwrap();
+    assert!(
+        bare.sweep_radii()
+            .iter()
+            .zip(once.sweep_radii())
+            .all(|(b, h)| *b < h)
+    );
+}
