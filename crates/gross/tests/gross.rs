@@ -565,3 +565,68 @@ fn attaching_again_replaces() {
             .all(|(b, h)| *b < h)
     );
 }
+
+/// The fixtures' PUMA with joints 2–6 confined to ±`half` rad around [`START`]'s values: a
+/// narrow slot of joint space in which the hand can only swing about joint 1 at its height.
+fn slot_robot(half: f64) -> Robot {
+    let urdf = std::fs::read_to_string(format!("{FIXTURES}/robots/puma560.urdf")).unwrap();
+    let opw = std::fs::read_to_string(format!("{FIXTURES}/robots/puma560.opw.ron")).unwrap();
+    let mut joint = 0;
+    let text: Vec<String> = urdf
+        .lines()
+        .map(|line| {
+            if !line.trim_start().starts_with("<limit") {
+                return line.to_string();
+            }
+            joint += 1;
+            if joint == 1 {
+                return line.to_string();
+            }
+            let v = START[joint - 1];
+            format!(
+                r#"    <limit lower="{}" upper="{}" effort="100" velocity="1.0"/>"#,
+                v - half,
+                v + half
+            )
+        })
+        .collect();
+    assert_eq!(joint, 6);
+    Robot::from_urdf_str(&text.join("\n"), "slot.urdf", &opw, "puma560.opw.ron").unwrap()
+}
+
+#[test]
+fn in_a_joint_space_slot_the_empty_arm_passes_and_the_holding_arm_does_not() {
+    let obstacles = barrier_scene();
+    let robot = slot_robot(0.005);
+    let g = gripper();
+    let empty = CollisionModel::new(&robot, base(), &obstacles)
+        .unwrap()
+        .with_gripper(&g, OPENING)
+        .unwrap();
+    let holding = empty
+        .clone()
+        .with_held_part(
+            "rod",
+            &held_block(),
+            g.pose_flange_gripper(),
+            DAffine3::IDENTITY,
+        )
+        .unwrap();
+    let settings = PlannerSettings {
+        max_iterations: 300,
+        ..PlannerSettings::default()
+    };
+    let path = plan(&empty, &START, &GOAL, &settings).unwrap();
+    assert!(brute_path_free(&path, false, &obstacles, 0.002));
+    let e = plan(&holding, &START, &GOAL, &settings).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            GrossError::NoPath {
+                iterations: 300,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
