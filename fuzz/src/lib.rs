@@ -218,3 +218,91 @@ pub fn cspace_slice(data: &[u8]) {
     let expected = reference.union(&Bitmap::from_region(&extra));
     assert_eq!(Bitmap::from_region(&acc), expected, "CspaceSlice");
 }
+
+/// The whole gripper-only planner on small random scenes built from the bytes (a box, wedge or
+/// prism part with random poses, up to three box obstacles near it, a table, a coarse
+/// resolution): never panics, and a plan it reports as found passed its verification.
+pub fn plan_gripper_only(data: &[u8]) {
+    let mut b = Bytes { data };
+    let size = |b: &mut Bytes<'_>| 0.01 + f64::from(b.u8()) / 255.0 * 0.07;
+    let coord = |b: &mut Bytes<'_>, span: f64| (f64::from(b.u8()) / 255.0 - 0.5) * span;
+    let angle = |b: &mut Bytes<'_>| f64::from(b.u8()) / 255.0 * std::f64::consts::TAU;
+    let shape = match b.u8() % 3 {
+        0 => format!(
+            "Box(size: ({}, {}, {}))",
+            size(&mut b),
+            size(&mut b),
+            size(&mut b)
+        ),
+        1 => format!(
+            "Wedge(size: ({}, {}, {}))",
+            size(&mut b),
+            size(&mut b),
+            size(&mut b)
+        ),
+        _ => {
+            let (w, h, t) = (size(&mut b), size(&mut b), size(&mut b) * 0.5);
+            format!(
+                "Prism(profile: [({}, 0.0), ({}, 0.0), ({}, {t}), ({}, {t}), ({}, {h}), ({}, {h})], depth: {})",
+                -w / 2.0,
+                w / 2.0,
+                w / 2.0,
+                t / 2.0,
+                t / 2.0,
+                -w / 2.0,
+                size(&mut b)
+            )
+        }
+    };
+    let pose = |b: &mut Bytes<'_>| {
+        let rot = if b.u8() % 2 == 0 {
+            "Rpy(0.0, 0.0, 0.0)".to_string()
+        } else {
+            format!("Rpy({}, {}, {})", angle(b), angle(b), angle(b))
+        };
+        format!(
+            "(translation: ({}, {}, {}), rotation: {rot})",
+            0.5 + coord(b, 0.3),
+            coord(b, 0.6),
+            -0.35 + coord(b, 0.1)
+        )
+    };
+    let pickup = pose(&mut b);
+    let putdown = pose(&mut b);
+    let mut obstacles = String::from(
+        "(name: \"table\", role: Table, shape: Box(size: (0.7, 0.9, 0.05)), pose: (translation: (0.55, 0.0, -0.425))),",
+    );
+    for k in 0..(b.u8() % 4) {
+        let (x, y, z) = (size(&mut b), size(&mut b), size(&mut b));
+        let p = pose(&mut b);
+        obstacles.push_str(&format!(
+            "(name: \"o{k}\", shape: Box(size: ({x}, {y}, {z})), pose: {p}),"
+        ));
+    }
+    let cell = [0.002, 0.003, 0.004, 0.005][usize::from(b.u8() % 4)];
+    let slices = [4, 8, 16, 24][usize::from(b.u8() % 4)];
+    let text = format!(
+        r#"Scene(
+    name: "fuzz",
+    part: (name: "part", shape: {shape}, pickup: {pickup}, putdown: {putdown}),
+    obstacles: [{obstacles}],
+    robot: (urdf: "../robots/puma560.urdf"),
+    gripper: Inline(Gripper(finger: (thickness: 0.008, width: 0.012, length: 0.03), body: (0.10, 0.04, 0.05),
+        flange: (0.06, 0.06, 0.015), max_opening: 0.085, clearance: 0.008)),
+    resolution: (cell: {cell}, theta_slices: {slices}),
+)"#
+    );
+    let Ok(scene) = Scene::from_str(&text, Path::new("../fixtures/scenes/fuzz.ron")) else {
+        return;
+    };
+    let planner = handey_planner::Planner::new(&scene, None, handey_planner::PlanOptions::default());
+    if let Ok(outcome) = planner.plan() {
+        let r = &outcome.report;
+        if r.feasible {
+            assert!(
+                r.verification.as_ref().is_some_and(|v| v.passed),
+                "plan found but not verified:\n{text}"
+            );
+        }
+    }
+}

@@ -87,3 +87,8 @@ fn rasterize() {
 fn cspace_slice() {
     run("cspace_slice", &[], 400, handey_fuzz::cspace_slice);
 }
+
+#[test]
+fn plan_gripper_only() {
+    run("plan_gripper_only", &[], 64, handey_fuzz::plan_gripper_only);
+}
