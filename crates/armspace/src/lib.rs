@@ -56,7 +56,7 @@ mod wrist;
 pub use arm::ArmBranch;
 pub use error::{ArmspaceError, Result};
 pub use joint_regions::{JointRegions, JointResolution, JointStats};
-pub use obstacle::{Obstacle, Phase, phase_obstacles};
+pub use obstacle::{Obstacle, Phase, phase_obstacles, point_in_triangles};
 pub use wrist::{
     ArmConstraint, ArmResolution, ArmSpace, ArmStats, LazyWristPlane, WristPlane,
     gripper_wrist_offset, uniform_theta_slices,

@@ -288,8 +288,11 @@ impl Dilated {
 }
 
 /// Even-odd ray-parity test of a point against a closed triangle surface: a ray in a fixed,
-/// generic direction is intersected with every triangle.
-pub(crate) fn point_in_triangles(p: DVec3, triangles: &[[DVec3; 3]]) -> bool {
+/// generic direction is intersected with every triangle (Möller–Trumbore). True when the point
+/// lies inside the solid the triangles bound; a point on the surface may go either way, so
+/// callers pair it with a surface-contact test. Shared by the planner's and the gross-motion
+/// planner's exact collision checks.
+pub fn point_in_triangles(p: DVec3, triangles: &[[DVec3; 3]]) -> bool {
     // A generic direction, unlikely to graze edges of axis-aligned or simple meshes.
     let dir = DVec3::new(0.577_215_664_9, 0.331_127_093_5, 0.752_000_011_7).normalize();
     let mut crossings = 0u32;

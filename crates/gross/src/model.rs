@@ -2,7 +2,7 @@
 //! exactly against fixed obstacles; motion checks at a stated resolution.
 
 use glam::{DAffine3, DVec3};
-use handey_armspace::Obstacle;
+use handey_armspace::{Obstacle, point_in_triangles};
 use handey_kinematics::{Robot, affine_to_parry};
 use handey_scene::{Gripper, GripperPart, Polyhedron};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
@@ -682,37 +682,6 @@ fn bounding_radius(shape: &dyn Shape, pose: &Pose) -> f64 {
 /// `qa + t (qb − qa)`.
 pub(crate) fn lerp(qa: &[f64; 6], qb: &[f64; 6], t: f64) -> [f64; 6] {
     std::array::from_fn(|i| qa[i] + t * (qb[i] - qa[i]))
-}
-
-/// Even-odd ray-parity test of a point against a closed triangle surface (a ray in a fixed,
-/// generic direction, Möller–Trumbore intersections).
-pub(crate) fn point_in_triangles(p: DVec3, triangles: &[[DVec3; 3]]) -> bool {
-    let dir = DVec3::new(0.577_215_664_9, 0.331_127_093_5, 0.752_000_011_7).normalize();
-    let mut crossings = 0u32;
-    for [a, b, c] in triangles {
-        let e1 = *b - *a;
-        let e2 = *c - *a;
-        let pv = dir.cross(e2);
-        let det = e1.dot(pv);
-        if det.abs() < 1e-15 {
-            continue;
-        }
-        let inv = 1.0 / det;
-        let tv = p - *a;
-        let u = tv.dot(pv) * inv;
-        if !(0.0..=1.0).contains(&u) {
-            continue;
-        }
-        let qv = tv.cross(e1);
-        let v = dir.dot(qv) * inv;
-        if v < 0.0 || u + v > 1.0 {
-            continue;
-        }
-        if e2.dot(qv) * inv > 0.0 {
-            crossings += 1;
-        }
-    }
-    crossings % 2 == 1
 }
 
 #[cfg(test)]

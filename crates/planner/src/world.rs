@@ -2,6 +2,7 @@
 //! against gripper boxes and robot link shapes (surfaces and containment, so solid ∩ solid).
 
 use glam::{DAffine3, DVec3};
+use handey_armspace::point_in_triangles;
 use handey_scene::{Scene, affine_to_parry};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::intersection_test;
@@ -39,9 +40,10 @@ pub struct Solid {
     pub name: String,
     mesh: TriMesh,
     pose: parry3d_f64::math::Pose,
-    /// World-frame vertices (for containment tests and ray parity).
+    /// World-frame vertices (for containment tests).
     vertices_world: Vec<DVec3>,
-    triangles: Vec<[u32; 3]>,
+    /// World-frame triangles (for the ray-parity inside test).
+    triangles_world: Vec<[DVec3; 3]>,
     aabb: Aabb,
 }
 
@@ -64,10 +66,13 @@ impl Solid {
             message: e.to_string(),
         })?;
         let vertices_world = poly.vertices_world(pose_world_object);
-        let triangles: Vec<[u32; 3]> = poly
+        let triangles_world: Vec<[DVec3; 3]> = poly
             .triangles()
             .iter()
-            .map(|t| t.map(|i| u32::try_from(i).unwrap_or(u32::MAX)))
+            .filter_map(|t| {
+                let [a, b, c] = t.map(|i| vertices_world.get(i).copied());
+                Some([a?, b?, c?])
+            })
             .collect();
         let (lo, hi) = vertices_world.iter().fold(
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
@@ -78,7 +83,7 @@ impl Solid {
             mesh,
             pose: affine_to_parry(pose_world_object),
             vertices_world,
-            triangles,
+            triangles_world,
             aabb: Aabb::new(lo, hi),
         })
     }
@@ -90,19 +95,7 @@ impl Solid {
         if !self.aabb.contains_local_point(p) {
             return false;
         }
-        // A direction with irrational-looking components avoids edges and vertices in practice.
-        let d = DVec3::new(0.573_804_2, 0.436_193_1, 0.693_146_7).normalize();
-        let mut crossings = 0u32;
-        for t in &self.triangles {
-            let [a, b, c] = t.map(|i| self.vertices_world.get(i as usize).copied());
-            let (Some(a), Some(b), Some(c)) = (a, b, c) else {
-                continue;
-            };
-            if ray_hits_triangle(p, d, a, b, c) {
-                crossings += 1;
-            }
-        }
-        crossings % 2 == 1
+        point_in_triangles(p, &self.triangles_world)
     }
 
     /// True when `shape` at world pose `pose` overlaps the solid (touching counts).
@@ -121,29 +114,6 @@ impl Solid {
             .first()
             .is_some_and(|v| shape.contains_point(pose, *v))
     }
-}
-
-/// Möller–Trumbore ray/triangle test for the half-line `p + t·d`, `t > 0`.
-fn ray_hits_triangle(p: DVec3, d: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
-    let e1 = b - a;
-    let e2 = c - a;
-    let h = d.cross(e2);
-    let det = e1.dot(h);
-    if det.abs() < 1e-300 {
-        return false;
-    }
-    let inv = 1.0 / det;
-    let s = p - a;
-    let u = s.dot(h) * inv;
-    if !(0.0..=1.0).contains(&u) {
-        return false;
-    }
-    let q = s.cross(e1);
-    let v = d.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
-        return false;
-    }
-    e2.dot(q) * inv > 0.0
 }
 
 /// The solids of one phase: every scene object (table included) and the part at that phase.
