@@ -15,6 +15,18 @@ use crate::sphere::{NormalIndex, fibonacci_normals, reference_axis};
 /// Table file format version; bump when the layout or the sampling rules change.
 pub const TABLE_FORMAT_VERSION: u32 = 1;
 
+/// The eight corners of a region cell as index offsets, lower corner first, upper corner last.
+const CELL_CORNERS: [(usize, usize, usize); 8] = [
+    (0, 0, 0),
+    (1, 0, 0),
+    (0, 1, 0),
+    (1, 1, 0),
+    (0, 0, 1),
+    (1, 0, 1),
+    (0, 1, 1),
+    (1, 1, 1),
+];
+
 const MAGIC: &[u8] = b"HANDEY-ORIENTATION-RANGE-TABLE\n";
 const BODY_SEPARATOR: &[u8] = b"\n%%BODY%%\n";
 const REFERENCE_AXIS_RULE: &str =
@@ -441,16 +453,7 @@ impl Table {
             .map(|r| {
                 let (i, j, k) = (r % nx, (r / nx) % ny, r / (nx * ny));
                 let mut members = Vec::with_capacity(9);
-                for (di, dj, dk) in [
-                    (0, 0, 0),
-                    (1, 0, 0),
-                    (0, 1, 0),
-                    (1, 1, 0),
-                    (0, 0, 1),
-                    (1, 0, 1),
-                    (0, 1, 1),
-                    (1, 1, 1),
-                ] {
+                for (di, dj, dk) in CELL_CORNERS {
                     members.push(corner_index(i + di, j + dj, k + dk));
                 }
                 members.push(corner_count + r);
@@ -569,19 +572,7 @@ impl Table {
         let mut out = [DVec3::ZERO; 9];
         let mut lo = DVec3::ZERO;
         let mut hi = DVec3::ZERO;
-        for (slot, (di, dj, dk)) in [
-            (0, 0, 0),
-            (1, 0, 0),
-            (0, 1, 0),
-            (1, 1, 0),
-            (0, 0, 1),
-            (1, 0, 1),
-            (0, 1, 1),
-            (1, 1, 1),
-        ]
-        .into_iter()
-        .enumerate()
-        {
+        for (slot, (di, dj, dk)) in CELL_CORNERS.into_iter().enumerate() {
             out[slot] = DVec3::new(bound(0, i + di), bound(1, j + dj), bound(2, k + dk));
             if slot == 0 {
                 lo = out[slot];

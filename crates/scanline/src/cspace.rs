@@ -254,7 +254,12 @@ impl CspaceSlice {
             )
         };
         self.stats.intervals += out.intervals;
-        // Rows filled by several intervals together.
+        self.mark_full_rows();
+        pairs
+    }
+
+    /// Marks the rows that several intervals filled together (each write only checks its own).
+    fn mark_full_rows(&mut self) {
         let words = self.words;
         for (yi, full) in self.row_full.iter_mut().enumerate() {
             if !*full && row_is_full(&self.bits[yi * words..(yi + 1) * words], self.width) {
@@ -262,7 +267,6 @@ impl CspaceSlice {
                 self.full_rows += 1;
             }
         }
-        pairs
     }
 
     /// Merge by OR-ing every interval straight into the bit rows (obstacle-row-major, so consecutive
@@ -315,13 +319,7 @@ impl CspaceSlice {
                 pairs += (orow.len() * sruns.len()) as u64;
             }
         }
-        // Rows filled by several intervals together.
-        for (yi, full) in self.row_full.iter_mut().enumerate() {
-            if !*full && row_is_full(&self.bits[yi * words..(yi + 1) * words], self.width) {
-                *full = true;
-                self.full_rows += 1;
-            }
-        }
+        self.mark_full_rows();
         pairs
     }
 
