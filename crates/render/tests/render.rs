@@ -67,3 +67,360 @@ fn y_axis_points_up() {
     assert!(rect.contains("y=\"0\""), "{rect}");
     assert!(rect.contains("height=\"36\""), "{rect}");
 }
+
+/// The 3-D HTML view: embedded JSON round-trips, bad input is named, the page draws in Chromium.
+mod view3d {
+    use handey_render::{RenderError, View3d};
+    use proptest::prelude::*;
+    use std::path::{Path, PathBuf};
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+
+    /// An axis-aligned box from `lo` to `hi`: 8 vertices (bit 0 = x, bit 1 = y, bit 2 = z at
+    /// `hi`) and 12 triangles, counter-clockwise seen from outside.
+    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let v = (0..8)
+            .map(|i| {
+                [
+                    if i & 1 == 0 { lo[0] } else { hi[0] },
+                    if i & 2 == 0 { lo[1] } else { hi[1] },
+                    if i & 4 == 0 { lo[2] } else { hi[2] },
+                ]
+            })
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let t = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        (v, t)
+    }
+
+    #[test]
+    fn cuboid_triangles_face_outward() {
+        let (v, t) = cuboid([0.0, 0.0, 0.0], [1.0, 2.0, 3.0]);
+        let c = [0.5, 1.0, 1.5];
+        for tri in t {
+            let [a, b, d] = tri.map(|i| v[i as usize]);
+            let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let e2 = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
+            let n = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            let out = (0..3).map(|k| n[k] * (a[k] - c[k])).sum::<f64>();
+            assert!(out > 0.0, "{tri:?} faces inward");
+        }
+    }
+
+    /// Two cubes and an arm-like link (36 visible triangles), a path, a marker, and a hidden
+    /// layer with one more cube.
+    fn sample() -> View3d {
+        let mut view = View3d::new("two cubes & a <path>");
+        let scene = view.layer("scene", true);
+        let robot = view.layer("robot at grasp (pickup)", true);
+        let hidden = view.layer("robot at start", false);
+        let (v, t) = cuboid([-0.4, -0.4, -0.02], [0.4, 0.4, 0.0]);
+        view.mesh(scene, "table", &v, &t, "#a08060", 1.0).unwrap();
+        let (v, t) = cuboid([0.1, 0.1, 0.0], [0.16, 0.16, 0.06]);
+        view.mesh(scene, "part", &v, &t, "#b03030", 1.0).unwrap();
+        let (v, t) = cuboid([-0.05, -0.05, 0.0], [0.05, 0.05, 0.5]);
+        view.mesh(robot, "link 1", &v, &t, "#6070a0", 0.6).unwrap();
+        let (v, t) = cuboid([-0.3, 0.2, 0.0], [-0.2, 0.3, 0.4]);
+        view.mesh(hidden, "link 1", &v, &t, "#6070a0", 1.0).unwrap();
+        view.polyline(
+            robot,
+            "gripper path",
+            &[[0.0, 0.0, 0.55], [0.13, 0.13, 0.3], [0.13, 0.13, 0.1]],
+            "#1060c0",
+        )
+        .unwrap();
+        view.marker(robot, "grasp", [0.13, 0.13, 0.03], "#108010")
+            .unwrap();
+        view
+    }
+
+    const DATA_OPEN: &str = r#"<script id="handey-view3d-data" type="application/json">"#;
+
+    fn embedded_json(html: &str) -> serde_json::Value {
+        let start = html.find(DATA_OPEN).expect("data element") + DATA_OPEN.len();
+        let len = html[start..].find("</script>").expect("end of data");
+        serde_json::from_str(&html[start..start + len]).expect("embedded JSON parses")
+    }
+
+    fn floats(v: &serde_json::Value) -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn the_page_is_self_contained_and_escapes_the_title() {
+        let html = sample().to_html();
+        for external in ["http:", "https:", "src=", "href=", "@import", "url("] {
+            assert!(!html.contains(external), "page refers to {external}");
+        }
+        assert!(html.contains("<title>two cubes &amp; a &lt;path&gt;</title>"));
+        let json = embedded_json(&html);
+        assert_eq!(json["title"], "two cubes & a <path>");
+        assert_eq!(json["layers"][2]["name"], "robot at start");
+        assert_eq!(json["layers"][2]["visible"], false);
+        assert_eq!(json["meshes"].as_array().unwrap().len(), 4);
+        assert_eq!(json["meshes"][2]["opacity"].as_f64(), Some(0.6));
+        assert_eq!(json["markers"][0]["label"], "grasp");
+        assert_eq!(floats(&json["markers"][0]["point"]), [0.13, 0.13, 0.03]);
+        assert_eq!(sample().visible_triangle_count(), 36);
+    }
+
+    #[test]
+    fn bad_input_names_the_item_and_what_is_wrong() {
+        let mut view = View3d::new("t");
+        let l = view.layer("scene", true);
+        let (v, t) = cuboid([0.0; 3], [1.0; 3]);
+        let err = view
+            .mesh(l, "gripper body", &v, &[[0, 1, 2], [0, 8, 1]], "#000", 1.0)
+            .unwrap_err();
+        assert_eq!(
+            err,
+            RenderError::TriangleIndexOutOfRange {
+                mesh: "gripper body".into(),
+                triangle: 1,
+                vertex: 8,
+                vertex_count: 8
+            }
+        );
+        assert!(err.to_string().contains("gripper body"), "{err}");
+        let err = view.mesh(l, "part", &v, &t, "red", 1.0).unwrap_err();
+        assert!(matches!(err, RenderError::BadColour { .. }), "{err:?}");
+        assert!(err.to_string().contains("#rrggbb"), "{err}");
+        let err = view.mesh(l, "part", &v, &t, "#fff", 1.5).unwrap_err();
+        assert!(matches!(err, RenderError::BadOpacity { .. }), "{err:?}");
+        let err = view.mesh(l, "part", &v, &t, "#fff", f64::NAN).unwrap_err();
+        assert!(matches!(err, RenderError::BadOpacity { .. }), "{err:?}");
+        let err = view
+            .polyline(l, "path", &[[0.0; 3], [0.0, f64::INFINITY, 0.0]], "#123456")
+            .unwrap_err();
+        assert_eq!(
+            err,
+            RenderError::NonFiniteCoordinate {
+                kind: "polyline",
+                name: "path".into(),
+                index: 1,
+                axis: 'y',
+                value: f64::INFINITY
+            }
+        );
+        let err = view.polyline(l, "path", &[], "#123456").unwrap_err();
+        assert!(matches!(err, RenderError::EmptyPolyline { .. }), "{err:?}");
+        let other = View3d::new("other").layer("a", true);
+        let mut empty = View3d::new("no layers");
+        let err = empty.marker(other, "m", [0.0; 3], "#000").unwrap_err();
+        assert!(matches!(
+            err,
+            RenderError::UnknownLayer {
+                layer: 0,
+                layer_count: 0,
+                ..
+            }
+        ));
+        // Nothing bad was stored.
+        assert!(
+            embedded_json(&view.to_html())["meshes"]
+                .as_array()
+                .unwrap()
+                .is_empty()
+        );
+    }
+
+    fn arb_mesh() -> impl Strategy<Value = (Vec<[f64; 3]>, Vec<[u32; 3]>)> {
+        prop::collection::vec(prop::array::uniform3(-20.0..20.0f64), 1..30).prop_flat_map(|v| {
+            let n = v.len() as u32;
+            let tris = prop::collection::vec(prop::array::uniform3(0..n), 0..40);
+            (Just(v), tris)
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn embedded_json_holds_exactly_the_rounded_geometry(
+            (v, t) in arb_mesh(),
+            opacity in 0.0..=1.0f64,
+        ) {
+            let mut view = View3d::new("p");
+            let l = view.layer("scene", true);
+            view.mesh(l, "m", &v, &t, "#AbCdEf", opacity).unwrap();
+            let html = view.to_html();
+            prop_assert_eq!(&html, &view.clone().to_html());
+            let json = embedded_json(&html);
+            let mesh = &json["meshes"][0];
+            prop_assert_eq!(&mesh["colour"], "#abcdef");
+            let got = floats(&mesh["vertices"]);
+            prop_assert_eq!(got.len(), 3 * v.len());
+            for (g, want) in got.iter().zip(v.iter().flatten()) {
+                // Within half a tenth of a millimetre and on the 0.1 mm grid.
+                prop_assert!((g - want).abs() <= 0.5e-4 + 1e-12, "{} vs {}", g, want);
+                prop_assert!((g * 1e4 - (g * 1e4).round()).abs() < 1e-6, "{} off grid", g);
+            }
+            let idx: Vec<u64> = mesh["triangles"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_u64().unwrap())
+                .collect();
+            let want: Vec<u64> = t.iter().flatten().map(|&i| u64::from(i)).collect();
+            prop_assert_eq!(idx, want);
+            prop_assert_eq!(view.visible_triangle_count(), t.len());
+        }
+
+        #[test]
+        fn the_first_bad_index_is_reported(
+            (v, mut t) in arb_mesh(),
+            at in any::<prop::sample::Index>(),
+            corner in 0..3usize,
+            excess in 0..5u32,
+        ) {
+            t.push([0, 0, 0]);
+            let k = at.index(t.len());
+            t[k][corner] = v.len() as u32 + excess;
+            // Reference: scan in order for the first index not below the vertex count.
+            let (tri, vertex) = t
+                .iter()
+                .enumerate()
+                .find_map(|(i, f)| f.iter().find(|&&x| x as usize >= v.len()).map(|&x| (i, x)))
+                .unwrap();
+            let mut view = View3d::new("p");
+            let l = view.layer("scene", true);
+            let err = view.mesh(l, "m", &v, &t, "#000", 1.0).unwrap_err();
+            prop_assert_eq!(err, RenderError::TriangleIndexOutOfRange {
+                mesh: "m".into(), triangle: tri, vertex, vertex_count: v.len()
+            });
+        }
+    }
+
+    /// `HANDEY_CHROMIUM`, else /usr/bin/chromium, else `chromium` on PATH.
+    fn chromium() -> PathBuf {
+        if let Some(p) = std::env::var_os("HANDEY_CHROMIUM") {
+            return PathBuf::from(p);
+        }
+        let default = Path::new("/usr/bin/chromium");
+        if default.exists() {
+            return default.to_path_buf();
+        }
+        if let Some(path) = std::env::var_os("PATH") {
+            for dir in std::env::split_paths(&path) {
+                let c = dir.join("chromium");
+                if c.is_file() {
+                    return c;
+                }
+            }
+        }
+        panic!(
+            "no Chromium for the headless load test: install chromium \
+             (apt-get install -y chromium) or set HANDEY_CHROMIUM"
+        );
+    }
+
+    /// Loads `html` from a file in headless Chromium (fresh profile, no network, killed after
+    /// 60 s) and returns the `<body ...>` start tag of the DOM after the scripts ran.
+    fn headless_body_tag(html: &str) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        let page = dir.path().join("view.html");
+        std::fs::write(&page, html).unwrap();
+        if let Some(out) = std::env::var_os("HANDEY_VIEW3D_OUT") {
+            std::fs::write(out, html).unwrap();
+        }
+        let profile = dir.path().join("profile");
+        let stdout = dir.path().join("dom.html");
+        let stderr = dir.path().join("stderr.txt");
+        let mut child = Command::new(chromium())
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--virtual-time-budget=5000",
+                "--dump-dom",
+            ])
+            .arg(format!("--user-data-dir={}", profile.display()))
+            .arg(format!("file://{}", page.display()))
+            .stdin(Stdio::null())
+            .stdout(std::fs::File::create(&stdout).unwrap())
+            .stderr(std::fs::File::create(&stderr).unwrap())
+            .spawn()
+            .expect("start chromium");
+        let start = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if start.elapsed() > Duration::from_secs(60) {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!(
+                    "chromium did not finish within 60 s; stderr:\n{}",
+                    std::fs::read_to_string(&stderr).unwrap_or_default()
+                );
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        let dom = std::fs::read_to_string(&stdout).unwrap();
+        let err = std::fs::read_to_string(&stderr).unwrap_or_default();
+        assert!(
+            status.success(),
+            "chromium failed ({status}); stderr:\n{err}"
+        );
+        let at = dom
+            .find("<body")
+            .unwrap_or_else(|| panic!("no <body> in the dumped DOM; stderr:\n{err}"));
+        let end = dom[at..].find('>').unwrap();
+        dom[at..=at + end].to_string()
+    }
+
+    fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+        let key = format!("{name}=\"");
+        let start = tag.find(&key)? + key.len();
+        let len = tag[start..].find('"')?;
+        Some(&tag[start..start + len])
+    }
+
+    #[test]
+    fn the_page_draws_every_visible_triangle_in_headless_chromium() {
+        let view = sample();
+        let body = headless_body_tag(&view.to_html());
+        assert_eq!(attribute(&body, "data-render"), Some("ok"), "{body}");
+        // 3 visible cuboids × 12 triangles; the hidden layer's cuboid is not drawn.
+        assert_eq!(attribute(&body, "data-triangles"), Some("36"), "{body}");
+        assert_eq!(view.visible_triangle_count(), 36);
+    }
+
+    #[test]
+    fn a_script_error_is_reported_not_ok() {
+        // Break the canvas before the view's script runs: its first frame must fail.
+        let html = sample().to_html().replacen(
+            "<canvas id=\"view\"></canvas>",
+            "<canvas id=\"view\"></canvas><script>CanvasRenderingContext2D.prototype.fill = \
+             function () { throw new Error(\"injected failure\"); };</script>",
+            1,
+        );
+        let body = headless_body_tag(&html);
+        let render = attribute(&body, "data-render").unwrap_or("");
+        assert!(render.starts_with("error: "), "{body}");
+        assert!(render.contains("injected failure"), "{body}");
+    }
+}
