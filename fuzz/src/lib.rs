@@ -136,44 +136,17 @@ pub fn rasterize_target(data: &[u8]) {
     for coverage in [Coverage::CellCentre, Coverage::Conservative] {
         let r = rasterize(&poly, &frame, coverage).unwrap();
         let reference = Bitmap::rasterize(std::slice::from_ref(&poly), &frame, coverage).unwrap();
-        let r_bits = Bitmap::from_region(&r);
-        if coverage == Coverage::CellCentre {
-            assert_eq!(r_bits, reference, "{coverage:?} of {poly:?} on {frame:?}");
-        } else {
-            // On this lattice an edge can pass exactly through a cell's corner or along its side
-            // (touching the closed square, meeting no interior): those ties may go either way.
-            // Every other cell must agree with the reference.
-            for j in 0..i64::from(height) {
-                for i in 0..i64::from(width) {
-                    if r_bits.get(i, j) != reference.get(i, j) {
-                        assert!(
-                            touches_only(&poly, &frame, i, j),
-                            "{coverage:?} of {poly:?} on {frame:?}: cell ({i}, {j}) is {} but the reference says {}",
-                            r_bits.get(i, j),
-                            reference.get(i, j)
-                        );
-                    }
-                }
-            }
-        }
+        // On this dyadic lattice every crossing is exact: both coverages must equal the
+        // reference cell for cell, boundary ties (an edge exactly through a corner or along a
+        // side) included.
+        assert_eq!(
+            Bitmap::from_region(&r),
+            reference,
+            "{coverage:?} of {poly:?} on {frame:?}"
+        );
         got.push(r);
     }
     assert!(got[0].difference(&got[1]).is_empty());
-}
-
-/// True when `poly`'s edges meet cell `(i, j)`'s closed square but not the square shrunk by
-/// 1e-9 cell on each side (a boundary tie), and its centre is outside.
-fn touches_only(poly: &Polygon, frame: &Frame, i: i64, j: i64) -> bool {
-    let h = frame.cell;
-    let x0 = frame.origin[0] + h * i as f64;
-    let y0 = frame.origin[1] + h * j as f64;
-    let box_meets = |e: f64| {
-        poly.edges().any(|(a, b)| {
-            handey_scanline::dense::segment_meets_box(a, b, [x0 + e, x0 + h - e], [y0 + e, y0 + h - e])
-        })
-    };
-    let centre = [x0 + 0.5 * h, y0 + 0.5 * h];
-    !poly.contains_point(centre) && box_meets(-1e-9 * h) && !box_meets(1e-9 * h)
 }
 
 fn region_from(b: &mut Bytes<'_>, width: u32, height: u32, runs: usize) -> Region {
@@ -295,7 +268,8 @@ pub fn plan_gripper_only(data: &[u8]) {
     let Ok(scene) = Scene::from_str(&text, Path::new("../fixtures/scenes/fuzz.ron")) else {
         return;
     };
-    let planner = handey_planner::Planner::new(&scene, None, handey_planner::PlanOptions::default());
+    let planner =
+        handey_planner::Planner::new(&scene, None, handey_planner::PlanOptions::default());
     if let Ok(outcome) = planner.plan() {
         let r = &outcome.report;
         if r.feasible {

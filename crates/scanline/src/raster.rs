@@ -38,8 +38,11 @@ pub enum Coverage {
     CellCentre,
     /// Every cell whose closed square meets the closed polygon (interior or boundary): all cells
     /// the polygon touches, including those touched only by a segment or a single point (a cell
-    /// touched exactly on its border counts, so both neighbours of a grid line are taken). Use
-    /// for obstacles.
+    /// touched exactly on its border counts, so both neighbours of a grid line are taken, and
+    /// all four cells round a grid corner an edge passes through). Ties are decided exactly when
+    /// the coordinates are exact in binary relative to the grid (e.g. multiples of a
+    /// power-of-two fraction of a power-of-two cell); otherwise a touch of measure zero is
+    /// decided by rounding, like any floating-point predicate. Use for obstacles.
     Conservative,
 }
 
@@ -153,6 +156,8 @@ pub(crate) fn edge_x_at(p: [f64; 2], q: [f64; 2], y: f64) -> f64 {
 struct EdgeLine {
     x0: f64,
     y0: f64,
+    dx: f64,
+    dy: f64,
     slope: f64,
 }
 
@@ -160,16 +165,31 @@ impl EdgeLine {
     #[inline]
     fn new(p: [f64; 2], q: [f64; 2]) -> EdgeLine {
         let (lo, hi) = if p[1] < q[1] { (p, q) } else { (q, p) };
+        let (dx, dy) = (hi[0] - lo[0], hi[1] - lo[1]);
         EdgeLine {
             x0: lo[0],
             y0: lo[1],
-            slope: (hi[0] - lo[0]) / (hi[1] - lo[1]),
+            dx,
+            dy,
+            slope: dx / dy,
         }
     }
 
+    /// The crossing used for cell centres (bit-identical with the dense reference).
     #[inline]
     fn x_at(&self, y: f64) -> f64 {
         self.x0 + (y - self.y0) * self.slope
+    }
+
+    /// The crossing used for conservative coverage, `x0 + ((y - y0) · dx) / dy`: one rounding
+    /// fewer than [`EdgeLine::x_at`] (no rounded slope), so when the product is exact (few-bit
+    /// coordinates, e.g. vertices on a dyadic lattice of the grid) and the true crossing is a
+    /// float, the result is that float exactly. An edge through a cell corner then lands on the
+    /// corner and both cells that touch it only there are kept, as the closed-square rule (and
+    /// the dense reference) says.
+    #[inline]
+    fn x_at_exact(&self, y: f64) -> f64 {
+        self.x0 + ((y - self.y0) * self.dx) / self.dy
     }
 }
 
@@ -467,8 +487,8 @@ fn convex_spans(
             let (xl, xr) = match line {
                 None => (xlo, xhi),
                 Some(line) => {
-                    let xa = line.x_at(band_lo.max(ylo)).clamp(xlo, xhi);
-                    let xb = line.x_at(band_hi.min(yhi)).clamp(xlo, xhi);
+                    let xa = line.x_at_exact(band_lo.max(ylo)).clamp(xlo, xhi);
+                    let xb = line.x_at_exact(band_hi.min(yhi)).clamp(xlo, xhi);
                     (xa.min(xb), xa.max(xb))
                 }
             };
@@ -513,8 +533,8 @@ fn edge_spans(poly: &Polygon, frame: &Frame, m: f64, out: &mut RegionBuilder) {
             } else {
                 let ya = (boundary_coord(oy, h, j) - m).max(ylo);
                 let yb = (boundary_coord(oy, h, j + 1) + m).min(yhi);
-                let xa = line.x_at(ya).clamp(xlo, xhi);
-                let xb = line.x_at(yb).clamp(xlo, xhi);
+                let xa = line.x_at_exact(ya).clamp(xlo, xhi);
+                let xb = line.x_at_exact(yb).clamp(xlo, xhi);
                 (xa.min(xb), xa.max(xb))
             };
             let i0 = first_true(nw, (xl - m - ox) * inv_h, |i| {

@@ -190,6 +190,105 @@ mod rasterisation {
         }
     }
 
+    /// Rings with vertices on grid lines (multiples of the cell size from the origin) or on the
+    /// quarter-cell lattice, and edges through grid corners (`corner ± s·(a, b)·h/4`, slopes
+    /// like 7/3 whose rounded value misses the corner), on a dyadic grid: every coordinate,
+    /// product and grid line is then an exact float, so the closed-square rule is decided
+    /// exactly by both the rasteriser and the reference.
+    fn grid_line_case() -> impl Strategy<Value = (Polygon, Frame)> {
+        let vertex = ((-6i32..26, 0i32..4), (-6i32..26, 0i32..4));
+        let ring = (
+            0usize..3,
+            prop::collection::vec(vertex, 1..8),
+            (
+                (0i32..20, 0i32..20),
+                (-7i32..8, -7i32..8),
+                (1i32..24, 1i32..24),
+            ),
+        );
+        (
+            0usize..4,
+            (-8i32..8, -8i32..8),
+            (1u32..20, 1u32..20),
+            prop::collection::vec(ring, 1..3),
+        )
+            .prop_map(|(hk, (ox, oy), (w, hh), rings)| {
+                let h = [1.0, 0.5, 0.25, 2.0][hk];
+                let origin = [f64::from(ox) * h / 4.0, f64::from(oy) * h / 4.0];
+                let frame = Frame::new(origin, h, w, hh).unwrap();
+                // A grid line plus `quarter` quarter cells.
+                let at = |o: f64, (k, quarter): (i32, i32)| {
+                    o + f64::from(k) * h + f64::from(quarter) * h / 4.0
+                };
+                let rings = rings
+                    .into_iter()
+                    .map(|(kind, vs, ((ci, cj), (a, b), (s, t)))| {
+                        let mut ring: Vec<[f64; 2]> = vs
+                            .into_iter()
+                            .map(|(x, y)| [at(origin[0], x), at(origin[1], y)])
+                            .collect();
+                        if kind > 0 {
+                            let c = [at(origin[0], (ci, 0)), at(origin[1], (cj, 0))];
+                            let (a, b) = if (a, b) == (0, 0) { (7, 3) } else { (a, b) };
+                            let d = [f64::from(a) * h / 4.0, f64::from(b) * h / 4.0];
+                            let p = [c[0] - f64::from(s) * d[0], c[1] - f64::from(s) * d[1]];
+                            let q = [c[0] + f64::from(t) * d[0], c[1] + f64::from(t) * d[1]];
+                            // kind 1: the segment alone; kind 2: a triangle with that edge.
+                            ring.truncate(kind - 1);
+                            ring.splice(0..0, [p, q]);
+                        }
+                        ring
+                    })
+                    .collect();
+                (Polygon::new(rings), frame)
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Vertices and edges on grid lines: edges through cell corners, along cell sides,
+        /// vertices on corners. Both the general path (several rings, non-convex) and the convex
+        /// path (first ring alone) must equal the closed-square reference exactly.
+        #[test]
+        fn grid_line_ties_match_dense((poly, frame) in grid_line_case()) {
+            let first = Polygon::from_ring(poly.rings[0].clone());
+            for p in [&poly, &first] {
+                let fast = rasterize(p, &frame, Coverage::Conservative).unwrap();
+                let slow = Bitmap::rasterize(std::slice::from_ref(p), &frame, Coverage::Conservative).unwrap();
+                prop_assert_eq!(Bitmap::from_region(&fast), slow, "{:?} on {:?}", p, frame);
+                let centre = rasterize(p, &frame, Coverage::CellCentre).unwrap();
+                let slow = Bitmap::rasterize(std::slice::from_ref(p), &frame, Coverage::CellCentre).unwrap();
+                prop_assert_eq!(Bitmap::from_region(&centre), slow);
+            }
+        }
+    }
+
+    /// Regression (found by the `rasterize` fuzz target): the edge (2.625, 7.0625)–(-3.9375,
+    /// 1.125) passes exactly through the corner (0, 4.6875) of a 0.25 m grid at origin (-0.75,
+    /// 1.9375), i.e. the corner between cells i = 2, 3 and j = 10, 11. The closed squares of
+    /// (3, 10) and (2, 11) touch the edge only at that corner; conservative coverage keeps
+    /// them (the rounded slope used to put the crossing a hair off the corner and drop one).
+    #[test]
+    fn edge_through_a_cell_corner_keeps_both_touching_cells() {
+        let frame = Frame::new([-0.75, 1.9375], 0.25, 24, 24).unwrap();
+        let (a, b) = ([2.625, 7.0625], [-3.9375, 1.125]);
+        for poly in [
+            Polygon::from_ring(vec![a, b]),
+            Polygon::from_ring(vec![a, b, [2.625, 1.125]]),
+            Polygon::from_ring(vec![a, [-3.9375, 7.0625], b]),
+        ] {
+            let r = rasterize(&poly, &frame, Coverage::Conservative).unwrap();
+            for (i, j) in [(2, 10), (3, 10), (2, 11), (3, 11)] {
+                assert!(r.contains(i, j), "cell ({i}, {j}) of {poly:?}");
+            }
+            let slow =
+                Bitmap::rasterize(std::slice::from_ref(&poly), &frame, Coverage::Conservative)
+                    .unwrap();
+            assert_eq!(Bitmap::from_region(&r), slow, "{poly:?}");
+        }
+    }
+
     #[test]
     fn non_finite_coordinates_are_clear_errors() {
         let frame = Frame::new([0.0, 0.0], 0.1, 10, 10).unwrap();
