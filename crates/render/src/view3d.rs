@@ -7,8 +7,15 @@
 //! script (perspective projection, painter's algorithm, flat Lambert shading). The page needs no
 //! WebGL or GPU, so it also renders in headless browsers.
 //!
-//! After its first frame the script sets `data-render="ok"` and `data-triangles="<count drawn>"`
-//! on `<body>`; an uncaught script error sets `data-render="error: <message>"` instead.
+//! Drawing: opaque meshes are taken as closed solids, so their back faces are culled; see-through
+//! meshes are shaded on both sides. For depth sorting, opaque triangles longer than 1/16 of the
+//! scene's diagonal are cut into pieces (longest edge first), which keeps big faces such as a
+//! table top from hiding what stands on them; polylines and markers are drawn on top.
+//!
+//! After its first frame the script sets, on `<body>`, `data-render="ok"`,
+//! `data-triangles="<n>"` (the triangles of visible layers in front of the camera, culled back
+//! faces included) and `data-filled="<n>"` (the canvas triangles actually filled, pieces
+//! included); an uncaught script error sets `data-render="error: <message>"` instead.
 
 use crate::error::RenderError;
 use std::fmt::Write as _;
@@ -83,7 +90,8 @@ impl View3d {
 
     /// Adds a triangle mesh: `vertices` in the world frame, `triangles` as 0-based vertex indices
     /// ordered counter-clockwise seen from outside, flat-shaded in `colour` (CSS hex, `"#rgb"` or
-    /// `"#rrggbb"`) with `opacity` in `0..=1`.
+    /// `"#rrggbb"`) with `opacity` in `0..=1`. An opaque mesh (`opacity == 1`) should be a
+    /// closed solid: its back faces are not drawn.
     pub fn mesh(
         &mut self,
         layer: LayerId,
@@ -175,8 +183,9 @@ impl View3d {
         Ok(())
     }
 
-    /// The number of triangles in initially visible layers: what the page draws in its first
-    /// frame (as `data-triangles`) when the whole scene is in front of the camera.
+    /// The number of triangles in initially visible layers: the page's first-frame
+    /// `data-triangles` when the whole scene is in front of the camera (it always is for the
+    /// initial view, which looks at the visible geometry from outside its bounding sphere).
     pub fn visible_triangle_count(&self) -> usize {
         self.meshes
             .iter()
@@ -419,23 +428,46 @@ const SCRIPT: &str = r##"
   function cross(a, b) {
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
   }
-  function unit(a) { var n = Math.sqrt(dot(a, a)); return n > 0 ? scale(a, 1 / n) : [0, 0, 0]; }
+  function length(a) { return Math.sqrt(dot(a, a)); }
+  function unit(a) { var n = length(a); return n > 0 ? scale(a, 1 / n) : [0, 0, 0]; }
   function triples(flat) {
     var out = [];
     for (var i = 0; i + 2 < flat.length; i += 3) out.push([flat[i], flat[i + 1], flat[i + 2]]);
     return out;
   }
+  function append(dst, src) { for (var i = 0; i < src.length; i++) dst.push(src[i]); }
   function rgb(hex) {
     return [1, 3, 5].map(function (i) { return parseInt(hex.substr(i, 2), 16); });
   }
 
-  // Geometry, with world-frame face normals (CCW seen from outside).
-  var meshes = data.meshes.map(function (m) {
-    var v = triples(m.vertices), t = triples(m.triangles);
-    var n = t.map(function (f) {
-      return unit(cross(sub(v[f[1]], v[f[0]]), sub(v[f[2]], v[f[0]])));
+  // Geometry, with world-frame face normals (CCW seen from outside). Opaque triangles longer
+  // than 1/16 of the whole scene's diagonal are cut (longest edge first) into pieces that are
+  // depth-sorted on their own, so that a big table top does not hide what stands on its far half.
+  var verts = data.meshes.map(function (m) { return triples(m.vertices); }), all = [];
+  verts.forEach(function (v) { append(all, v); });
+  data.polylines.forEach(function (p) { append(all, triples(p.points)); });
+  var split = Math.max(extent(all) / 16, 1e-9);
+  function cut(a, b, c, k, level, out) {
+    var ab = length(sub(b, a)), bc = length(sub(c, b)), ca = length(sub(a, c));
+    var longest = Math.max(ab, bc, ca);
+    if (longest <= split || level >= 10) { out.push({ k: k, p: [a, b, c] }); return; }
+    if (longest === ab) {
+      var m = scale(add(a, b), 0.5); cut(a, m, c, k, level + 1, out); cut(m, b, c, k, level + 1, out);
+    } else if (longest === bc) {
+      m = scale(add(b, c), 0.5); cut(a, b, m, k, level + 1, out); cut(a, m, c, k, level + 1, out);
+    } else {
+      m = scale(add(c, a), 0.5); cut(a, b, m, k, level + 1, out); cut(m, b, c, k, level + 1, out);
+    }
+  }
+  var meshes = data.meshes.map(function (m, im) {
+    var v = verts[im], t = triples(m.triangles), pieces = [], opaque = m.opacity >= 1;
+    var n = t.map(function (f, k) {
+      var a = v[f[0]], b = v[f[1]], c = v[f[2]];
+      cut(a, b, c, k, opaque ? 0 : 10, pieces);
+      return unit(cross(sub(b, a), sub(c, a)));
     });
-    return { layer: m.layer, v: v, t: t, n: n, rgb: rgb(m.colour), opacity: m.opacity };
+    return { layer: m.layer, v: v, t: t, n: n, pieces: pieces, rgb: rgb(m.colour),
+             opacity: m.opacity, opaque: opaque };
   });
   var polylines = data.polylines.map(function (p) {
     return { layer: p.layer, name: p.name, colour: p.colour, pts: triples(p.points) };
@@ -444,21 +476,23 @@ const SCRIPT: &str = r##"
     return { layer: m.layer, label: m.label, colour: m.colour, p: triples(m.point)[0] };
   });
 
-  function bounds() {
+  function box(points) {
     var lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
-    function grow(p) {
+    points.forEach(function (p) {
       for (var k = 0; k < 3; k++) { lo[k] = Math.min(lo[k], p[k]); hi[k] = Math.max(hi[k], p[k]); }
-    }
-    meshes.forEach(function (m) { if (visible[m.layer]) m.v.forEach(grow); });
-    polylines.forEach(function (p) { if (visible[p.layer]) p.pts.forEach(grow); });
-    markers.forEach(function (m) { if (visible[m.layer]) grow(m.p); });
+    });
     if (!(lo[0] <= hi[0])) { lo = [-0.5, -0.5, -0.5]; hi = [0.5, 0.5, 0.5]; }
     return [lo, hi];
   }
+  function extent(points) { var b = box(points); return length(sub(b[1], b[0])); }
 
   // Initial camera: at the visible geometry's bounding-box centre, from a 3/4 view above.
   function resetView() {
-    var b = bounds(), r = Math.max(0.5 * Math.sqrt(dot(sub(b[1], b[0]), sub(b[1], b[0]))), 1e-3);
+    var pts = [];
+    meshes.forEach(function (m) { if (visible[m.layer]) append(pts, m.v); });
+    polylines.forEach(function (p) { if (visible[p.layer]) append(pts, p.pts); });
+    markers.forEach(function (m) { if (visible[m.layer]) pts.push(m.p); });
+    var b = box(pts), r = Math.max(0.5 * length(sub(b[1], b[0])), 1e-3);
     cam = { target: scale(add(b[0], b[1]), 0.5), dist: 1.15 * r / Math.sin(FOV / 2),
             az: AZ0, el: EL0 };
   }
@@ -505,19 +539,27 @@ const SCRIPT: &str = r##"
     }
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     ctx.globalAlpha = 1; ctx.fillStyle = "#f4f4f2"; ctx.fillRect(0, 0, W, H);
-    var B = basis(), faces = [];
+    var B = basis(), faces = [], taken = 0;
     meshes.forEach(function (m) {
       if (!visible[m.layer]) return;
-      var P = m.v.map(function (p) { return project(B, p); });
+      var P = m.v.map(function (p) { return project(B, p); }), col = [];
       m.t.forEach(function (f, k) {
-        var a = P[f[0]], b = P[f[1]], c = P[f[2]];
-        if (a[2] < B.near || b[2] < B.near || c[2] < B.near) return;  // behind the camera
+        col.push(null);
+        if (P[f[0]][2] < B.near || P[f[1]][2] < B.near || P[f[2]][2] < B.near) return;  // behind
+        taken++;
         var n = m.n[k];
-        if (dot(n, sub(B.eye, m.v[f[0]])) < 0) n = scale(n, -1);  // two-sided shading
+        if (dot(n, sub(B.eye, m.v[f[0]])) < 0) {
+          if (m.opaque) return;  // a back face of a closed solid is hidden by its front faces
+          n = scale(n, -1);  // see-through: shade both sides
+        }
         var s = 0.32 + 0.68 * Math.max(0, dot(n, B.light));
-        var col = "rgb(" + m.rgb.map(function (x) { return Math.round(x * s); }).join(",") + ")";
-        faces.push({ depth: a[2] + b[2] + c[2], a: a, b: b, c: c, col: col,
-                     alpha: m.opacity, seq: faces.length });
+        col[k] = "rgb(" + m.rgb.map(function (x) { return Math.round(x * s); }).join(",") + ")";
+      });
+      m.pieces.forEach(function (piece) {
+        if (col[piece.k] === null) return;
+        var q = piece.p.map(function (p) { return project(B, p); });
+        faces.push({ depth: q[0][2] + q[1][2] + q[2][2], a: q[0], b: q[1], c: q[2],
+                     col: col[piece.k], alpha: m.opacity, seq: faces.length });
       });
     });
     // Painter's algorithm: farthest first (ties in insertion order).
@@ -528,7 +570,7 @@ const SCRIPT: &str = r##"
       ctx.beginPath(); ctx.moveTo(t.a[0], t.a[1]); ctx.lineTo(t.b[0], t.b[1]);
       ctx.lineTo(t.c[0], t.c[1]); ctx.closePath();
       ctx.fillStyle = t.col; ctx.fill();
-      if (t.alpha >= 1) { ctx.strokeStyle = t.col; ctx.lineWidth = 0.6; ctx.stroke(); }
+      if (t.alpha >= 1) { ctx.strokeStyle = t.col; ctx.lineWidth = 1.2; ctx.stroke(); }  // hide seams
     });
     ctx.globalAlpha = 1;
     ctx.font = "12px sans-serif";
@@ -559,12 +601,13 @@ const SCRIPT: &str = r##"
       if (m.label) haloText(m.label, q[0] + 8, q[1] - 8, m.colour);
     });
     drawGizmo(B);
-    return faces.length;
+    return { triangles: taken, filled: faces.length };
   }
 
   function frame() {
     var n = draw();
-    body.dataset.triangles = String(n);
+    body.dataset.triangles = String(n.triangles);
+    body.dataset.filled = String(n.filled);
     if (!String(body.dataset.render || "").startsWith("error")) body.dataset.render = "ok";
   }
   function redraw() {

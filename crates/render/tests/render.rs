@@ -121,7 +121,7 @@ mod view3d {
         }
     }
 
-    /// Two cubes and an arm-like link (36 visible triangles), a path, a marker, and a hidden
+    /// A table, a part, an obstacle and an arm-like link (48 visible triangles), a path, a marker, and a hidden
     /// layer with one more cube.
     fn sample() -> View3d {
         let mut view = View3d::new("two cubes & a <path>");
@@ -132,6 +132,11 @@ mod view3d {
         view.mesh(scene, "table", &v, &t, "#a08060", 1.0).unwrap();
         let (v, t) = cuboid([0.1, 0.1, 0.0], [0.16, 0.16, 0.06]);
         view.mesh(scene, "part", &v, &t, "#b03030", 1.0).unwrap();
+        // On the table's far corner: its lower half is hidden when the table top's two big
+        // triangles are depth-sorted whole.
+        let (v, t) = cuboid([-0.38, -0.38, 0.0], [-0.3, -0.3, 0.15]);
+        view.mesh(scene, "obstacle", &v, &t, "#808080", 1.0)
+            .unwrap();
         let (v, t) = cuboid([-0.05, -0.05, 0.0], [0.05, 0.05, 0.5]);
         view.mesh(robot, "link 1", &v, &t, "#6070a0", 0.6).unwrap();
         let (v, t) = cuboid([-0.3, 0.2, 0.0], [-0.2, 0.3, 0.4]);
@@ -175,11 +180,11 @@ mod view3d {
         assert_eq!(json["title"], "two cubes & a <path>");
         assert_eq!(json["layers"][2]["name"], "robot at start");
         assert_eq!(json["layers"][2]["visible"], false);
-        assert_eq!(json["meshes"].as_array().unwrap().len(), 4);
-        assert_eq!(json["meshes"][2]["opacity"].as_f64(), Some(0.6));
+        assert_eq!(json["meshes"].as_array().unwrap().len(), 5);
+        assert_eq!(json["meshes"][3]["opacity"].as_f64(), Some(0.6));
         assert_eq!(json["markers"][0]["label"], "grasp");
         assert_eq!(floats(&json["markers"][0]["point"]), [0.13, 0.13, 0.03]);
-        assert_eq!(sample().visible_triangle_count(), 36);
+        assert_eq!(sample().visible_triangle_count(), 48);
     }
 
     #[test]
@@ -404,9 +409,11 @@ mod view3d {
         let view = sample();
         let body = headless_body_tag(&view.to_html());
         assert_eq!(attribute(&body, "data-render"), Some("ok"), "{body}");
-        // 3 visible cuboids × 12 triangles; the hidden layer's cuboid is not drawn.
-        assert_eq!(attribute(&body, "data-triangles"), Some("36"), "{body}");
-        assert_eq!(view.visible_triangle_count(), 36);
+        // 4 visible cuboids × 12 triangles; the hidden layer's cuboid is not drawn.
+        assert_eq!(attribute(&body, "data-triangles"), Some("48"), "{body}");
+        assert_eq!(view.visible_triangle_count(), 48);
+        let filled: usize = attribute(&body, "data-filled").unwrap().parse().unwrap();
+        assert!(filled > 0, "{body}");
     }
 
     #[test]
