@@ -4,18 +4,20 @@
 //! a named [`LayerId`] layer — in the world frame (metres, z up) and writes one HTML page with no
 //! external resources: the geometry is embedded as JSON (coordinates rounded to 0.1 mm) in a
 //! `<script type="application/json" id="handey-view3d-data">` element and drawn by a small inline
-//! script (perspective projection, painter's algorithm, flat Lambert shading). The page needs no
-//! WebGL or GPU, so it also renders in headless browsers.
+//! script on a 2-D canvas. The page needs no WebGL or GPU, so it also renders in headless
+//! browsers.
 //!
-//! Drawing: opaque meshes are taken as closed solids, so their back faces are culled; see-through
-//! meshes are shaded on both sides. For depth sorting, opaque triangles longer than 1/16 of the
-//! scene's diagonal are cut into pieces (longest edge first), which keeps big faces such as a
-//! table top from hiding what stands on them; polylines and markers are drawn on top.
+//! Drawing: perspective projection and flat Lambert shading from the face normal (light from
+//! the camera, a little above). Opaque meshes are taken as closed solids (back faces culled) and
+//! filled through a software depth buffer, supersampled 2 × 2 when the window is small enough,
+//! so touching solids (a part on a table) occlude each other correctly; see-through meshes are
+//! then blended farthest first (painter's algorithm), shaded on both sides. Polylines, markers,
+//! labels and the axes gizmo are drawn on top.
 //!
 //! After its first frame the script sets, on `<body>`, `data-render="ok"`,
 //! `data-triangles="<n>"` (the triangles of visible layers in front of the camera, culled back
-//! faces included) and `data-filled="<n>"` (the canvas triangles actually filled, pieces
-//! included); an uncaught script error sets `data-render="error: <message>"` instead.
+//! faces included) and `data-filled="<n>"` (the triangles that coloured at least one pixel); an
+//! uncaught script error sets `data-render="error: <message>"` instead.
 
 use crate::error::RenderError;
 use std::fmt::Write as _;
@@ -440,34 +442,12 @@ const SCRIPT: &str = r##"
     return [1, 3, 5].map(function (i) { return parseInt(hex.substr(i, 2), 16); });
   }
 
-  // Geometry, with world-frame face normals (CCW seen from outside). Opaque triangles longer
-  // than 1/16 of the whole scene's diagonal are cut (longest edge first) into pieces that are
-  // depth-sorted on their own, so that a big table top does not hide what stands on its far half.
-  var verts = data.meshes.map(function (m) { return triples(m.vertices); }), all = [];
-  verts.forEach(function (v) { append(all, v); });
-  data.polylines.forEach(function (p) { append(all, triples(p.points)); });
-  var split = Math.max(extent(all) / 16, 1e-9);
-  function cut(a, b, c, k, level, out) {
-    var ab = length(sub(b, a)), bc = length(sub(c, b)), ca = length(sub(a, c));
-    var longest = Math.max(ab, bc, ca);
-    if (longest <= split || level >= 10) { out.push({ k: k, p: [a, b, c] }); return; }
-    if (longest === ab) {
-      var m = scale(add(a, b), 0.5); cut(a, m, c, k, level + 1, out); cut(m, b, c, k, level + 1, out);
-    } else if (longest === bc) {
-      m = scale(add(b, c), 0.5); cut(a, b, m, k, level + 1, out); cut(a, m, c, k, level + 1, out);
-    } else {
-      m = scale(add(c, a), 0.5); cut(a, b, m, k, level + 1, out); cut(m, b, c, k, level + 1, out);
-    }
-  }
-  var meshes = data.meshes.map(function (m, im) {
-    var v = verts[im], t = triples(m.triangles), pieces = [], opaque = m.opacity >= 1;
-    var n = t.map(function (f, k) {
-      var a = v[f[0]], b = v[f[1]], c = v[f[2]];
-      cut(a, b, c, k, opaque ? 0 : 10, pieces);
-      return unit(cross(sub(b, a), sub(c, a)));
-    });
-    return { layer: m.layer, v: v, t: t, n: n, pieces: pieces, rgb: rgb(m.colour),
-             opacity: m.opacity, opaque: opaque };
+  // Geometry, with world-frame face normals (CCW seen from outside).
+  var meshes = data.meshes.map(function (m) {
+    var v = triples(m.vertices), t = triples(m.triangles);
+    var n = t.map(function (f) { return unit(cross(sub(v[f[1]], v[f[0]]), sub(v[f[2]], v[f[0]]))); });
+    return { layer: m.layer, v: v, t: t, n: n, rgb: rgb(m.colour), opacity: m.opacity,
+             opaque: m.opacity >= 1 };
   });
   var polylines = data.polylines.map(function (p) {
     return { layer: p.layer, name: p.name, colour: p.colour, pts: triples(p.points) };
@@ -484,7 +464,6 @@ const SCRIPT: &str = r##"
     if (!(lo[0] <= hi[0])) { lo = [-0.5, -0.5, -0.5]; hi = [0.5, 0.5, 0.5]; }
     return [lo, hi];
   }
-  function extent(points) { var b = box(points); return length(sub(b[1], b[0])); }
 
   // Initial camera: at the visible geometry's bounding-box centre, from a 3/4 view above.
   function resetView() {
@@ -530,6 +509,40 @@ const SCRIPT: &str = r##"
     ctx.textAlign = "left"; ctx.textBaseline = "alphabetic";
   }
 
+  // Software depth buffer, supersampled SS x SS and scaled down onto the visible canvas.
+  var BG = [244, 244, 242], off = document.createElement("canvas"), offCtx = off.getContext("2d");
+  var img = null, pixels = null, zbuf = null;
+
+  // Fills a triangle (buffer pixels, z = camera depth) where it is nearer than the depth
+  // buffer (1/z, interpolated linearly in screen space): an opaque one writes colour and
+  // depth, a see-through one blends with `alpha` and leaves the depth. Returns pixels touched.
+  function raster(a, b, c, col, alpha, Wp, Hp) {
+    var bx = b[0] - a[0], by = b[1] - a[1], cx = c[0] - a[0], cy = c[1] - a[1];
+    var area = bx * cy - by * cx;
+    if (!(Math.abs(area) > 1e-9)) return 0;
+    var x0 = Math.max(0, Math.floor(Math.min(a[0], b[0], c[0])));
+    var x1 = Math.min(Wp - 1, Math.ceil(Math.max(a[0], b[0], c[0])));
+    var y0 = Math.max(0, Math.floor(Math.min(a[1], b[1], c[1])));
+    var y1 = Math.min(Hp - 1, Math.ceil(Math.max(a[1], b[1], c[1])));
+    var inv = 1 / area, ia = 1 / a[2], db = 1 / b[2] - ia, dc = 1 / c[2] - ia, touched = 0;
+    var packed = ((255 << 24) | (col[2] << 16) | (col[1] << 8) | col[0]) >>> 0;
+    for (var y = y0; y <= y1; y++) {
+      var qy = y + 0.5 - a[1], qx = x0 + 0.5 - a[0];
+      var wb = (qx * cy - qy * cx) * inv, wc = (bx * qy - by * qx) * inv;
+      for (var x = x0; x <= x1; x++, wb += cy * inv, wc -= by * inv) {
+        if (wb < 0 || wc < 0 || wb + wc > 1) continue;
+        var iz = ia + wb * db + wc * dc, i = y * Wp + x;
+        if (iz <= zbuf[i]) continue;
+        touched++;
+        if (alpha >= 1) { zbuf[i] = iz; pixels[i] = packed; continue; }
+        var d = img.data, k = 4 * i;
+        d[k] += alpha * (col[0] - d[k]); d[k + 1] += alpha * (col[1] - d[k + 1]);
+        d[k + 2] += alpha * (col[2] - d[k + 2]);
+      }
+    }
+    return touched;
+  }
+
   function draw() {
     var dpr = window.devicePixelRatio || 1;
     W = canvas.clientWidth || window.innerWidth || 800;
@@ -537,41 +550,43 @@ const SCRIPT: &str = r##"
     if (canvas.width !== Math.round(W * dpr) || canvas.height !== Math.round(H * dpr)) {
       canvas.width = Math.round(W * dpr); canvas.height = Math.round(H * dpr);
     }
-    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.globalAlpha = 1; ctx.fillStyle = "#f4f4f2"; ctx.fillRect(0, 0, W, H);
-    var B = basis(), faces = [], taken = 0;
+    var ss = W * H * dpr * dpr <= 2.5e6 ? 2 : 1, k = dpr * ss;
+    var Wp = Math.max(1, Math.round(W * k)), Hp = Math.max(1, Math.round(H * k));
+    if (!img || img.width !== Wp || img.height !== Hp) {
+      off.width = Wp; off.height = Hp;
+      img = offCtx.createImageData(Wp, Hp);
+      pixels = new Uint32Array(img.data.buffer); zbuf = new Float32Array(Wp * Hp);
+    }
+    pixels.fill(((255 << 24) | (BG[2] << 16) | (BG[1] << 8) | BG[0]) >>> 0);
+    zbuf.fill(0);
+    var B = basis(), opaque = [], seeThrough = [], taken = 0, filled = 0;
     meshes.forEach(function (m) {
       if (!visible[m.layer]) return;
-      var P = m.v.map(function (p) { return project(B, p); }), col = [];
-      m.t.forEach(function (f, k) {
-        col.push(null);
-        if (P[f[0]][2] < B.near || P[f[1]][2] < B.near || P[f[2]][2] < B.near) return;  // behind
+      var P = m.v.map(function (p) { var q = project(B, p); return [q[0] * k, q[1] * k, q[2]]; });
+      m.t.forEach(function (f, i) {
+        var a = P[f[0]], b = P[f[1]], c = P[f[2]];
+        if (a[2] < B.near || b[2] < B.near || c[2] < B.near) return;  // behind the camera
         taken++;
-        var n = m.n[k];
+        var n = m.n[i];
         if (dot(n, sub(B.eye, m.v[f[0]])) < 0) {
           if (m.opaque) return;  // a back face of a closed solid is hidden by its front faces
           n = scale(n, -1);  // see-through: shade both sides
         }
         var s = 0.32 + 0.68 * Math.max(0, dot(n, B.light));
-        col[k] = "rgb(" + m.rgb.map(function (x) { return Math.round(x * s); }).join(",") + ")";
-      });
-      m.pieces.forEach(function (piece) {
-        if (col[piece.k] === null) return;
-        var q = piece.p.map(function (p) { return project(B, p); });
-        faces.push({ depth: q[0][2] + q[1][2] + q[2][2], a: q[0], b: q[1], c: q[2],
-                     col: col[piece.k], alpha: m.opacity, seq: faces.length });
+        var face = { a: a, b: b, c: c, depth: a[2] + b[2] + c[2], alpha: m.opacity,
+                     col: m.rgb.map(function (x) { return Math.round(x * s); }) };
+        (m.opaque ? opaque : seeThrough).push(face);
       });
     });
-    // Painter's algorithm: farthest first (ties in insertion order).
-    faces.sort(function (x, y) { return (y.depth - x.depth) || (x.seq - y.seq); });
-    ctx.lineJoin = "round";
-    faces.forEach(function (t) {
-      ctx.globalAlpha = t.alpha;
-      ctx.beginPath(); ctx.moveTo(t.a[0], t.a[1]); ctx.lineTo(t.b[0], t.b[1]);
-      ctx.lineTo(t.c[0], t.c[1]); ctx.closePath();
-      ctx.fillStyle = t.col; ctx.fill();
-      if (t.alpha >= 1) { ctx.strokeStyle = t.col; ctx.lineWidth = 1.2; ctx.stroke(); }  // hide seams
+    // Opaque faces in any order (depth buffer), then see-through ones farthest first (painter's).
+    seeThrough.sort(function (x, y) { return y.depth - x.depth; });
+    opaque.concat(seeThrough).forEach(function (t) {
+      if (raster(t.a, t.b, t.c, t.col, t.alpha, Wp, Hp) > 0) filled++;
     });
+    offCtx.putImageData(img, 0, 0);
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    ctx.globalAlpha = 1; ctx.imageSmoothingEnabled = true; ctx.imageSmoothingQuality = "high";
+    ctx.drawImage(off, 0, 0, W, H);
     ctx.globalAlpha = 1;
     ctx.font = "12px sans-serif";
     polylines.forEach(function (pl) {
@@ -601,7 +616,7 @@ const SCRIPT: &str = r##"
       if (m.label) haloText(m.label, q[0] + 8, q[1] - 8, m.colour);
     });
     drawGizmo(B);
-    return { triangles: taken, filled: faces.length };
+    return { triangles: taken, filled: filled };
   }
 
   function frame() {
@@ -620,10 +635,10 @@ const SCRIPT: &str = r##"
   var legend = document.getElementById("legend");
   data.layers.forEach(function (layer, i) {
     var div = document.createElement("div"); div.className = "layer";
-    var label = document.createElement("label"), box = document.createElement("input");
-    box.type = "checkbox"; box.checked = visible[i];
-    box.addEventListener("change", function () { visible[i] = box.checked; redraw(); });
-    label.appendChild(box); label.appendChild(document.createTextNode(" " + layer.name));
+    var label = document.createElement("label"), check = document.createElement("input");
+    check.type = "checkbox"; check.checked = visible[i];
+    check.addEventListener("change", function () { visible[i] = check.checked; redraw(); });
+    label.appendChild(check); label.appendChild(document.createTextNode(" " + layer.name));
     div.appendChild(label);
     var seen = {};
     function item(name, colour, line) {

@@ -417,6 +417,37 @@ mod view3d {
     }
 
     #[test]
+    fn orbit_pan_zoom_layer_toggle_and_reset_redraw_without_error() {
+        // Drive the page's handlers, then record the triangle count of the next frame.
+        let script = r##"<script>
+(function () {
+  var c = document.getElementById("view");
+  function mouse(target, type, x, y, shift) {
+    target.dispatchEvent(new MouseEvent(type, { clientX: x, clientY: y, button: 0,
+      shiftKey: shift, bubbles: true, cancelable: true }));
+  }
+  mouse(c, "mousedown", 300, 300, false); mouse(window, "mousemove", 380, 260, false);
+  mouse(window, "mouseup", 380, 260, false);
+  mouse(c, "mousedown", 300, 300, true); mouse(window, "mousemove", 280, 330, true);
+  mouse(window, "mouseup", 280, 330, true);
+  c.dispatchEvent(new WheelEvent("wheel", { deltaY: 240, bubbles: true, cancelable: true }));
+  var scene = document.querySelector("#legend input");
+  scene.checked = false; scene.dispatchEvent(new Event("change"));
+  document.getElementById("reset").click();
+  requestAnimationFrame(function () { requestAnimationFrame(function () {
+    document.body.dataset.after = document.body.dataset.triangles;
+  }); });
+})();
+</script>
+</body>"##;
+        let html = sample().to_html().replacen("</body>", script, 1);
+        let body = headless_body_tag(&html);
+        assert_eq!(attribute(&body, "data-render"), Some("ok"), "{body}");
+        // With "scene" hidden only the robot layer's link (12 triangles) is left.
+        assert_eq!(attribute(&body, "data-after"), Some("12"), "{body}");
+    }
+
+    #[test]
     fn a_script_error_is_reported_not_ok() {
         // Break the canvas before the view's script runs: its first frame must fail.
         let html = sample().to_html().replacen(
