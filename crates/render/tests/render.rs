@@ -447,6 +447,56 @@ mod view3d {
         assert_eq!(attribute(&body, "data-after"), Some("12"), "{body}");
     }
 
+    /// The colour (r, g, b) of the canvas pixel at the centre of the first frame.
+    fn centre_pixel(view: &View3d) -> [u8; 3] {
+        let probe = r#"<script>
+(function () {
+  var c = document.getElementById("view");
+  var p = c.getContext("2d").getImageData(c.width >> 1, c.height >> 1, 1, 1).data;
+  document.body.dataset.centre = p[0] + "," + p[1] + "," + p[2];
+})();
+</script>
+</body>"#;
+        let body = headless_body_tag(&view.to_html().replacen("</body>", probe, 1));
+        assert_eq!(attribute(&body, "data-render"), Some("ok"), "{body}");
+        let rgb: Vec<u8> = attribute(&body, "data-centre")
+            .unwrap_or_else(|| panic!("no probe result: {body}"))
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        [rgb[0], rgb[1], rgb[2]]
+    }
+
+    #[test]
+    fn the_nearer_of_two_cubes_on_the_view_axis_is_the_one_seen() {
+        // The initial camera looks at the bounding-box centre (here the origin) from azimuth
+        // 40°, elevation 28°; one cube sits towards the camera, one away from it.
+        let (az, el) = (40f64.to_radians(), 28f64.to_radians());
+        let e = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
+        let cube = |sign: f64| {
+            let c = e.map(|x| sign * 0.3 * x);
+            cuboid(c.map(|x| x - 0.1), c.map(|x| x + 0.1))
+        };
+        for near_first in [true, false] {
+            let mut view = View3d::new("occlusion");
+            let l = view.layer("cubes", true);
+            let (near, far) = (cube(1.0), cube(-1.0));
+            let order = if near_first {
+                [(&near, "#d00000", "near"), (&far, "#0000d0", "far")]
+            } else {
+                [(&far, "#0000d0", "far"), (&near, "#d00000", "near")]
+            };
+            for ((v, t), colour, name) in order {
+                view.mesh(l, name, v, t, colour, 1.0).unwrap();
+            }
+            let [r, g, b] = centre_pixel(&view);
+            assert!(
+                r > 40 && g < 10 && b < 10,
+                "near_first {near_first}: centre is {r},{g},{b}, want the near (red) cube"
+            );
+        }
+    }
+
     #[test]
     fn a_script_error_is_reported_not_ok() {
         // Break the canvas before the view's script runs: its first frame must fail.
