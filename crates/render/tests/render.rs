@@ -434,13 +434,20 @@ mod view3d {
   var scene = document.querySelector("#legend input");
   scene.checked = false; scene.dispatchEvent(new Event("change"));
   document.getElementById("reset").click();
-  requestAnimationFrame(function () { requestAnimationFrame(function () {
-    document.body.dataset.after = document.body.dataset.triangles;
-  }); });
+  setTimeout(function () { document.body.dataset.after = document.body.dataset.triangles; }, 200);
 })();
 </script>
 </body>"##;
-        let html = sample().to_html().replacen("</body>", script, 1);
+        // Headless Chromium does not promise animation frames before --dump-dom; timers run on
+        // its virtual clock, so the page's requestAnimationFrame is mapped onto setTimeout.
+        let raf = "<script>window.requestAnimationFrame = function (cb) { \
+                   return setTimeout(function () { cb(performance.now()); }, 16); };</script>\n\
+                   <script id=\"handey-view3d-data\"";
+        let html = sample()
+            .to_html()
+            .replacen("<script id=\"handey-view3d-data\"", raf, 1)
+            .replacen("</body>", script, 1);
+        assert!(html.contains("window.requestAnimationFrame = "));
         let body = headless_body_tag(&html);
         assert_eq!(attribute(&body, "data-render"), Some("ok"), "{body}");
         // With "scene" hidden only the robot layer's link (12 triangles) is left.
