@@ -87,7 +87,7 @@ impl View3d {
             name: name.to_string(),
             visible,
         });
-        LayerId(self.layers.len() - 1)
+        LayerId(self.layers.len() - 1) // just pushed: len >= 1
     }
 
     /// Adds a triangle mesh: `vertices` in the world frame, `triangles` as 0-based vertex indices
