@@ -320,3 +320,50 @@ fn pose_far_outside_the_workspace_is_no_plan() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `handey tables` with settings whose build would exceed the memory limit: refused up front
+/// (exit 2, one line with the bytes needed and the limit), nothing written.
+#[test]
+fn oversized_table_settings_are_refused_with_the_figure() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("t.table");
+    for (flags, fragments) in [
+        (
+            &["--normals", "100000"][..],
+            &[
+                "needs about 9.2 GB of memory",
+                "limit of 4.3 GB",
+                "100000 normals",
+            ][..],
+        ),
+        (
+            &["--region-cell", "0.02", "--theta-samples", "16384"][..],
+            &["GB of memory", "16384 θ samples", "limit of 4.3 GB"][..],
+        ),
+        (
+            &["--region-cell", "1e-5"][..],
+            &[
+                "region_cell",
+                "= 240000000000000 cells",
+                "at most 10^6 cells",
+            ][..],
+        ),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_handey"))
+            .current_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."))
+            .args(["tables", "--out"])
+            .arg(&out)
+            .args(flags)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {stderr}");
+        let lines: Vec<&str> = stderr.lines().collect();
+        assert_eq!(lines.len(), 1, "{flags:?}: {stderr}");
+        assert!(lines[0].starts_with("error: "), "{}", lines[0]);
+        for f in fragments {
+            assert!(lines[0].contains(f), "{flags:?}: lacks `{f}`: {}", lines[0]);
+        }
+        assert!(nothing_in(tmp.path()), "{flags:?} wrote something");
+    }
+}

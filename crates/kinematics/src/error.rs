@@ -151,6 +151,24 @@ pub enum KinematicsError {
         /// What would be valid.
         expected: &'static str,
     },
+    /// Table settings whose build would need more memory than the limit.
+    #[error(
+        "invalid table settings: building this table needs about {:.1} GB of memory ({points} sample points x {normals} normals x 8 branches x {theta_samples} θ samples), over the limit of {:.1} GB; use a larger region_cell, a smaller box, fewer normals or fewer theta_samples",
+        *needed_bytes as f64 / 1e9,
+        *limit_bytes as f64 / 1e9
+    )]
+    TableTooLarge {
+        /// Estimated bytes ([`crate::TableSettings::build_bytes`]).
+        needed_bytes: u64,
+        /// The limit ([`crate::MAX_TABLE_BUILD_BYTES`]).
+        limit_bytes: u64,
+        /// Sample points (cell corners and centres).
+        points: u64,
+        /// Tabulated normals.
+        normals: u32,
+        /// θ samples.
+        theta_samples: u32,
+    },
 }
 
 /// Result alias of this crate.

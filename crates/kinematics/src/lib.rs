@@ -49,6 +49,6 @@ pub use robot::{
 };
 pub use sphere::{NormalIndex, fibonacci_normals, nearest_brute, reference_axis};
 pub use table::{
-    PlacedTable, TABLE_FORMAT_VERSION, Table, TableHeader, TableSettings, ThetaRanges, ToolSpec,
-    default_table_path, rebuild_command,
+    MAX_TABLE_BUILD_BYTES, PlacedTable, TABLE_FORMAT_VERSION, Table, TableHeader, TableSettings,
+    ThetaRanges, ToolSpec, default_table_path, rebuild_command,
 };

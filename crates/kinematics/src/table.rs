@@ -12,6 +12,12 @@ use crate::error::{KinematicsError, Result};
 use crate::robot::{Branch, Robot};
 use crate::sphere::{NormalIndex, fibonacci_normals, reference_axis};
 
+/// Largest estimated working memory of [`Table::build`] ([`TableSettings::build_bytes`])
+/// that [`TableSettings::validate`] accepts: 4 GiB. Settings over it are refused up front with
+/// the figure instead of running into an out-of-memory kill. The default settings need about
+/// 47 MB.
+pub const MAX_TABLE_BUILD_BYTES: u64 = 4 << 30;
+
 /// Table file format version; bump when the layout or the sampling rules change.
 pub const TABLE_FORMAT_VERSION: u32 = 1;
 
@@ -83,8 +89,30 @@ impl TableSettings {
 
     /// Number of sample points (cell corners plus cell centres): the unit of build progress.
     pub fn sample_point_count(&self) -> u64 {
-        let [nx, ny, nz] = self.dims();
-        ((nx + 1) * (ny + 1) * (nz + 1) + nx * ny * nz) as u64
+        let [nx, ny, nz] = self.dims().map(|n| n as u64);
+        let corners = (nx + 1).saturating_mul(ny + 1).saturating_mul(nz + 1);
+        corners.saturating_add(nx.saturating_mul(ny).saturating_mul(nz))
+    }
+
+    /// Number of region cells (saturating; exact below `u64::MAX`).
+    fn cell_count(&self) -> u64 {
+        let [nx, ny, nz] = self.dims().map(|n| n as u64);
+        nx.saturating_mul(ny).saturating_mul(nz)
+    }
+
+    /// Estimated peak memory of [`Table::build`] in bytes (saturating): the feasibility masks
+    /// (per sample point, normal and branch one bit per θ sample, rounded up to 64-bit words),
+    /// the per-(normal, θ) flange frames and the per-(cell, normal) index. The θ ranges
+    /// themselves come on top (at most a few per (cell, normal, branch), usually far fewer).
+    pub fn build_bytes(&self) -> u64 {
+        let normals = u64::from(self.normals);
+        let words = u64::from(self.theta_samples).div_ceil(64);
+        let masks = self
+            .sample_point_count()
+            .saturating_mul(normals.saturating_mul(8 * 8 * words).saturating_add(24));
+        let frames = normals.saturating_mul(u64::from(self.theta_samples)) * 96;
+        let index = self.cell_count().saturating_mul(normals).saturating_mul(4);
+        masks.saturating_add(frames).saturating_add(index)
     }
 
     /// Checks the settings.
@@ -112,11 +140,17 @@ impl TableSettings {
         if !(self.region_cell.is_finite() && self.region_cell > 0.0) {
             return bad("region_cell", self.region_cell.to_string(), "finite, > 0");
         }
-        let [nx, ny, nz] = self.dims();
-        if nx * ny * nz > 1_000_000 {
+        let cells = self.cell_count();
+        if cells > 1_000_000 {
+            let [nx, ny, nz] = self.dims();
+            let cells = if cells == u64::MAX {
+                "over 1.8e19".to_string()
+            } else {
+                cells.to_string()
+            };
             return bad(
                 "region_cell",
-                self.region_cell.to_string(),
+                format!("{} ({nx} x {ny} x {nz} = {cells} cells)", self.region_cell),
                 "at most 10^6 cells in the box",
             );
         }
@@ -132,6 +166,16 @@ impl TableSettings {
         }
         if !(self.min_width.is_finite() && self.min_width >= 0.0) {
             return bad("min_width", self.min_width.to_string(), "finite, >= 0");
+        }
+        let needed_bytes = self.build_bytes();
+        if needed_bytes > MAX_TABLE_BUILD_BYTES {
+            return Err(KinematicsError::TableTooLarge {
+                needed_bytes,
+                limit_bytes: MAX_TABLE_BUILD_BYTES,
+                points: self.sample_point_count(),
+                normals: self.normals,
+                theta_samples: self.theta_samples,
+            });
         }
         Ok(())
     }
@@ -938,6 +982,63 @@ mod tests {
             b[i / 64] |= 1 << (i % 64);
         }
         b
+    }
+
+    #[test]
+    fn oversized_settings_are_refused_with_the_figure() {
+        let d = TableSettings::default();
+        d.validate().unwrap();
+        // Masks: (7·9·6 + 240 = 618 points) × 512 normals × 8 branches × 2 words × 8 bytes ≈
+        // 40.5 MB; flange frames 512 × 128 × 96 bytes ≈ 6.3 MB; index 0.5 MB.
+        let b = d.build_bytes();
+        assert!((47_000_000..47_500_000).contains(&b), "{b}");
+        // A tiny cell: the cell count (saturating, no overflow) is in the message.
+        for cell in [1e-3, 1e-300] {
+            let e = TableSettings {
+                region_cell: cell,
+                ..d.clone()
+            }
+            .validate()
+            .unwrap_err();
+            assert!(matches!(
+                e,
+                KinematicsError::BadSettings {
+                    field: "region_cell",
+                    ..
+                }
+            ));
+            assert!(e.to_string().contains("cells)"), "{e}");
+        }
+        // Within the cell and count limits each, over the memory limit together.
+        for s in [
+            TableSettings {
+                normals: 100_000,
+                ..d.clone()
+            },
+            TableSettings {
+                region_cell: 0.02,
+                theta_samples: 16_384,
+                ..d.clone()
+            },
+        ] {
+            let e = s.validate().unwrap_err();
+            let KinematicsError::TableTooLarge {
+                needed_bytes,
+                limit_bytes,
+                ..
+            } = e
+            else {
+                panic!("{e}")
+            };
+            assert_eq!(limit_bytes, MAX_TABLE_BUILD_BYTES);
+            assert!(needed_bytes > limit_bytes);
+            assert_eq!(needed_bytes, s.build_bytes());
+            let msg = e.to_string();
+            assert!(
+                msg.contains("GB of memory") && msg.contains("limit of 4.3 GB"),
+                "{msg}"
+            );
+        }
     }
 
     #[test]
