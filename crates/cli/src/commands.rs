@@ -48,6 +48,10 @@ pub struct PlanArgs {
     /// Print plan.json to standard output as well.
     #[arg(long)]
     pub json: bool,
+    /// Plan the grasp, approach and departure only (the paper's grasp planner): no gross
+    /// motions, lift-off or set-down.
+    #[arg(long)]
+    pub no_motion: bool,
 }
 
 /// Options of `handey cspace`.
@@ -131,11 +135,11 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
     let t = Instant::now();
     let loaded = load(&args.problem)?;
     let load_ms = t.elapsed().as_secs_f64() * 1e3;
-    let planner = Planner::new(
-        &loaded.scene,
-        arm_inputs(&loaded, &args.problem),
-        PlanOptions::default(),
-    );
+    let options = PlanOptions {
+        complete_motion: !args.no_motion,
+        ..PlanOptions::default()
+    };
+    let planner = Planner::new(&loaded.scene, arm_inputs(&loaded, &args.problem), options);
     let outcome = planner
         .plan()
         .map_err(CliError::planner(&args.problem.scene))?;
@@ -198,6 +202,58 @@ fn write_summary(
             )?;
         }
     }
+    if !r.segments.is_empty() {
+        writeln!(w, "  segments (execution order):")?;
+        for seg in &r.segments {
+            let kind = match seg.kind {
+                handey_planner::SegmentKind::Gross => "gross",
+                handey_planner::SegmentKind::Cartesian => "cartesian",
+            };
+            let detail = match (&seg.branch, seg.direction) {
+                (Some(b), Some(d)) => format!(
+                    ", branch {b}, direction ({:.2}, {:.2}, {:.2})",
+                    d[0], d[1], d[2]
+                ),
+                (Some(b), None) => format!(", branch {b}"),
+                _ => String::new(),
+            };
+            let length: f64 = seg
+                .configurations
+                .windows(2)
+                .map(|p| {
+                    (0..6)
+                        .map(|j| (p[1][j] - p[0][j]).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .sum();
+            writeln!(
+                w,
+                "    {:<11} {kind:<9} {:>3} configurations, {length:.3} rad{}{detail}; check {} ({} samples){}",
+                seg.name,
+                seg.configurations.len(),
+                if seg.holding_part {
+                    ", holding the part"
+                } else {
+                    ""
+                },
+                if seg.check.passed { "passed" } else { "FAILED" },
+                seg.check.samples,
+                seg.check
+                    .failure
+                    .as_ref()
+                    .map(|f| format!(": {f}"))
+                    .unwrap_or_default()
+            )?;
+        }
+    }
+    for m in &r.motion_failures {
+        writeln!(
+            w,
+            "  no complete motion for faces {}-{} at x = {:.4} m, y = {:.4} m, θ = {:.4} rad: {} failed: {}",
+            m.face_a, m.face_b, m.grasp.x, m.grasp.y, m.grasp.theta, m.segment, m.reason
+        )?;
+    }
     for rej in &r.rejected {
         writeln!(
             w,
@@ -208,8 +264,14 @@ fn write_summary(
     let t = &r.timing;
     writeln!(
         w,
-        "  time: {:.2} ms planning (projection {:.2}, slices {:.2}, search {:.2}, verification {:.2}); {:.0} ms loading",
-        t.total_ms, t.projection_ms, t.slices_ms, t.search_ms, t.verification_ms, load_ms
+        "  time: {:.2} ms planning (projection {:.2}, slices {:.2}, search {:.2}, verification {:.2}, motion {:.2}); {:.0} ms loading",
+        t.total_ms,
+        t.projection_ms,
+        t.slices_ms,
+        t.search_ms,
+        t.verification_ms,
+        t.motion_ms,
+        load_ms
     )?;
     let c = &r.counts;
     writeln!(

@@ -131,18 +131,23 @@ impl LinkShape {
     /// Link ← parry shape frame, as a parry pose: [`Self::pose_link_shape`], followed for
     /// cylinders by the rotation taking parry's y axis onto the URDF's z axis.
     pub fn parry_pose_link_shape(&self) -> parry3d_f64::math::Pose {
-        let pose = match self.geometry {
+        affine_to_parry(&self.pose_link_parry_shape())
+    }
+
+    /// Link ← parry shape frame as an affine transform (parry's cylinders run along y).
+    fn pose_link_parry_shape(&self) -> DAffine3 {
+        match self.geometry {
             ShapeGeometry::Cylinder { .. } => {
                 self.pose_link_shape * DAffine3::from_rotation_x(std::f64::consts::FRAC_PI_2)
             }
             _ => self.pose_link_shape,
-        };
-        affine_to_parry(&pose)
+        }
     }
 
     /// World ← parry shape frame, given world ← link (e.g. from [`Chain::link_poses`]).
     pub fn parry_pose_world_shape(&self, pose_world_link: &DAffine3) -> parry3d_f64::math::Pose {
-        affine_to_parry(pose_world_link) * self.parry_pose_link_shape()
+        // One rotation-to-quaternion conversion per call (the composition is done on matrices).
+        affine_to_parry(&(*pose_world_link * self.pose_link_parry_shape()))
     }
 }
 

@@ -55,6 +55,16 @@ pub enum PlannerError {
         /// Why not.
         reason: String,
     },
+    /// The scene's start or final robot configuration cannot be used.
+    #[error(
+        "bad input: the robot's {which} configuration: {problem}; give `{which}` in the scene's robot section as six joint angles (radians) within the limits and free of collision"
+    )]
+    BadConfiguration {
+        /// `start` or `final`.
+        which: &'static str,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// A broken internal invariant (a bug: please report it).
     #[error("internal error: {what}")]
     Internal {

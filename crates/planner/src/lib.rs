@@ -28,6 +28,7 @@ pub mod baseline;
 mod constraints;
 mod cspace;
 mod error;
+mod motion;
 mod plan;
 mod report;
 mod search;
@@ -40,11 +41,12 @@ pub use cspace::{
     slice_centre, slice_of, slice_range,
 };
 pub use error::PlannerError;
+pub use motion::{MotionOptions, SEGMENT_NAMES, Segment, SegmentCheck, SegmentKind};
 pub use plan::{ArmInputs, CspaceDump, PairDetail, PlanOptions, PlanOutcome, Planner, tool_spec};
 pub use report::{
-    BranchOut, Counts, FeaturePairOut, GripperAt, PlanReport, PoseOut, Rejection, Timings,
-    Waypoint, to_json,
+    BranchOut, Counts, FeaturePairOut, GripperAt, MotionRejection, PlanReport, PoseOut, Rejection,
+    Timings, Waypoint, to_json,
 };
 pub use search::{Candidate, Config, SearchOptions, Stage};
 pub use verify::{ArmModel, PathCheck, Verification, Verifier, VerifyOptions, joint_distance};
-pub use world::{Phase, Solid, World};
+pub use world::{MovingSolid, Phase, Solid, World};

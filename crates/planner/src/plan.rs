@@ -11,9 +11,10 @@ use handey_scene::{FeaturePair, Scene, enumerate_feature_pairs};
 use crate::constraints::RobotConstraints;
 use crate::cspace::{GraspPlaneConstraints, GripperOnly, PhaseCspace, SliceShapes};
 use crate::error::PlannerError;
+use crate::motion::{MotionOptions, Motions, Segment};
 use crate::report::{
-    BranchOut, Counts, FeaturePairOut, GripperAt, PlanReport, PoseOut, Rejection, Timings,
-    Waypoint, round12,
+    BranchOut, Counts, FeaturePairOut, GripperAt, MotionRejection, PlanReport, PoseOut, Rejection,
+    Timings, Waypoint, round12,
 };
 use crate::search::{Candidate, Config, PairSearch, SearchOptions, Stage};
 use crate::verify::{ArmModel, Verification, Verifier, VerifyOptions};
@@ -40,6 +41,11 @@ pub struct PlanOptions {
     pub search: SearchOptions,
     /// Verification step limits.
     pub verify: VerifyOptions,
+    /// Plan the complete motion (gross motions, lift-off, set-down) when a robot is given;
+    /// `false` plans the grasp, approach and departure only (the paper's grasp planner).
+    pub complete_motion: bool,
+    /// Tunables of the complete motion.
+    pub motion: MotionOptions,
 }
 
 impl Default for PlanOptions {
@@ -48,6 +54,8 @@ impl Default for PlanOptions {
             max_pairs: 16,
             search: SearchOptions::default(),
             verify: VerifyOptions::default(),
+            complete_motion: true,
+            motion: MotionOptions::default(),
         }
     }
 }
@@ -139,6 +147,16 @@ impl<'a> Planner<'a> {
         let t_arm = Instant::now();
         let mut arm_spaces = self.arm_spaces()?;
         timing.slices_ms += ms(t_arm);
+        let t_motion = Instant::now();
+        let motions = match &self.arm {
+            Some(a) if self.options.complete_motion => {
+                Some(Motions::new(scene, a.robot, self.options.motion)?)
+            }
+            _ => None,
+        };
+        timing.motion_ms += ms(t_motion);
+        let mut motion_failures: Vec<MotionRejection> = Vec::new();
+        let mut segments: Vec<Segment> = Vec::new();
         let mut details = Vec::new();
         let mut rejected = Vec::new();
         let mut chosen: Option<(usize, Candidate, Verification)> = None;
@@ -213,23 +231,47 @@ impl<'a> Planner<'a> {
             };
             let t1 = Instant::now();
             let mut verify_ms = 0.0;
+            let mut motion_ms = 0.0;
             let mut last_verification = None;
             let mut verified = 0usize;
+            let mut pair_motion_failures = 0usize;
             let found = search.run(|cand| {
                 let tv = Instant::now();
-                let v = verifier.verify(
-                    &cand.approach,
-                    &cand.departure,
-                    branch(self.arm.is_some(), cand.branch_pickup),
-                    branch(self.arm.is_some(), cand.branch_putdown),
-                );
+                let bp = branch(self.arm.is_some(), cand.branch_pickup);
+                let bd = branch(self.arm.is_some(), cand.branch_putdown);
+                let mut v = verifier.verify(&cand.approach, &cand.departure, bp, bd);
                 verify_ms += ms(tv);
                 verified += 1;
                 if let Some(f) = v.paths.iter().find_map(|p| p.failure.clone()) {
                     verification_failures
                         .push(format!("faces {}-{}: {f}", pair.face_a, pair.face_b));
                 }
-                let ok = v.passed;
+                let mut ok = v.passed;
+                if let (true, Some(m), Some(bp), Some(bd)) = (ok, &motions, bp, bd) {
+                    let tm = Instant::now();
+                    match m.complete(&verifier, cand, &v, [bp, bd]) {
+                        Ok(s) => {
+                            segments = s;
+                            v.transit = "verified";
+                        }
+                        Err(f) => {
+                            ok = false;
+                            pair_motion_failures += 1;
+                            motion_failures.push(MotionRejection {
+                                face_a: pair.face_a,
+                                face_b: pair.face_b,
+                                grasp: Config {
+                                    x: round12(cand.grasp.x),
+                                    y: round12(cand.grasp.y),
+                                    theta: round12(cand.grasp.theta),
+                                },
+                                segment: f.segment,
+                                reason: f.reason,
+                            });
+                        }
+                    }
+                    motion_ms += ms(tm);
+                }
                 last_verification = Some(v);
                 Ok(ok)
             })?;
@@ -238,11 +280,15 @@ impl<'a> Planner<'a> {
                 search.pickup.build_ms + search.putdown.build_ms + search.constraints.build_ms();
             timing.slices_ms += slices_ms;
             timing.verification_ms += verify_ms;
-            timing.search_ms += (search_total - slices_ms - verify_ms).max(0.0);
+            timing.motion_ms += motion_ms;
+            timing.search_ms += (search_total - slices_ms - verify_ms - motion_ms).max(0.0);
             counts.candidates_verified += verified;
             counts.add(&search.pickup.counts);
             counts.add(&search.putdown.counts);
-            let stage = search.stage;
+            let mut stage = search.stage;
+            if found.is_none() && pair_motion_failures > 0 {
+                stage = stage.max(Stage::MotionFailed);
+            }
             let blocked = [
                 collect_blocked(&search.pickup, num_slices),
                 collect_blocked(&search.putdown, num_slices),
@@ -254,6 +300,11 @@ impl<'a> Planner<'a> {
             drop(search);
             if found.is_none() {
                 let mut reason = stage.explain().to_string();
+                if stage == Stage::MotionFailed
+                    && let Some(f) = motion_failures.last()
+                {
+                    reason = format!("{reason}: last, {}: {}", f.segment, f.reason);
+                }
                 if stage == Stage::VerificationFailed
                     && let Some(v) = &last_verification
                     && let Some(f) = v.paths.iter().find_map(|p| p.failure.clone())
@@ -282,7 +333,7 @@ impl<'a> Planner<'a> {
         }
 
         let mut report = PlanReport {
-            format: 1,
+            format: 2,
             scene: scene.name.clone(),
             feasible: chosen.is_some(),
             feature_pair: None,
@@ -293,6 +344,8 @@ impl<'a> Planner<'a> {
             approach: Vec::new(),
             departure: Vec::new(),
             verification: None,
+            segments,
+            motion_failures,
             rejected,
             verification_failures,
             counts,

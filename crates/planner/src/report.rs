@@ -3,6 +3,7 @@
 use glam::{DAffine3, DQuat};
 
 use crate::cspace::CspaceCounts;
+use crate::motion::Segment;
 use crate::search::{Config, Stage};
 use crate::verify::Verification;
 
@@ -102,6 +103,21 @@ pub struct Rejection {
     pub reason: String,
 }
 
+/// A grasp that passed the exact verification but got no complete motion.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MotionRejection {
+    /// First face.
+    pub face_a: usize,
+    /// Second face.
+    pub face_b: usize,
+    /// The grasp (x, y, θ) in the pair's grasp frame.
+    pub grasp: Config,
+    /// The segment that failed (see `segments`).
+    pub segment: &'static str,
+    /// In words.
+    pub reason: String,
+}
+
 /// Wall-clock time per step, milliseconds (the only fields that differ between runs).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Timings {
@@ -113,6 +129,8 @@ pub struct Timings {
     pub search_ms: f64,
     /// Exact verification.
     pub verification_ms: f64,
+    /// Gross motions, lift-off and set-down, planned and checked.
+    pub motion_ms: f64,
     /// Everything.
     pub total_ms: f64,
 }
@@ -168,6 +186,11 @@ pub struct PlanReport {
     pub departure: Vec<Waypoint>,
     /// The exact verification of the chosen plan.
     pub verification: Option<Verification>,
+    /// The complete motion in execution order (`to_approach`, `approach`, `lift_off`,
+    /// `transit`, `set_down`, `departure`, `to_final`), each checked; empty without a robot.
+    pub segments: Vec<Segment>,
+    /// Verified grasps whose complete motion failed, in the order tried, with the segment.
+    pub motion_failures: Vec<MotionRejection>,
     /// Pairs that gave no plan, in the order tried, with the reason.
     pub rejected: Vec<Rejection>,
     /// Candidate plans from the rasters that the exact verification refused, with the first

@@ -31,6 +31,9 @@ pub enum Stage {
     NoDepartureConnection,
     /// Candidate plans were found but none passed the exact verification.
     VerificationFailed,
+    /// Verified grasps were found but none has a complete motion (start, lift-off, transit,
+    /// set-down or final motion failed).
+    MotionFailed,
     /// A verified plan.
     Planned,
 }
@@ -64,6 +67,9 @@ impl Stage {
                 "no departure connection: no grasp reachable from an approach point is connected to a departure point at putdown"
             }
             Stage::VerificationFailed => "candidate plans failed the exact verification",
+            Stage::MotionFailed => {
+                "no complete motion: every verified grasp failed its gross motions, lift-off or set-down"
+            }
             Stage::Planned => "planned",
         }
     }

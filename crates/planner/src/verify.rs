@@ -12,7 +12,7 @@ use crate::world::{Phase, World};
 /// Gap (m) between a closed finger and its face in the closed-grasp check: touching counts as
 /// a collision, and the grasped faces are touched by design (the projection's contact
 /// tolerance).
-const CLOSED_GAP_M: f64 = 1e-6;
+pub(crate) const CLOSED_GAP_M: f64 = 1e-6;
 
 /// The arm as the verification needs it.
 #[derive(Debug, Clone, Copy)]
@@ -23,6 +23,35 @@ pub struct ArmModel<'a> {
     pub pose_world_base: DAffine3,
     /// flange ← gripper.
     pub pose_flange_gripper: DAffine3,
+}
+
+impl ArmModel<'_> {
+    /// The IK solution in `branch` for the gripper at `pose_world_gripper`, within the joint
+    /// limits, nearest `prev` (joints moved by whole turns where the limits allow, see
+    /// [`nearest_equivalent`]); `None` when the branch has no solution there.
+    pub fn follow(
+        &self,
+        pose_world_gripper: &DAffine3,
+        branch: Branch,
+        prev: Option<&[f64; 6]>,
+    ) -> Option<[f64; 6]> {
+        let pose_base_gripper = self.pose_world_base.inverse() * *pose_world_gripper;
+        let sols = self
+            .robot
+            .ik_tool(&pose_base_gripper, &self.pose_flange_gripper);
+        let limits = self.robot.joint_limits();
+        sols.iter()
+            .filter(|s| s.branch == branch)
+            .map(|s| match prev {
+                Some(p) => nearest_equivalent(&s.q, p, &limits.lower, &limits.upper),
+                None => s.q,
+            })
+            .min_by(|a, b| {
+                let da = prev.map_or(0.0, |p| joint_distance(p, a));
+                let db = prev.map_or(0.0, |p| joint_distance(p, b));
+                da.total_cmp(&db)
+            })
+    }
 }
 
 /// Step limits of the verification.
@@ -65,6 +94,10 @@ pub struct PathCheck {
     pub waypoint_joints: Vec<[f64; 6]>,
     /// Largest joint step between consecutive samples (rad), 0 without a robot.
     pub max_joint_step_rad: f64,
+    /// Joint angles at every sample, in order (empty without a robot): the Cartesian segment
+    /// as the robot follows it.
+    #[serde(skip)]
+    pub sample_joints: Vec<[f64; 6]>,
 }
 
 /// The verification of a whole plan.
@@ -78,7 +111,9 @@ pub struct Verification {
     pub paths: Vec<PathCheck>,
     /// What was checked, for readers of plan.json.
     pub checks: Vec<&'static str>,
-    /// The gross transit from pickup to putdown is not checked by the grasp planner.
+    /// The complete motion (gross motions, lift-off, transit, set-down): `"verified"` when
+    /// every segment in `segments` passed its independent check, `"not_checked"` without a
+    /// robot.
     pub transit: &'static str,
 }
 
@@ -200,6 +235,7 @@ impl Verifier<'_> {
             failure: None,
             waypoint_joints: Vec::new(),
             max_joint_step_rad: 0.0,
+            sample_joints: Vec::new(),
         };
         let opening = self.gripper.approach_opening(self.feature_distance);
         let mut prev_q: Option<[f64; 6]> = None;
@@ -251,27 +287,8 @@ impl Verifier<'_> {
             let (Some(arm), Some(branch)) = (&self.arm, branch) else {
                 continue;
             };
-            let pose_base_gripper = arm.pose_world_base.inverse() * pose;
-            let sols = arm
-                .robot
-                .ik_tool(&pose_base_gripper, &arm.pose_flange_gripper);
-            let limits = arm.robot.joint_limits();
-            let best = sols
-                .iter()
-                .filter(|s| s.branch == branch)
-                .map(|s| {
-                    let mut s = *s;
-                    if let Some(p) = prev_q {
-                        s.q = nearest_equivalent(&s.q, &p, &limits.lower, &limits.upper);
-                    }
-                    s
-                })
-                .min_by(|a, b| {
-                    let da = prev_q.map_or(0.0, |p| joint_distance(&p, &a.q));
-                    let db = prev_q.map_or(0.0, |p| joint_distance(&p, &b.q));
-                    da.total_cmp(&db)
-                });
-            let Some(sol) = best else {
+            let best = arm.follow(&pose, branch, prev_q.as_ref());
+            let Some(q) = best else {
                 fail(
                     &mut check,
                     format!(
@@ -282,7 +299,7 @@ impl Verifier<'_> {
                 return check;
             };
             if let Some(p) = prev_q {
-                let step = joint_distance(&p, &sol.q);
+                let step = joint_distance(&p, &q);
                 check.max_joint_step_rad = check.max_joint_step_rad.max(step);
                 if step > self.options.max_joint_step_rad {
                     fail(
@@ -295,11 +312,12 @@ impl Verifier<'_> {
                     return check;
                 }
             }
-            prev_q = Some(sol.q);
+            prev_q = Some(q);
+            check.sample_joints.push(q);
             if is_waypoint || check.waypoint_joints.is_empty() {
-                check.waypoint_joints.push(sol.q);
+                check.waypoint_joints.push(q);
             }
-            let links = arm.robot.link_poses_world(&arm.pose_world_base, &sol.q);
+            let links = arm.robot.link_poses_world(&arm.pose_world_base, &q);
             let shapes = arm.robot.link_collision_shapes();
             // Every moving link (the paper's links 1-3 are URDF links 1-4, up to the wrist
             // centre; the wrist links 5-6 are checked too).

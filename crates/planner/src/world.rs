@@ -6,7 +6,7 @@ use handey_armspace::point_in_triangles;
 use handey_scene::{Scene, affine_to_parry};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::query::intersection_test;
-use parry3d_f64::shape::{Cuboid, Shape, TriMesh};
+use parry3d_f64::shape::{Cuboid, Shape, SharedShape};
 
 use crate::error::PlannerError;
 
@@ -38,7 +38,8 @@ impl Phase {
 pub struct Solid {
     /// The object's name in the scene.
     pub name: String,
-    mesh: TriMesh,
+    /// The convex hull of a convex solid (GJK, fast), else its closed triangle mesh.
+    shape: SharedShape,
     pose: parry3d_f64::math::Pose,
     /// World-frame vertices (for containment tests).
     vertices_world: Vec<DVec3>,
@@ -61,10 +62,7 @@ impl Solid {
         poly: &handey_scene::Polyhedron,
         pose_world_object: &DAffine3,
     ) -> Result<Solid, PlannerError> {
-        let mesh = poly.to_trimesh().map_err(|e| PlannerError::Scene {
-            object: name.to_string(),
-            message: e.to_string(),
-        })?;
+        let shape = solid_shape(name, poly)?;
         let vertices_world = poly.vertices_world(pose_world_object);
         let triangles_world: Vec<[DVec3; 3]> = poly
             .triangles()
@@ -80,7 +78,7 @@ impl Solid {
         );
         Ok(Solid {
             name: name.to_string(),
-            mesh,
+            shape,
             pose: affine_to_parry(pose_world_object),
             vertices_world,
             triangles_world,
@@ -103,7 +101,9 @@ impl Solid {
         if !self.aabb.intersects(aabb) {
             return false;
         }
-        if intersection_test(pose, shape, &self.pose, &self.mesh).map_or(true, |r| r.intersecting) {
+        if intersection_test(pose, shape, &self.pose, self.shape.as_ref())
+            .map_or(true, |r| r.intersecting)
+        {
             return true;
         }
         // No surface contact: either disjoint, or one solid inside the other.
@@ -116,11 +116,76 @@ impl Solid {
     }
 }
 
-/// The solids of one phase: every scene object (table included) and the part at that phase.
+/// The collision shape of a closed solid: its convex hull when convex (GJK, fast), else its
+/// closed triangle mesh.
+fn solid_shape(name: &str, poly: &handey_scene::Polyhedron) -> Result<SharedShape, PlannerError> {
+    let hull = if poly.is_convex() {
+        poly.to_convex_hull()
+    } else {
+        None
+    };
+    match hull {
+        Some(h) => Ok(SharedShape::new(h)),
+        None => Ok(SharedShape::new(poly.to_trimesh().map_err(|e| {
+            PlannerError::Scene {
+                object: name.to_string(),
+                message: e.to_string(),
+            }
+        })?)),
+    }
+}
+
+/// A closed solid that moves (the held part): its collision mesh and triangles in its own
+/// frame, for [`World::moving_hit`].
+#[derive(Clone)]
+pub struct MovingSolid {
+    shape: SharedShape,
+    vertices: Vec<DVec3>,
+    triangles: Vec<[DVec3; 3]>,
+}
+
+impl std::fmt::Debug for MovingSolid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MovingSolid")
+            .field("vertices", &self.vertices.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl MovingSolid {
+    /// From a validated polyhedron (object frame).
+    ///
+    /// # Errors
+    /// The collision mesh cannot be built.
+    pub fn new(name: &str, poly: &handey_scene::Polyhedron) -> Result<MovingSolid, PlannerError> {
+        let vertices = poly.vertices().to_vec();
+        let triangles = poly
+            .triangles()
+            .iter()
+            .filter_map(|t| {
+                let [a, b, c] = t.map(|i| vertices.get(i).copied());
+                Some([a?, b?, c?])
+            })
+            .collect();
+        Ok(MovingSolid {
+            shape: solid_shape(name, poly)?,
+            vertices,
+            triangles,
+        })
+    }
+
+    /// The collision shape (object frame): convex hull or closed triangle mesh.
+    pub fn shape(&self) -> &dyn Shape {
+        self.shape.as_ref()
+    }
+}
+
+/// The solids of one phase: every scene object (table included) and the part at that phase;
+/// or, for the transit ([`World::without_part`]), the scene objects alone.
 #[derive(Debug, Clone)]
 pub struct World {
-    /// The phase these solids describe.
-    pub phase: Phase,
+    /// The phase these solids describe (`None`: the part is held, not among the solids).
+    pub phase: Option<Phase>,
     solids: Vec<Solid>,
 }
 
@@ -143,10 +208,62 @@ impl World {
             Phase::Putdown => scene.part.putdown.to_affine(),
         };
         solids.push(Solid::new(&scene.part.name, &scene.part.solid, &pose)?);
-        Ok(World { phase, solids })
+        Ok(World {
+            phase: Some(phase),
+            solids,
+        })
     }
 
-    /// The solids.
+    /// The scene objects without the part (the solids of the transit, while the part is held).
+    ///
+    /// # Errors
+    /// An object whose collision mesh cannot be built.
+    pub fn without_part(scene: &Scene) -> Result<World, PlannerError> {
+        let solids = scene
+            .obstacles
+            .iter()
+            .map(|o| Solid::new(&o.name, &o.solid, &o.pose_world_object.to_affine()))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(World {
+            phase: None,
+            solids,
+        })
+    }
+
+    /// The first solid the moving solid `m` at world ← object `pose` meets (surface contact or
+    /// containment either way).
+    pub fn moving_hit(&self, m: &MovingSolid, pose_world_object: &DAffine3) -> Option<&str> {
+        let pose = affine_to_parry(pose_world_object);
+        let aabb = m.shape.compute_aabb(&pose).loosened(1e-9);
+        self.solids
+            .iter()
+            .find(|s| {
+                if !s.aabb.intersects(&aabb) {
+                    return false;
+                }
+                if intersection_test(&pose, m.shape.as_ref(), &s.pose, s.shape.as_ref())
+                    .map_or(true, |r| r.intersecting)
+                {
+                    return true;
+                }
+                // Surfaces apart: one inside the other, or disjoint. Any vertex of the one
+                // decides whether it lies inside the other.
+                let v = m
+                    .vertices
+                    .first()
+                    .map(|v| pose_world_object.transform_point3(*v));
+                if v.is_some_and(|v| s.contains_point(v)) {
+                    return true;
+                }
+                s.vertices_world.first().is_some_and(|p| {
+                    let local = pose_world_object.inverse().transform_point3(*p);
+                    point_in_triangles(local, &m.triangles)
+                })
+            })
+            .map(|s| s.name.as_str())
+    }
+
+    /// The solids, in scene order (the part last, when present).
     pub fn solids(&self) -> &[Solid] {
         &self.solids
     }
@@ -195,7 +312,7 @@ mod tests {
             handey_scene::Polyhedron::cuboid([0.2, 0.2, 0.2], std::path::Path::new("t"), "big")
                 .unwrap();
         let world = World {
-            phase: Phase::Pickup,
+            phase: Some(Phase::Pickup),
             solids: vec![Solid::new("big", &poly, &DAffine3::IDENTITY).unwrap()],
         };
         let small = DVec3::splat(0.01);

@@ -8,10 +8,11 @@ use std::f64::consts::TAU;
 use std::sync::OnceLock;
 
 use glam::{DAffine3, DVec3};
+use handey_gross::{CollisionModel, Resolution};
 use handey_kinematics::{Robot, Table, TableSettings, ToolSpec};
 use handey_planner::{
-    ArmInputs, Config, Phase, PlanOptions, PlanReport, Planner, Stage, World, slice_centre,
-    slice_of,
+    ArmInputs, Config, MotionOptions, Phase, PlanOptions, PlanReport, Planner, PlannerError,
+    SEGMENT_NAMES, Stage, World, slice_centre, slice_of,
 };
 use handey_projection::project;
 use handey_scene::{FeaturePair, GripperPart, Pose, Scene};
@@ -107,9 +108,9 @@ fn gripper_hit(
     c: &Config,
     opening: f64,
 ) -> Option<String> {
-    let pose = pair
-        .frame
-        .pose_world_gripper(&pose_of(scene, world.phase), c.x, c.y, c.theta);
+    let pose =
+        pair.frame
+            .pose_world_gripper(&pose_of(scene, world.phase.unwrap()), c.x, c.y, c.theta);
     GripperPart::ALL.iter().find_map(|&part| {
         let b = scene.gripper.part_box(part, opening);
         world
@@ -173,19 +174,117 @@ fn assert_fine_at_pickup(scene: &Scene, n: &Naive) {
     );
 }
 
-/// Plans with the robot (table, arm collisions) and checks the plan independently: verified,
-/// the grasp free at both ends (closed and open) with IK at both ends.
-fn plan(scene: &Scene) -> PlanReport {
+fn plan_with(scene: &Scene, options: PlanOptions) -> Result<PlanReport, PlannerError> {
     let a = arm();
     let inputs = ArmInputs {
         robot: &a.robot,
         table: Some(&a.table),
         arm_collisions: true,
     };
-    let report = Planner::new(scene, Some(inputs), PlanOptions::default())
+    Planner::new(scene, Some(inputs), options)
         .plan()
-        .unwrap()
-        .report;
+        .map(|o| o.report)
+}
+
+/// Re-checks every segment of the complete motion with handey-gross's collision model, an
+/// implementation independent of the planner's own check (its `World`), at 0.002 rad and 1 mm
+/// steps: the empty gripper open by the clearance among the pickup (putdown) solids, part
+/// included; the gripper closed on the held part among the other solids for lift-off, transit
+/// and set-down (the part's resting configuration on its support excepted). Consecutive
+/// segments meet; `s` runs from 0 to 1.
+fn assert_motion_checked(scene: &Scene, report: &PlanReport) {
+    let names: Vec<&str> = report.segments.iter().map(|s| s.name).collect();
+    assert_eq!(names, SEGMENT_NAMES, "{}", scene.name);
+    assert_eq!(report.verification.as_ref().unwrap().transit, "verified");
+    for w in report.segments.windows(2) {
+        assert_eq!(
+            w[0].configurations.last(),
+            w[1].configurations.first(),
+            "{}: {} does not end where {} starts",
+            scene.name,
+            w[0].name,
+            w[1].name
+        );
+    }
+    let a = arm();
+    let base = scene.robot.base.to_affine();
+    let fp = report.feature_pair.as_ref().unwrap();
+    let pair = scene
+        .feature_pairs
+        .iter()
+        .find(|p| (p.face_a, p.face_b) == (fp.face_a, fp.face_b))
+        .unwrap();
+    let g = report.grasp.unwrap();
+    let pickup = scene.part.pickup.to_affine();
+    let pose_world_gripper = pair.frame.pose_world_gripper(&pickup, g.x, g.y, g.theta);
+    let pose_gripper_part = pose_world_gripper.inverse() * pickup;
+    let obstacles = |phase: Option<handey_armspace::Phase>| match phase {
+        Some(p) => handey_armspace::phase_obstacles(scene, p).unwrap(),
+        None => handey_gross::scene_obstacles(scene).unwrap(),
+    };
+    let empty = |phase| {
+        CollisionModel::new(&a.robot, base, &obstacles(Some(phase)))
+            .unwrap()
+            .with_gripper(&scene.gripper, open(scene, pair))
+            .unwrap()
+    };
+    let models = [
+        empty(handey_armspace::Phase::Pickup),
+        CollisionModel::new(&a.robot, base, &obstacles(None))
+            .unwrap()
+            .with_gripper(&scene.gripper, closed(pair))
+            .unwrap()
+            .with_held_part(
+                &scene.part.name,
+                &scene.part.solid,
+                scene.gripper.pose_flange_gripper(),
+                pose_gripper_part,
+            )
+            .unwrap(),
+        empty(handey_armspace::Phase::Putdown),
+    ];
+    let fine = Resolution {
+        max_joint_step: 0.002,
+        max_point_step: 0.001,
+    };
+    for seg in &report.segments {
+        let model = match seg.name {
+            "to_approach" | "approach" => &models[0],
+            "lift_off" | "transit" | "set_down" => &models[1],
+            _ => &models[2],
+        };
+        assert_eq!(seg.holding_part, std::ptr::eq(model, &models[1]));
+        assert!(seg.check.passed, "{}: {seg:?}", scene.name);
+        assert_eq!(seg.s.first(), Some(&0.0));
+        assert_eq!(seg.s.len(), seg.configurations.len());
+        let qs = &seg.configurations;
+        if seg.name == "to_approach" {
+            assert!(model.collision(&qs[0]).is_none());
+        }
+        for w in qs.windows(2) {
+            // `motion_collision` checks the configurations after its first argument: the
+            // set-down is checked backwards, so that its resting end is the one left out.
+            let (qa, qb) = if seg.name == "set_down" {
+                (w[1], w[0])
+            } else {
+                (w[0], w[1])
+            };
+            let hit = model.motion_collision(&qa, &qb, &fine);
+            assert!(
+                hit.is_none(),
+                "{}: segment {} collides: {hit:?}",
+                scene.name,
+                seg.name
+            );
+        }
+    }
+}
+
+/// Plans with the robot (table, arm collisions) and checks the plan independently: verified,
+/// the grasp free at both ends (closed and open) with IK at both ends, every segment of the
+/// complete motion collision-free.
+fn plan(scene: &Scene) -> PlanReport {
+    let report = plan_with(scene, PlanOptions::default()).unwrap();
     assert!(
         report.feasible,
         "{}: no plan: {:?}",
@@ -227,6 +326,7 @@ fn plan(scene: &Scene) -> PlanReport {
                 < 1e-9
         );
     }
+    assert_motion_checked(scene, &report);
     report
 }
 
@@ -311,7 +411,7 @@ fn fig2_obvious_grasp_has_no_ik_at_putdown() {
 }
 
 #[test]
-fn fig3_plan_valid_at_both_ends_with_the_transit_not_checked() {
+fn fig3_the_grasp_must_let_the_block_out_from_under_the_bracket() {
     let scene = Scene::load(scene_path("fig3-transit")).unwrap();
     // The most stable pair (the ±x faces) is no option here: none of its grasps from above
     // passes the pickup checks (the bracket hangs 1 cm from the -x face), and at putdown one
@@ -319,7 +419,64 @@ fn fig3_plan_valid_at_both_ends_with_the_transit_not_checked() {
     let report = plan(&scene);
     let fp = report.feature_pair.as_ref().unwrap();
     assert_eq!((fp.face_a, fp.face_b), (2, 3));
-    assert_eq!(report.verification.as_ref().unwrap().transit, "not_checked");
+    // Straight up from the putdown the held block would hit the bracket 1.5 cm above it: the
+    // complete plan lowers it in along a tilted line instead.
+    let set_down = report
+        .segments
+        .iter()
+        .find(|s| s.name == "set_down")
+        .unwrap();
+    assert!(set_down.direction.unwrap()[2] < 0.99, "{set_down:?}");
+
+    // With vertical lifts only, every grasp valid at both ends fails at the set-down, the held
+    // block hitting the bracket (the empty gripper and arm are free at that very
+    // configuration: the body named is the part): the planner tries the next grasps and
+    // reports each, then no plan with the stage.
+    let vertical = PlanOptions {
+        motion: MotionOptions {
+            tilted_lifts: false,
+            ..MotionOptions::default()
+        },
+        ..PlanOptions::default()
+    };
+    let report = plan_with(&scene, vertical).unwrap();
+    assert!(!report.feasible);
+    assert!(report.segments.is_empty());
+    let failures: Vec<_> = report
+        .motion_failures
+        .iter()
+        .filter(|m| (m.face_a, m.face_b) == (2, 3))
+        .collect();
+    assert!(failures.len() >= 2, "{:?}", report.motion_failures);
+    let distinct = failures
+        .iter()
+        .map(|m| {
+            (
+                m.grasp.x.to_bits(),
+                m.grasp.y.to_bits(),
+                m.grasp.theta.to_bits(),
+            )
+        })
+        .collect::<std::collections::BTreeSet<_>>();
+    assert_eq!(
+        distinct.len(),
+        failures.len(),
+        "each failure is another grasp"
+    );
+    for m in &failures {
+        assert_eq!(m.segment, "set_down", "{m:?}");
+        assert!(
+            m.reason.contains("held part `block` touches `bracket`"),
+            "{m:?}"
+        );
+    }
+    let pair23 = scene
+        .feature_pairs
+        .iter()
+        .find(|p| (p.face_a, p.face_b) == (2, 3))
+        .unwrap();
+    assert_eq!(rejection(&report, pair23), Some(Stage::MotionFailed));
+
     // The failure the paper points at: tipping the block over its lower near edge from the
     // pickup to the putdown pose sweeps it through the bracket, while neither end touches it.
     let mut only_bracket = scene.clone();
@@ -414,8 +571,49 @@ fn fig5_obvious_grasp_is_out_of_the_joint_limits_at_putdown() {
 }
 
 #[test]
-fn fig6_sample_has_a_verified_plan() {
+fn fig6_sample_has_a_verified_complete_plan() {
     let scene = Scene::load(scene_path("fig6-sample")).unwrap();
     let report = plan(&scene);
-    assert_eq!(report.verification.as_ref().unwrap().transit, "not_checked");
+    assert_eq!(report.verification.as_ref().unwrap().transit, "verified");
+    // Without the robot there is no motion to plan.
+    let gripper_only = Planner::new(&scene, None, PlanOptions::default())
+        .plan()
+        .unwrap()
+        .report;
+    assert!(gripper_only.feasible && gripper_only.segments.is_empty());
+    assert_eq!(
+        gripper_only.verification.as_ref().unwrap().transit,
+        "not_checked"
+    );
+}
+
+#[test]
+fn a_bad_start_or_final_configuration_is_a_clear_error() {
+    let scene = Scene::load(scene_path("fig6-sample")).unwrap();
+    let err = |start: Option<[f64; 6]>, final_: Option<[f64; 6]>| {
+        let mut s = scene.clone();
+        s.robot.start = start;
+        s.robot.final_ = final_;
+        plan_with(&s, PlanOptions::default())
+            .unwrap_err()
+            .to_string()
+    };
+    // Joint 2 beyond its upper limit.
+    let e = err(Some([0.0, 4.0, 0.0, 0.0, 0.0, 0.0]), None);
+    assert!(
+        e.contains("robot's start configuration")
+            && e.contains("joint 2 = 4.000000 rad is outside its limits"),
+        "{e}"
+    );
+    // The hand lowered into the table (the final configuration defaults to the start).
+    let low = [-0.2802, 0.2293, -3.1436, 0.0, -0.4773, 0.0];
+    let e = err(None, Some(low));
+    assert!(
+        e.contains("robot's final configuration")
+            && e.contains("in collision")
+            && e.contains("`table`"),
+        "{e}"
+    );
+    let e = err(Some([0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]), None);
+    assert!(e.contains("joint 3 is NaN"), "{e}");
 }

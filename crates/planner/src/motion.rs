@@ -1,0 +1,784 @@
+//! The complete pick-and-place motion around a verified grasp: the three gross motions in joint
+//! space (start → approach point with the empty gripper, the transit holding the part, departure
+//! point → final configuration; `handey-gross` RRT-Connect with exact checks) and the part's
+//! lift-off from its support and set-down onto it (Cartesian), each then verified by an
+//! independent exact check at fine steps (this crate's [`World`], not the gross planner's model).
+
+use glam::{DAffine3, DVec3};
+use handey_armspace::Obstacle;
+use handey_gross::{CollisionModel, GrossError, PlannerSettings, Resolution};
+use handey_kinematics::{Branch, Robot};
+use handey_scene::{GripperPart, Scene};
+use parry3d_f64::query::intersection_test;
+
+use crate::error::PlannerError;
+use crate::report::{round_all, round12};
+use crate::search::Candidate;
+use crate::verify::{ArmModel, CLOSED_GAP_M, PathCheck, Verification, Verifier};
+use crate::world::{MovingSolid, Phase, World};
+
+/// Tunables of the complete motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionOptions {
+    /// How far (m) the part is lifted off its support at pickup, and lowered onto it at
+    /// putdown, along a straight line before and after the transit.
+    pub lift_m: f64,
+    /// The gross-motion planner (seed, iteration bound, its own check resolution).
+    pub gross: PlannerSettings,
+    /// Try tilted lift-off and set-down directions when straight up is blocked (`false`:
+    /// vertical only, the usual choice of a pick-and-place cell).
+    pub tilted_lifts: bool,
+    /// Resolution of the independent check of every segment: largest joint step (rad) and
+    /// largest displacement of any point of the arm, gripper or part (m) between samples.
+    pub check: Resolution,
+}
+
+impl Default for MotionOptions {
+    fn default() -> Self {
+        MotionOptions {
+            lift_m: 0.03,
+            tilted_lifts: true,
+            gross: PlannerSettings {
+                shortcut_attempts: SHORTCUTS,
+                ..PlannerSettings::default()
+            },
+            check: Resolution {
+                max_joint_step: 0.005,
+                max_point_step: 0.002,
+            },
+        }
+    }
+}
+
+const SHORTCUTS: usize = 30;
+
+/// How a segment moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SegmentKind {
+    /// Joint-interpolated between consecutive configurations.
+    Gross,
+    /// A straight line of the gripper (IK at every sample, listed densely).
+    Cartesian,
+}
+
+/// The independent check of one segment.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SegmentCheck {
+    /// Every sample passed.
+    pub passed: bool,
+    /// Configurations checked.
+    pub samples: usize,
+    /// Largest joint step between samples (rad).
+    pub max_joint_step_rad: f64,
+    /// Bound on any point's displacement between samples (m).
+    pub max_point_step_m: f64,
+    /// The first failure, if any.
+    pub failure: Option<String>,
+}
+
+/// One segment of the complete motion, in execution order.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Segment {
+    /// `to_approach`, `approach`, `lift_off`, `transit`, `set_down`, `departure`, `to_final`.
+    pub name: &'static str,
+    /// Gross (joint interpolation) or Cartesian.
+    pub kind: SegmentKind,
+    /// The part is in the gripper.
+    pub holding_part: bool,
+    /// Distance between the fingers (m).
+    pub gripper_opening_m: f64,
+    /// IK branch of a Cartesian segment.
+    pub branch: Option<String>,
+    /// Direction of a lift-off or set-down (world frame, unit, pointing away from the support).
+    pub direction: Option<[f64; 3]>,
+    /// Joint configurations (rad), in order.
+    pub configurations: Vec<[f64; 6]>,
+    /// Time-free parameter in [0, 1] per configuration (cumulative joint distance).
+    pub s: Vec<f64>,
+    /// The independent check.
+    pub check: SegmentCheck,
+}
+
+/// Why a verified grasp got no complete motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MotionFailure {
+    /// The segment that failed.
+    pub segment: &'static str,
+    /// In words.
+    pub reason: String,
+}
+
+/// Directions tried for lift-off and set-down, world frame: straight up, then (when `tilted`)
+/// tilted by 45° and by 70° from the vertical at eight azimuths.
+fn lift_directions(tilted: bool) -> Vec<DVec3> {
+    let mut out = vec![DVec3::Z];
+    if !tilted {
+        return out;
+    }
+    for tilt in [45.0_f64, 70.0] {
+        let (st, ct) = tilt.to_radians().sin_cos();
+        for k in 0..8 {
+            let (sa, ca) = (f64::from(k) * std::f64::consts::FRAC_PI_4).sin_cos();
+            out.push(DVec3::new(st * ca, st * sa, ct));
+        }
+    }
+    out
+}
+
+/// The context of the complete motions of one scene.
+pub(crate) struct Motions<'a> {
+    scene: &'a Scene,
+    robot: &'a Robot,
+    pose_world_base: DAffine3,
+    start: [f64; 6],
+    final_: [f64; 6],
+    /// Obstacles of the gross planner: pickup (part as obstacle), transit (no part), putdown.
+    obstacles: [Vec<Obstacle>; 3],
+    transit_world: World,
+    part: MovingSolid,
+    options: MotionOptions,
+}
+
+impl<'a> Motions<'a> {
+    /// Checks the start and final configurations (finite, within the limits, collision-free
+    /// with the gripper open at its maximum opening) and prepares the obstacles.
+    ///
+    /// # Errors
+    /// [`PlannerError::BadConfiguration`] for a bad start or final configuration; mesh errors.
+    pub(crate) fn new(
+        scene: &'a Scene,
+        robot: &'a Robot,
+        options: MotionOptions,
+    ) -> Result<Motions<'a>, PlannerError> {
+        let gross_err = |e: GrossError| PlannerError::Constraint {
+            what: "gross-motion model",
+            message: e.to_string(),
+        };
+        let mut obstacles = Vec::with_capacity(3);
+        for phase in [Some(Phase::Pickup), None, Some(Phase::Putdown)] {
+            let armspace_phase = |p: Phase| match p {
+                Phase::Pickup => handey_armspace::Phase::Pickup,
+                Phase::Putdown => handey_armspace::Phase::Putdown,
+            };
+            obstacles.push(match phase {
+                Some(p) => {
+                    handey_armspace::phase_obstacles(scene, armspace_phase(p)).map_err(|e| {
+                        PlannerError::Constraint {
+                            what: "gross-motion obstacles",
+                            message: e.to_string(),
+                        }
+                    })?
+                }
+                None => handey_gross::scene_obstacles(scene).map_err(gross_err)?,
+            });
+        }
+        let [pickup, transit, putdown]: [Vec<Obstacle>; 3] =
+            obstacles.try_into().map_err(|_| PlannerError::Internal {
+                what: "three obstacle sets",
+            })?;
+        let pose_world_base = scene.robot.base.to_affine();
+        let start = scene.robot.start.unwrap_or([0.0; 6]);
+        let final_ = scene.robot.final_.unwrap_or(start);
+        for (which, q, obs) in [("start", &start, &pickup), ("final", &final_, &putdown)] {
+            let model = CollisionModel::new(robot, pose_world_base, obs)
+                .and_then(|m| m.with_gripper(&scene.gripper, scene.gripper.max_opening))
+                .map_err(gross_err)?;
+            check_configuration(&model, which, q)?;
+        }
+        Ok(Motions {
+            scene,
+            robot,
+            pose_world_base,
+            start,
+            final_,
+            obstacles: [pickup, transit, putdown],
+            transit_world: World::without_part(scene)?,
+            part: MovingSolid::new(&scene.part.name, &scene.part.solid)?,
+            options,
+        })
+    }
+
+    /// The seven segments of the complete motion around the verified candidate `cand`
+    /// (`verification` passed), or the first segment that cannot be planned or fails its check.
+    pub(crate) fn complete(
+        &self,
+        verifier: &Verifier<'_>,
+        cand: &Candidate,
+        verification: &Verification,
+        branches: [Branch; 2],
+    ) -> Result<Vec<Segment>, MotionFailure> {
+        let fail = |segment: &'static str| move |reason: String| MotionFailure { segment, reason };
+        let gripper = &self.scene.gripper;
+        let arm = ArmModel {
+            robot: self.robot,
+            pose_world_base: self.pose_world_base,
+            pose_flange_gripper: gripper.pose_flange_gripper(),
+        };
+        let (approach, departure) = match verification.paths.as_slice() {
+            [a, d] => (a, d),
+            _ => {
+                return Err(fail("approach")(
+                    "no verified approach and departure".into(),
+                ));
+            }
+        };
+        let (Some(q_approach), Some(q_grasp_pickup)) = (
+            approach.sample_joints.first(),
+            approach.sample_joints.last(),
+        ) else {
+            return Err(fail("approach")("the approach has no joint angles".into()));
+        };
+        let (Some(q_grasp_putdown), Some(q_departure)) = (
+            departure.sample_joints.first(),
+            departure.sample_joints.last(),
+        ) else {
+            return Err(fail("departure")(
+                "the departure has no joint angles".into(),
+            ));
+        };
+        let open = gripper.approach_opening(verifier.feature_distance);
+        let closed = verifier.feature_distance + 2.0 * CLOSED_GAP_M;
+        let model_err = |segment: &'static str| {
+            move |e: GrossError| MotionFailure {
+                segment,
+                reason: e.to_string(),
+            }
+        };
+        let empty = |obstacles: &[Obstacle], segment: &'static str| {
+            CollisionModel::new(self.robot, self.pose_world_base, obstacles)
+                .and_then(|m| m.with_gripper(gripper, open))
+                .map_err(model_err(segment))
+        };
+        let pose_world_gripper_pickup = verifier.pose_world_gripper(Phase::Pickup, &cand.grasp);
+        let pose_world_gripper_putdown = verifier.pose_world_gripper(Phase::Putdown, &cand.grasp);
+        let pose_gripper_part =
+            pose_world_gripper_pickup.inverse() * verifier.pose_world_part_pickup;
+        let holding = CollisionModel::new(self.robot, self.pose_world_base, &self.obstacles[1])
+            .and_then(|m| m.with_gripper(gripper, closed))
+            .and_then(|m| {
+                m.with_held_part(
+                    &self.scene.part.name,
+                    &self.scene.part.solid,
+                    gripper.pose_flange_gripper(),
+                    pose_gripper_part,
+                )
+            })
+            .map_err(model_err("transit"))?;
+
+        // 1. Start → approach point, the gripper open.
+        let model_pickup = empty(&self.obstacles[0], "to_approach")?;
+        let to_approach =
+            handey_gross::plan(&model_pickup, &self.start, q_approach, &self.options.gross)
+                .map_err(|e| {
+                    fail("to_approach")(gross_reason(
+                        &e,
+                        "the start configuration",
+                        "the approach point",
+                    ))
+                })?;
+        // 3. Lift-off at pickup and 5. set-down at putdown (computed upwards from the grasp).
+        let (lift_dir, lift) = self
+            .lift(
+                &holding,
+                &arm,
+                &pose_world_gripper_pickup,
+                branches[0],
+                q_grasp_pickup,
+            )
+            .map_err(fail("lift_off"))?;
+        let (down_dir, mut set_down) = self
+            .lift(
+                &holding,
+                &arm,
+                &pose_world_gripper_putdown,
+                branches[1],
+                q_grasp_putdown,
+            )
+            .map_err(fail("set_down"))?;
+        set_down.reverse();
+        let (Some(q_lifted), Some(q_above)) = (lift.last(), set_down.first()) else {
+            return Err(fail("lift_off")("empty lift".into()));
+        };
+        // 4. Transit, holding the part.
+        let transit = handey_gross::plan(&holding, q_lifted, q_above, &self.options.gross)
+            .map_err(|e| {
+                fail("transit")(gross_reason(
+                    &e,
+                    "the part lifted off at pickup",
+                    "the part above its putdown",
+                ))
+            })?;
+        // 7. Departure point → final configuration, the gripper open.
+        let model_putdown = empty(&self.obstacles[2], "to_final")?;
+        let to_final = handey_gross::plan(
+            &model_putdown,
+            q_departure,
+            &self.final_,
+            &self.options.gross,
+        )
+        .map_err(|e| {
+            fail("to_final")(gross_reason(
+                &e,
+                "the departure point",
+                "the final configuration",
+            ))
+        })?;
+
+        let worlds = [verifier.pickup, &self.transit_world, verifier.putdown];
+        let radii_open = model_pickup.sweep_radii();
+        let radii_holding = holding.sweep_radii();
+        let mut segments = vec![
+            self.gross_segment(
+                "to_approach",
+                to_approach.configurations(),
+                open,
+                None,
+                worlds[0],
+                &radii_open,
+            ),
+            cartesian_from_check("approach", approach, open, branches[0]),
+        ];
+        let mut lift_seg = self.gross_segment(
+            "lift_off",
+            &lift,
+            closed,
+            Some((pose_gripper_part, Exempt::First)),
+            worlds[1],
+            &radii_holding,
+        );
+        lift_seg.kind = SegmentKind::Cartesian;
+        lift_seg.branch = Some(branches[0].name().to_string());
+        lift_seg.direction = Some(round_all(lift_dir.to_array()));
+        segments.push(lift_seg);
+        segments.push(self.gross_segment(
+            "transit",
+            transit.configurations(),
+            closed,
+            Some((pose_gripper_part, Exempt::None)),
+            worlds[1],
+            &radii_holding,
+        ));
+        let mut down_seg = self.gross_segment(
+            "set_down",
+            &set_down,
+            closed,
+            Some((pose_gripper_part, Exempt::Last)),
+            worlds[1],
+            &radii_holding,
+        );
+        down_seg.kind = SegmentKind::Cartesian;
+        down_seg.branch = Some(branches[1].name().to_string());
+        down_seg.direction = Some(round_all(down_dir.to_array()));
+        segments.push(down_seg);
+        segments.push(cartesian_from_check(
+            "departure",
+            departure,
+            open,
+            branches[1],
+        ));
+        segments.push(self.gross_segment(
+            "to_final",
+            to_final.configurations(),
+            open,
+            None,
+            worlds[2],
+            &radii_open,
+        ));
+        check_continuity(&mut segments);
+        if let Some(bad) = segments.iter().find(|s| !s.check.passed) {
+            return Err(MotionFailure {
+                segment: bad.name,
+                reason: format!(
+                    "the independent check failed: {}",
+                    bad.check.failure.as_deref().unwrap_or("?")
+                ),
+            });
+        }
+        Ok(segments)
+    }
+
+    /// The straight lift of the gripper holding the part from the grasp at
+    /// `pose_world_gripper` by `lift_m`, in `branch`, starting at `q_grasp`: the first
+    /// direction of [`lift_directions`] along which IK is continuous and every sample but the
+    /// first (the part on its support) is collision-free in `model`.
+    fn lift(
+        &self,
+        model: &CollisionModel,
+        arm: &ArmModel<'_>,
+        pose_world_gripper: &DAffine3,
+        branch: Branch,
+        q_grasp: &[f64; 6],
+    ) -> Result<(DVec3, Vec<[f64; 6]>), String> {
+        let step = 0.001_f64;
+        let n = (self.options.lift_m / step).ceil().max(1.0) as usize;
+        let mut first_failure = None;
+        let directions = lift_directions(self.options.tilted_lifts);
+        'dirs: for d in &directions {
+            let d = *d;
+            let mut qs = vec![*q_grasp];
+            for i in 1..=n {
+                let h = self.options.lift_m * i as f64 / n as f64;
+                let pose = DAffine3::from_translation(d * h) * *pose_world_gripper;
+                let prev = qs.last().copied();
+                let Some(q) = arm.follow(&pose, branch, prev.as_ref()) else {
+                    first_failure.get_or_insert_with(|| {
+                        format!("no IK solution in branch {branch} {h:.3} m up")
+                    });
+                    continue 'dirs;
+                };
+                if prev.is_some_and(|p| crate::verify::joint_distance(&p, &q) > 0.05) {
+                    first_failure.get_or_insert_with(|| {
+                        format!("joint jump in branch {branch} {h:.3} m up (near a singularity)")
+                    });
+                    continue 'dirs;
+                }
+                if let Some(c) = model.collision(&q) {
+                    first_failure.get_or_insert_with(|| {
+                        format!(
+                            "along ({:.2}, {:.2}, {:.2}), {} touches `{}` after {h:.3} m",
+                            d.x, d.y, d.z, c.body, c.obstacle
+                        )
+                    });
+                    continue 'dirs;
+                }
+                qs.push(q);
+            }
+            return Ok((d, qs));
+        }
+        Err(format!(
+            "no collision-free straight lift of {:.3} m off the support in {} ({}); first: {}",
+            self.options.lift_m,
+            if directions.len() == 1 {
+                "1 direction"
+            } else {
+                "17 directions"
+            },
+            if directions.len() == 1 {
+                "vertical only"
+            } else {
+                "vertical, tilted 45° and 70° at 8 azimuths"
+            },
+            first_failure.unwrap_or_default()
+        ))
+    }
+
+    /// A segment through `qs` (joint interpolation between them), checked independently at
+    /// [`MotionOptions::check`] steps against `world`: every link 1–6, the gripper's four
+    /// boxes at `opening`, and the held part (if any, with the exempted end on its support).
+    fn gross_segment(
+        &self,
+        name: &'static str,
+        qs: &[[f64; 6]],
+        opening: f64,
+        held: Option<(DAffine3, Exempt)>,
+        world: &World,
+        radii: &[f64; 6],
+    ) -> Segment {
+        let res = self.options.check;
+        let mut check = SegmentCheck {
+            passed: true,
+            samples: 0,
+            max_joint_step_rad: 0.0,
+            max_point_step_m: 0.0,
+            failure: None,
+        };
+        let limits = self.robot.joint_limits();
+        let total = qs.len();
+        let record = |q: &[f64; 6], at_end: Option<bool>, check: &mut SegmentCheck| {
+            check.samples += 1;
+            if let Some(j) =
+                (0..6).find(|&j| q[j] < limits.lower[j] - 1e-9 || q[j] > limits.upper[j] + 1e-9)
+            {
+                return Some(format!(
+                    "joint {} = {:.4} rad outside its limits [{:.4}, {:.4}]",
+                    j + 1,
+                    q[j],
+                    limits.lower[j],
+                    limits.upper[j]
+                ));
+            }
+            let exempt = matches!(
+                (held, at_end),
+                (Some((_, Exempt::First)), Some(false)) | (Some((_, Exempt::Last)), Some(true))
+            );
+            self.config_hit(q, opening, held.map(|h| h.0), exempt, world)
+        };
+        let mut fail_at = None;
+        if let Some(q0) = qs.first() {
+            fail_at = record(q0, Some(false), &mut check);
+        }
+        'outer: for (i, w) in qs.windows(2).enumerate() {
+            if fail_at.is_some() {
+                break;
+            }
+            let (qa, qb) = (w[0], w[1]);
+            let mut max_dq = 0.0_f64;
+            let mut sweep = 0.0;
+            for j in 0..6 {
+                let dq = (qb[j] - qa[j]).abs();
+                max_dq = max_dq.max(dq);
+                sweep += dq * radii[j];
+            }
+            let n = (max_dq / res.max_joint_step)
+                .ceil()
+                .max((sweep / res.max_point_step).ceil())
+                .max(1.0) as usize;
+            check.max_joint_step_rad = check.max_joint_step_rad.max(max_dq / n as f64);
+            check.max_point_step_m = check.max_point_step_m.max(sweep / n as f64);
+            for k in 1..=n {
+                let t = k as f64 / n as f64;
+                let q: [f64; 6] = std::array::from_fn(|j| qa[j] + t * (qb[j] - qa[j]));
+                let last = i + 2 == total && k == n;
+                if let Some(f) = record(&q, if last { Some(true) } else { None }, &mut check) {
+                    fail_at = Some(f);
+                    break 'outer;
+                }
+            }
+        }
+        if let Some(f) = fail_at {
+            check.passed = false;
+            check.failure = Some(f);
+        }
+        check.max_joint_step_rad = round12(check.max_joint_step_rad);
+        check.max_point_step_m = round12(check.max_point_step_m);
+        let configurations: Vec<[f64; 6]> = qs.iter().map(|q| round_all(*q)).collect();
+        Segment {
+            name,
+            kind: SegmentKind::Gross,
+            holding_part: held.is_some(),
+            gripper_opening_m: round12(opening),
+            branch: None,
+            direction: None,
+            s: time_free(&configurations),
+            configurations,
+            check,
+        }
+    }
+
+    /// The first contact of the arm at `q`: links 1–6, gripper boxes at `opening`, and the held
+    /// part at gripper ← part `held` (against the world unless `exempt`, and against links
+    /// 1–4 always), as a message.
+    fn config_hit(
+        &self,
+        q: &[f64; 6],
+        opening: f64,
+        held: Option<DAffine3>,
+        exempt: bool,
+        world: &World,
+    ) -> Option<String> {
+        let links = self.robot.link_poses_world(&self.pose_world_base, q);
+        let shapes = self.robot.link_collision_shapes();
+        let names = self.robot.chain().link_names();
+        let link_name = |k: usize| names.get(k).map_or("?", String::as_str);
+        for (k, link_shapes) in shapes.iter().enumerate().skip(1) {
+            let Some(pose_link) = links.get(k) else {
+                continue;
+            };
+            for ls in link_shapes {
+                let p = ls.parry_pose_world_shape(pose_link);
+                if let Some(hit) = world.shape_hit(ls.shape.as_ref(), &p) {
+                    return Some(format!("robot link '{}' hits '{hit}'", link_name(k)));
+                }
+            }
+        }
+        let pose_world_flange = links.last().copied()?;
+        let pose_world_gripper = pose_world_flange * self.scene.gripper.pose_flange_gripper();
+        for part in GripperPart::ALL {
+            let b = self.scene.gripper.part_box(part, opening);
+            let pose_box = pose_world_gripper * DAffine3::from_translation(b.centre);
+            if let Some(hit) = world.box_hit(&pose_box, b.half_extents) {
+                return Some(format!("gripper {} hits '{hit}'", part.name()));
+            }
+        }
+        let pose_gripper_part = held?;
+        let pose_world_part = pose_world_gripper * pose_gripper_part;
+        if !exempt && let Some(hit) = world.moving_hit(&self.part, &pose_world_part) {
+            return Some(format!(
+                "the held part '{}' hits '{hit}'",
+                self.scene.part.name
+            ));
+        }
+        let pose_part = handey_scene::affine_to_parry(&pose_world_part);
+        for (k, link_shapes) in shapes.iter().enumerate().take(5).skip(1) {
+            let Some(pose_link) = links.get(k) else {
+                continue;
+            };
+            for ls in link_shapes {
+                let p = ls.parry_pose_world_shape(pose_link);
+                if intersection_test(&pose_part, self.part.shape(), &p, ls.shape.as_ref())
+                    .map_or(true, |r| r.intersecting)
+                {
+                    return Some(format!(
+                        "the held part '{}' hits robot link '{}'",
+                        self.scene.part.name,
+                        link_name(k)
+                    ));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// Which end of a held-part segment rests on the support (not checked against the world).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Exempt {
+    None,
+    First,
+    Last,
+}
+
+/// A Cartesian segment from the exact verification of the approach or departure.
+fn cartesian_from_check(
+    name: &'static str,
+    path: &PathCheck,
+    opening: f64,
+    branch: Branch,
+) -> Segment {
+    let configurations: Vec<[f64; 6]> = path.sample_joints.iter().map(|q| round_all(*q)).collect();
+    Segment {
+        name,
+        kind: SegmentKind::Cartesian,
+        holding_part: false,
+        gripper_opening_m: round12(opening),
+        branch: Some(branch.name().to_string()),
+        direction: None,
+        s: time_free(&configurations),
+        configurations,
+        check: SegmentCheck {
+            passed: path.passed,
+            samples: path.samples,
+            max_joint_step_rad: round12(path.max_joint_step_rad),
+            max_point_step_m: 0.001,
+            failure: path.failure.clone(),
+        },
+    }
+}
+
+/// Consecutive segments must meet: the last configuration of one is the first of the next.
+fn check_continuity(segments: &mut [Segment]) {
+    for i in 1..segments.len() {
+        let (a, b) = segments.split_at_mut(i);
+        let (Some(prev), Some(next)) = (a.last(), b.first_mut()) else {
+            continue;
+        };
+        let (Some(end), Some(start)) = (prev.configurations.last(), next.configurations.first())
+        else {
+            continue;
+        };
+        let gap = crate::verify::joint_distance(end, start);
+        if gap > 1e-9 && next.check.passed {
+            next.check.passed = false;
+            next.check.failure = Some(format!(
+                "does not start where '{}' ends (joint gap {gap:.6} rad)",
+                prev.name
+            ));
+        }
+    }
+}
+
+/// s ∈ [0, 1] by cumulative Euclidean joint distance (all zeros for a motionless segment).
+fn time_free(qs: &[[f64; 6]]) -> Vec<f64> {
+    let mut acc = vec![0.0];
+    let mut total = 0.0;
+    for w in qs.windows(2) {
+        total += (0..6)
+            .map(|j| (w[1][j] - w[0][j]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        acc.push(total);
+    }
+    if total > 0.0 {
+        acc.iter().map(|d| round12(d / total)).collect()
+    } else {
+        vec![0.0; qs.len()]
+    }
+}
+
+/// A gross-motion error in the words of this segment's ends.
+fn gross_reason(e: &GrossError, from: &str, to: &str) -> String {
+    match e {
+        GrossError::InCollision {
+            which,
+            body,
+            obstacle,
+        } => {
+            let end = match which {
+                handey_gross::Endpoint::Start => from,
+                handey_gross::Endpoint::Goal => to,
+            };
+            format!("at {end}, {body} touches `{obstacle}`")
+        }
+        other => format!("from {from} to {to}: {other}"),
+    }
+}
+
+/// A start or final configuration: finite, within the limits, collision-free.
+fn check_configuration(
+    model: &CollisionModel,
+    which: &'static str,
+    q: &[f64; 6],
+) -> Result<(), PlannerError> {
+    let bad = |problem: String| PlannerError::BadConfiguration { which, problem };
+    let limits = model.robot().joint_limits();
+    for (j, &v) in q.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(bad(format!("joint {} is {v}, not a finite angle", j + 1)));
+        }
+        let (lo, hi) = (limits.lower[j], limits.upper[j]);
+        if v < lo || v > hi {
+            return Err(bad(format!(
+                "joint {} = {v:.6} rad is outside its limits [{lo:.6}, {hi:.6}] rad",
+                j + 1
+            )));
+        }
+    }
+    if let Some(c) = model.collision(q) {
+        return Err(bad(format!(
+            "in collision: {} touches `{}` (checked with the gripper open at its maximum opening)",
+            c.body, c.obstacle
+        )));
+    }
+    Ok(())
+}
+
+/// The seven segments' names in execution order.
+pub const SEGMENT_NAMES: [&str; 7] = [
+    "to_approach",
+    "approach",
+    "lift_off",
+    "transit",
+    "set_down",
+    "departure",
+    "to_final",
+];
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lift_directions_point_away_from_the_support() {
+        assert_eq!(lift_directions(false), vec![DVec3::Z]);
+        let d = lift_directions(true);
+        assert_eq!(d.len(), 17);
+        assert_eq!(d[0], DVec3::Z);
+        for v in &d {
+            assert!((v.length() - 1.0).abs() < 1e-12);
+            assert!(v.z > 0.3);
+        }
+    }
+
+    #[test]
+    fn time_free_parameter_runs_from_zero_to_one() {
+        let qs = [
+            [0.0; 6],
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [1.0, 3.0, 0.0, 0.0, 0.0, 0.0],
+        ];
+        assert_eq!(time_free(&qs), vec![0.0, 0.25, 1.0]);
+        assert_eq!(time_free(&qs[..1]), vec![0.0]);
+    }
+}
