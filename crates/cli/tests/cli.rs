@@ -389,6 +389,64 @@ fn tables_then_plan_with_the_robot() {
     if json["feasible"] == true {
         assert_eq!(json["verification"]["passed"], true);
         assert!(json["pickup"]["joints"].as_array().unwrap().len() == 6);
+        // The complete motion, in order, each segment checked; the summary lists them.
+        let names: Vec<&str> = json["segments"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, handey_planner::SEGMENT_NAMES);
+        assert!(
+            json["segments"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|s| s["check"]["passed"] == true)
+        );
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        for name in handey_planner::SEGMENT_NAMES {
+            assert!(stdout.contains(&format!("    {name} ")), "{stdout}");
+        }
+    }
+    // A start configuration outside the joint limits, or in collision: bad input (exit 2),
+    // one line naming the scene and the configuration, nothing written.
+    for (start, expected) in [
+        (
+            "Some((0.0, 4.0, 0.0, 0.0, 0.0, 0.0))",
+            "joint 2 = 4.000000 rad is outside its limits",
+        ),
+        (
+            "Some((-0.2802, 0.2293, -3.1436, 0.0, -0.4773, 0.0))",
+            "in collision",
+        ),
+    ] {
+        let text = scene_text(&urdf(), false).replace(
+            "base: (translation: (0.0, 0.0, -0.6718)))",
+            &format!("base: (translation: (0.0, 0.0, -0.6718)), start: {start})"),
+        );
+        assert_ne!(text, scene_text(&urdf(), false));
+        let bad = write_scene(tmp.path(), "bad-start.ron", &text);
+        let out_bad = tmp.path().join("out-bad");
+        let o = bin()
+            .arg("plan")
+            .arg(&bad)
+            .arg("--table")
+            .arg(&table)
+            .arg("--out")
+            .arg(&out_bad)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.contains("bad-start.ron")
+                && stderr.contains("start configuration")
+                && stderr.contains(expected),
+            "{stderr}"
+        );
+        assert!(!out_bad.exists());
     }
     // A table built for another gripper is refused with the rebuild command.
     let other = tmp.path().join("g2.ron");

@@ -1,5 +1,6 @@
-//! End-to-end planning benchmarks on fig6-sample (2 mm cells, 64 θ slices): the plan with the
-//! robot and its table loaded, the full C-space (all slices, both phases), and the sampling
+//! End-to-end planning benchmarks on fig6-sample (2 mm cells, 64 θ slices): the grasp plan and
+//! the complete pick-and-place plan (five segments plus lift-off and set-down) with the robot
+//! and its table loaded, the full C-space (all slices, both phases), and the sampling
 //! baseline on the same grid, side by side. `cargo bench -p handey-planner --bench planner`.
 //! The table is built once (default settings) into `target/handey-bench-tables/`.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
@@ -102,22 +103,44 @@ fn main() {
     divan::main();
 }
 
-/// The whole plan with the robot, its table and arm collisions (the README's main job).
+/// The grasp plan only (the paper's planner: grasp, approach and departure, verified) with the
+/// robot, its table and arm collisions.
 #[divan::bench(sample_count = 20)]
 fn plan_end_to_end() -> bool {
     let f = fixture();
-    Planner::new(&f.scene, Some(arm(f, true)), PlanOptions::default())
+    Planner::new(&f.scene, Some(arm(f, true)), grasp_only())
         .plan()
         .unwrap()
         .report
         .feasible
 }
 
-/// The plan without the arm-collision constraint (kinematic table only).
+/// The complete pick-and-place plan (the README's main job): the grasp plan plus the three
+/// gross motions, lift-off and set-down, every segment checked independently. Divan runs it
+/// on one thread; the planner itself is single-threaded.
+#[divan::bench(sample_count = 20)]
+fn complete_plan() -> usize {
+    let f = fixture();
+    let report = Planner::new(&f.scene, Some(arm(f, true)), PlanOptions::default())
+        .plan()
+        .unwrap()
+        .report;
+    assert!(report.feasible);
+    report.segments.len()
+}
+
+fn grasp_only() -> PlanOptions {
+    PlanOptions {
+        complete_motion: false,
+        ..PlanOptions::default()
+    }
+}
+
+/// The grasp plan without the arm-collision constraint (kinematic table only).
 #[divan::bench(sample_count = 20)]
 fn plan_without_arm_collisions() -> bool {
     let f = fixture();
-    Planner::new(&f.scene, Some(arm(f, false)), PlanOptions::default())
+    Planner::new(&f.scene, Some(arm(f, false)), grasp_only())
         .plan()
         .unwrap()
         .report
