@@ -1,6 +1,8 @@
 //! Side-by-side report: run-length C-space slice vs the previous per-pair merge, the dense
 //! reference and the FFT baseline, as a markdown table (times by repeated runs with
-//! `std::time::Instant`, best of ten batches, same slices, same run).
+//! `std::time::Instant`, best of ten batches, same slices, same run), then the θ-count scaling
+//! of a whole stack of slices. With `HANDEY_PERF_JSON=<file>` the figures are also written there
+//! as JSON (for `cargo xtask perf`).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 mod common;
@@ -9,7 +11,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use handey_scanline::dense::Bitmap;
-use handey_scanline::{Coverage, cspace_obstacle, cspace_obstacle_per_pair, rasterize_many};
+use handey_scanline::{Coverage, Shape, cspace_obstacle, cspace_obstacle_per_pair, rasterize_many};
 
 /// Time per call of `f`: the best of ten batch means (one batch for a zero budget), the batches together lasting at least
 /// `budget` (at least `min_reps` calls in all). The best batch is the least disturbed by other
@@ -144,6 +146,7 @@ fn main() {
     println!();
     println!("| grid | run-length | per-pair merge | FFT | dense | FFT / RL | dense / RL |");
     println!("|---|---|---|---|---|---|---|");
+    let summary_json = summary.clone();
     for (n, rl, pp, f, d) in summary {
         let d_s = d.map_or("—".into(), |d| fmt(Duration::from_secs_f64(d)));
         let d_r = d.map_or("—".into(), |d| format!("{:.0}×", d / rl));
@@ -157,10 +160,86 @@ fn main() {
     }
     println!();
     let (frame, tris) = common::triangles(300);
+    let mut raster = Vec::new();
     for cov in [Coverage::CellCentre, Coverage::Conservative] {
         let t = time(Duration::from_millis(200), 20, || {
             rasterize_many(&tris, &frame, cov).unwrap()
         });
         println!("rasterize_many: 300 triangles on 250², {cov:?}: {}", fmt(t));
+        raster.push(t.as_secs_f64());
+    }
+
+    // θ-count scaling: the whole stack of K slices (shapes at θ = 2πk/K, conservative) for the
+    // fixed scene at 512² (or the largest grid run), run-length and FFT.
+    let n_theta = max_n.min(512);
+    let s = common::scene(n_theta);
+    println!();
+    println!("θ-count scaling at {n_theta}² (all K slices, shapes built outside the timing):");
+    println!();
+    println!("| K slices | run-length total | per slice | FFT total | FFT / RL |");
+    println!("|---|---|---|---|---|");
+    let mut scaling = Vec::new();
+    for k in [16u32, 32, 64, 128, 256] {
+        let shapes: Vec<_> = (0..k)
+            .map(|i| {
+                let th = std::f64::consts::TAU * f64::from(i) / f64::from(k);
+                Shape::from_polygons(&common::gripper(th), s.frame.cell, Coverage::Conservative)
+                    .unwrap()
+            })
+            .collect();
+        let reach = shapes.iter().map(common::reach).max().unwrap_or(0);
+        let mut fft = common::FftBaseline::new(&s.obstacles, reach);
+        let t_rl = time(Duration::from_millis(300), 3, || {
+            shapes
+                .iter()
+                .map(|sh| cspace_obstacle(&s.obstacles, sh).0.area())
+                .sum::<u64>()
+        });
+        let t_fft = time(Duration::ZERO, 1, || {
+            shapes.iter().map(|sh| fft.slice(sh).area()).sum::<u64>()
+        });
+        println!(
+            "| {k} | {} | {} | {} | {:.0}× |",
+            fmt(t_rl),
+            fmt(t_rl / k),
+            fmt(t_fft),
+            t_fft.as_secs_f64() / t_rl.as_secs_f64()
+        );
+        scaling.push((k, t_rl.as_secs_f64(), t_fft.as_secs_f64()));
+    }
+
+    // Machine-readable copy for `cargo xtask perf`.
+    if let Some(path) = std::env::var_os("HANDEY_PERF_JSON") {
+        let num = |v: f64| format!("{v:e}");
+        let grids: Vec<String> = summary_json
+            .iter()
+            .map(|(n, rl, pp, f, d)| {
+                format!(
+                    "    {{\"n\": {n}, \"run_length_s\": {}, \"per_pair_merge_s\": {}, \"fft_s\": {}, \"dense_s\": {}}}",
+                    num(*rl),
+                    num(*pp),
+                    num(*f),
+                    d.map_or("null".to_string(), num)
+                )
+            })
+            .collect();
+        let theta: Vec<String> = scaling
+            .iter()
+            .map(|(k, rl, f)| {
+                format!(
+                    "    {{\"slices\": {k}, \"run_length_total_s\": {}, \"fft_total_s\": {}}}",
+                    num(*rl),
+                    num(*f)
+                )
+            })
+            .collect();
+        let json = format!(
+            "{{\n  \"what\": \"mean time per C-space slice over 4 orientations, best of 10 batches; dense only up to 512²\",\n  \"grids\": [\n{}\n  ],\n  \"theta_scaling_grid\": {n_theta},\n  \"theta_scaling\": [\n{}\n  ],\n  \"rasterize_300_triangles_250_s\": {{\"cell_centre\": {}, \"conservative\": {}}}\n}}\n",
+            grids.join(",\n"),
+            theta.join(",\n"),
+            num(raster[0]),
+            num(raster[1])
+        );
+        std::fs::write(&path, json).unwrap();
     }
 }
