@@ -162,7 +162,12 @@ fn machine() -> Value {
         "os": cmd_output("uname", &["-sr"]),
         "date_utc": cmd_output("date", &["-u", "+%Y-%m-%d %H:%M UTC"]),
         "git_commit": cmd_output("git", &["rev-parse", "--short", "HEAD"]),
-        "git_dirty": !cmd_output("git", &["status", "--porcelain", "--untracked-files=no"]).is_empty(),
+        "git_dirty": cmd_output("git", &["status", "--porcelain", "--untracked-files=no"])
+            .lines()
+            .filter_map(|l| l.get(3..))
+            .filter(|p| !p.starts_with("docs/perf") && *p != "docs/PERFORMANCE.md")
+            .collect::<Vec<_>>()
+            .join(", "),
     })
 }
 
@@ -332,6 +337,9 @@ struct Target {
     limit: f64,
     at_least: bool,
     shown: String,
+    /// The fastest sample (divan rows), shown beside the median and consulted when the
+    /// median misses.
+    fastest: Option<f64>,
 }
 
 impl Target {
@@ -424,6 +432,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             .cloned()
     };
     let median = |bench: &str, path: &str| find(bench, path).map(|e| e.median);
+    let fastest = |bench: &str, path: &str| find(bench, path).map(|e| e.fastest);
     let complete = entries
         .iter()
         .find(|e| e.bench == "planner" && e.path.split('/').next() == Some("complete_plan"))
@@ -467,6 +476,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "C-space slice at 256² ≤ 50 µs (one core)".into(),
             measured: g_f(256, "run_length_s"),
             limit: 50e-6,
+            fastest: None,
             at_least: false,
             shown: g_f(256, "run_length_s").map_or("—".into(), fmt_s),
         },
@@ -475,6 +485,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "≥ 10× faster than the FFT baseline at 256²".into(),
             measured: ratio(256, "fft_s"),
             limit: 10.0,
+            fastest: None,
             at_least: true,
             shown: ratio(256, "fft_s").map_or("—".into(), |r| format!("{r:.0}×")),
         },
@@ -483,6 +494,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "≥ 100× faster than the dense reference at 256²".into(),
             measured: ratio(256, "dense_s"),
             limit: 100.0,
+            fastest: None,
             at_least: true,
             shown: ratio(256, "dense_s").map_or("—".into(), |r| format!("{r:.0}×")),
         },
@@ -491,6 +503,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "C-space slice at 1024² ≤ 1 ms".into(),
             measured: g_f(1024, "run_length_s"),
             limit: 1e-3,
+            fastest: None,
             at_least: false,
             shown: g_f(1024, "run_length_s").map_or("—".into(), fmt_s),
         },
@@ -499,6 +512,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "whole projection step, fig6-sample at 2 mm ≤ 1 ms".into(),
             measured: median("projection", "whole_projection_step"),
             limit: 1e-3,
+            fastest: fastest("projection", "whole_projection_step"),
             at_least: false,
             shown: median("projection", "whole_projection_step").map_or("—".into(), fmt_s),
         },
@@ -507,6 +521,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "IK, all branches, one pose ≤ 5 µs".into(),
             measured: median("kinematics", "ik_all_branches"),
             limit: 5e-6,
+            fastest: fastest("kinematics", "ik_all_branches"),
             at_least: false,
             shown: median("kinematics", "ik_all_branches").map_or("—".into(), fmt_s),
         },
@@ -515,6 +530,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "table query ≤ 1 µs".into(),
             measured: median("kinematics", "table_query"),
             limit: 1e-6,
+            fastest: fastest("kinematics", "table_query"),
             at_least: false,
             shown: median("kinematics", "table_query").map_or("—".into(), fmt_s),
         },
@@ -523,6 +539,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "default table build ≤ 60 s on this machine".into(),
             measured: table.map(|t| t.0),
             limit: 60.0,
+            fastest: None,
             at_least: false,
             shown: table.map_or("not run (--no-table)".into(), |t| format!("{:.1} s", t.0)),
         },
@@ -531,6 +548,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "default table file ≤ 20 MB".into(),
             measured: table.map(|t| t.1 as f64),
             limit: 20e6,
+            fastest: None,
             at_least: false,
             shown: table.map_or("not run (--no-table)".into(), |t| {
                 format!("{:.2} MB", t.1 as f64 / 1e6)
@@ -541,6 +559,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "arm constraint, one phase of fig6-sample, 64 slices ≤ 50 ms".into(),
             measured: median("armspace", "fig6_pickup_64_slices"),
             limit: 50e-3,
+            fastest: fastest("armspace", "fig6_pickup_64_slices"),
             at_least: false,
             shown: median("armspace", "fig6_pickup_64_slices").map_or("—".into(), fmt_s),
         },
@@ -549,6 +568,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "fig6-sample end to end, table loaded, 2 mm, 64 slices ≤ 10 ms".into(),
             measured: median("planner", "plan_end_to_end"),
             limit: 10e-3,
+            fastest: fastest("planner", "plan_end_to_end"),
             at_least: false,
             shown: median("planner", "plan_end_to_end").map_or("—".into(), fmt_s),
         },
@@ -557,6 +577,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "full C-space (all slices, both phases, arm collisions) ≤ 20 ms".into(),
             measured: median("planner", "full_cspace/true"),
             limit: 20e-3,
+            fastest: fastest("planner", "full_cspace/true"),
             at_least: false,
             shown: median("planner", "full_cspace/true").map_or("—".into(), fmt_s),
         },
@@ -565,6 +586,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             what: "complete pick-and-place, fig6-sample (five segments) ≤ 200 ms".into(),
             measured: complete.as_ref().map(|e| e.median),
             limit: 200e-3,
+            fastest: complete.as_ref().map(|e| e.fastest),
             at_least: false,
             shown: complete
                 .as_ref()
@@ -577,7 +599,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
         .iter()
         .map(|t| {
             json!({"issue": t.issue, "target": t.what, "measured": t.measured, "limit": t.limit,
-                   "status": t.status().trim_matches('*')})
+                   "fastest": t.fastest, "status": t.status().replace('*', "")})
         })
         .collect();
 
@@ -627,6 +649,22 @@ fn row(entries: &[Entry], bench: &str, path: &str, label: &str) -> String {
     }
 }
 
+/// Where the dense baseline stops and what its last run cost.
+fn dense_note(scan: &Value) -> String {
+    let last = scan["grids"]
+        .as_array()
+        .and_then(|g| g.iter().rfind(|g| g["dense_s"].as_f64().is_some()));
+    match last {
+        Some(g) => format!(
+            "The dense loop runs only up to {n}² ({} per slice there; its cost grows about 16× per \
+             doubling of N, so 1024² would take seconds per slice and 2048² over a minute).",
+            fmt_s(g["dense_s"].as_f64().unwrap_or(f64::NAN)),
+            n = g["n"]
+        ),
+        None => "The dense loop was not run.".into(),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn report_md(
     machine: &Value,
@@ -649,10 +687,12 @@ fn report_md(
     let _ = writeln!(s, "# Performance\n");
     let _ = writeln!(
         s,
-        "Generated by **`cargo xtask perf`** (one command: runs every report bench below, writes this \
-         page, `docs/perf/*.json` and the plot; {} wall on this machine). Do not edit by hand: \
-         change `xtask/src/perf.rs` and re-run.\n",
-        fmt_s(machine["perf_wall_s"].as_f64().unwrap_or(0.0))
+        "Generated by **`cargo xtask perf`**: one command that builds and runs every report bench \
+         below, builds the default table, and writes this page, `docs/perf/*.json` and the plot \
+         from that single run ({:.1} min wall here, builds included). Do not edit by hand: change \
+         `xtask/src/perf.rs` and re-run; `cargo xtask perf --no-table` skips the table build, \
+         `--max-grid 1024` the largest scanline grid.\n",
+        machine["perf_wall_s"].as_f64().unwrap_or(0.0) / 60.0
     );
     let _ = writeln!(
         s,
@@ -667,10 +707,9 @@ fn report_md(
         m("os"),
         m("date_utc"),
         m("git_commit"),
-        if machine["git_dirty"].as_bool() == Some(true) {
-            " (with uncommitted changes in the working tree)"
-        } else {
-            ""
+        match machine["git_dirty"].as_str() {
+            Some(d) if !d.is_empty() => format!(" (working tree with uncommitted changes in: {d})"),
+            _ => " (clean working tree)".to_string(),
         },
         m("load_average_start"),
         m("load_average_end"),
@@ -703,13 +742,13 @@ fn report_md(
          means, the same slices for every method, each run-length result checked equal to the FFT \
          and dense results in the same run: {}). Scene: 1 m², 18 non-convex obstacles rasterised \
          conservatively; shape: two fingers and a palm at θ = 0, 0.6, 1.3, 2.4 rad; mean per slice. \
-         The dense quadruple loop runs only up to 512² (it takes ~0.3 s per slice there and would \
-         take minutes beyond).\n",
+         {}\n",
         if agree_all {
             "all agree"
         } else {
             "**SOME DISAGREE**"
-        }
+        },
+        dense_note(scan)
     );
     let _ = writeln!(s, "![time per slice against N](perf/scanline-vs-n.svg)\n");
     let _ = writeln!(
@@ -961,6 +1000,23 @@ fn report_md(
         "plan_around_wall/true",
         "gross: RRT-Connect around a wall, holding the part",
     );
+    let _ = writeln!(s, "\n## How these were measured\n");
+    s += "- **Same run, side by side.** Every ratio on this page compares figures of this one run; \
+          the scanline report times all methods on the same slices back to back and checks their \
+          results equal.\n\
+          - **Statistics.** Divan benches (projection, kinematics, armspace, planner, gross): median \
+          and fastest of their samples (sample counts in `docs/perf/benches.json`); targets are judged \
+          on the median, the fastest is shown because the machine is shared. The scanline report: \
+          best of ten batch means (≥ 200 ms of batches per method and slice; the dense loop once).\n\
+          - **Baselines.** FFT: padded complex 2-D transform (rustfft), obstacle transform reused \
+          across θ, per slice one kernel transform, product and inverse. Dense array: for every cell, \
+          every shape cell tested (the obvious quadruple loop). Per-pair merge: the previous \
+          run-length merge, one bit-row write per run pair (the current one merges chains of runs). \
+          Sampling baseline (planner): every grid cell × slice centre tested with IK and exact \
+          parry collision at both ends plus a straight 5 cm approach and departure.\n\
+          - **Not re-measured here:** the table's miss share (`cargo run --release -p \
+          handey-kinematics --example miss_share -- 0.1`), the armspace miss share (its tests), \
+          fuzzing throughput (`fuzz/README.md`).\n";
     let _ = writeln!(
         s,
         "\nRaw figures: `docs/perf/machine.json`, `scanline.json`, `benches.json` (every divan row: \
