@@ -339,18 +339,27 @@ impl<'a> Motions<'a> {
             ),
             cartesian_from_check("approach", approach, open, branches[0]),
         ];
-        let mut lift_seg = self.gross_segment(
+        let lift_segment = |name, qs: &[[f64; 6]], exempt, branch: Branch, dir: DVec3| {
+            let mut seg = self.gross_segment(
+                name,
+                qs,
+                closed,
+                Some((pose_gripper_part, exempt)),
+                worlds[1],
+                &radii_holding,
+            );
+            seg.kind = SegmentKind::Cartesian;
+            seg.branch = Some(branch.name().to_string());
+            seg.direction = Some(round_all(dir.to_array()));
+            seg
+        };
+        segments.push(lift_segment(
             "lift_off",
             &lift,
-            closed,
-            Some((pose_gripper_part, Exempt::First)),
-            worlds[1],
-            &radii_holding,
-        );
-        lift_seg.kind = SegmentKind::Cartesian;
-        lift_seg.branch = Some(branches[0].name().to_string());
-        lift_seg.direction = Some(round_all(lift_dir.to_array()));
-        segments.push(lift_seg);
+            Exempt::First,
+            branches[0],
+            lift_dir,
+        ));
         segments.push(self.gross_segment(
             "transit",
             transit.configurations(),
@@ -359,18 +368,13 @@ impl<'a> Motions<'a> {
             worlds[1],
             &radii_holding,
         ));
-        let mut down_seg = self.gross_segment(
+        segments.push(lift_segment(
             "set_down",
             &set_down,
-            closed,
-            Some((pose_gripper_part, Exempt::Last)),
-            worlds[1],
-            &radii_holding,
-        );
-        down_seg.kind = SegmentKind::Cartesian;
-        down_seg.branch = Some(branches[1].name().to_string());
-        down_seg.direction = Some(round_all(down_dir.to_array()));
-        segments.push(down_seg);
+            Exempt::Last,
+            branches[1],
+            down_dir,
+        ));
         segments.push(cartesian_from_check(
             "departure",
             departure,

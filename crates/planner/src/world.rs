@@ -64,14 +64,7 @@ impl Solid {
     ) -> Result<Solid, PlannerError> {
         let shape = solid_shape(name, poly)?;
         let vertices_world = poly.vertices_world(pose_world_object);
-        let triangles_world: Vec<[DVec3; 3]> = poly
-            .triangles()
-            .iter()
-            .filter_map(|t| {
-                let [a, b, c] = t.map(|i| vertices_world.get(i).copied());
-                Some([a?, b?, c?])
-            })
-            .collect();
+        let triangles_world = corner_triangles(poly, &vertices_world);
         let (lo, hi) = vertices_world.iter().fold(
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
             |(lo, hi), v| (lo.min(*v), hi.max(*v)),
@@ -114,6 +107,18 @@ impl Solid {
             .first()
             .is_some_and(|v| shape.contains_point(pose, *v))
     }
+}
+
+/// The triangles of `poly` with their corners taken from `vertices` (the solid's vertices in
+/// some frame, in the solid's order).
+fn corner_triangles(poly: &handey_scene::Polyhedron, vertices: &[DVec3]) -> Vec<[DVec3; 3]> {
+    poly.triangles()
+        .iter()
+        .filter_map(|t| {
+            let [a, b, c] = t.map(|i| vertices.get(i).copied());
+            Some([a?, b?, c?])
+        })
+        .collect()
 }
 
 /// The collision shape of a closed solid: its convex hull when convex (GJK, fast), else its
@@ -159,14 +164,7 @@ impl MovingSolid {
     /// The collision mesh cannot be built.
     pub fn new(name: &str, poly: &handey_scene::Polyhedron) -> Result<MovingSolid, PlannerError> {
         let vertices = poly.vertices().to_vec();
-        let triangles = poly
-            .triangles()
-            .iter()
-            .filter_map(|t| {
-                let [a, b, c] = t.map(|i| vertices.get(i).copied());
-                Some([a?, b?, c?])
-            })
-            .collect();
+        let triangles = corner_triangles(poly, &vertices);
         Ok(MovingSolid {
             shape: solid_shape(name, poly)?,
             vertices,

@@ -174,6 +174,16 @@ fn assert_fine_at_pickup(scene: &Scene, n: &Naive) {
     );
 }
 
+/// The scene's feature pair the plan uses.
+fn planned_pair<'s>(scene: &'s Scene, report: &PlanReport) -> &'s FeaturePair {
+    let fp = report.feature_pair.as_ref().unwrap();
+    scene
+        .feature_pairs
+        .iter()
+        .find(|p| (p.face_a, p.face_b) == (fp.face_a, fp.face_b))
+        .unwrap()
+}
+
 fn plan_with(scene: &Scene, options: PlanOptions) -> Result<PlanReport, PlannerError> {
     let a = arm();
     let inputs = ArmInputs {
@@ -208,12 +218,7 @@ fn assert_motion_checked(scene: &Scene, report: &PlanReport) {
     }
     let a = arm();
     let base = scene.robot.base.to_affine();
-    let fp = report.feature_pair.as_ref().unwrap();
-    let pair = scene
-        .feature_pairs
-        .iter()
-        .find(|p| (p.face_a, p.face_b) == (fp.face_a, fp.face_b))
-        .unwrap();
+    let pair = planned_pair(scene, report);
     let g = report.grasp.unwrap();
     let pickup = scene.part.pickup.to_affine();
     let pose_world_gripper = pair.frame.pose_world_gripper(&pickup, g.x, g.y, g.theta);
@@ -293,12 +298,7 @@ fn plan(scene: &Scene) -> PlanReport {
     let v = report.verification.as_ref().unwrap();
     assert!(v.passed, "{}: {v:?}", scene.name);
     assert!(v.paths.iter().all(|p| p.passed && p.samples > 1));
-    let fp = report.feature_pair.as_ref().unwrap();
-    let pair = scene
-        .feature_pairs
-        .iter()
-        .find(|p| (p.face_a, p.face_b) == (fp.face_a, fp.face_b))
-        .unwrap();
+    let pair = planned_pair(scene, &report);
     let g = report.grasp.unwrap();
     for phase in Phase::BOTH {
         for opening in [closed(pair), open(scene, pair)] {
