@@ -476,6 +476,52 @@ fn fig3_the_grasp_must_let_the_block_out_from_under_the_bracket() {
         .find(|p| (p.face_a, p.face_b) == (2, 3))
         .unwrap();
     assert_eq!(rejection(&report, pair23), Some(Stage::MotionFailed));
+    // Holding the part changes the answer: 2.5 cm above the first failed grasp at putdown the
+    // empty gripper (closed, among the same solids) and the arm are free, the held block is not.
+    let m = failures[0];
+    let a = arm();
+    let base = scene.robot.base.to_affine();
+    let pose_world_gripper = pair23.frame.pose_world_gripper(
+        &scene.part.putdown.to_affine(),
+        m.grasp.x,
+        m.grasp.y,
+        m.grasp.theta,
+    );
+    let pose_gripper_part = pair23
+        .frame
+        .pose_world_gripper(
+            &scene.part.pickup.to_affine(),
+            m.grasp.x,
+            m.grasp.y,
+            m.grasp.theta,
+        )
+        .inverse()
+        * scene.part.pickup.to_affine();
+    let solids = handey_gross::scene_obstacles(&scene).unwrap();
+    let empty = CollisionModel::new(&a.robot, base, &solids)
+        .unwrap()
+        .with_gripper(&scene.gripper, closed(pair23))
+        .unwrap();
+    let holding = empty
+        .clone()
+        .with_held_part(
+            "block",
+            &scene.part.solid,
+            scene.gripper.pose_flange_gripper(),
+            pose_gripper_part,
+        )
+        .unwrap();
+    let up = DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.025)) * pose_world_gripper;
+    let sols = a
+        .robot
+        .ik_tool(&(base.inverse() * up), &scene.gripper.pose_flange_gripper());
+    assert!(!sols.is_empty());
+    assert!(sols.iter().any(|s| {
+        empty.collision(&s.q).is_none()
+            && holding
+                .collision(&s.q)
+                .is_some_and(|c| c.obstacle == "bracket")
+    }));
 
     // The failure the paper points at: tipping the block over its lower near edge from the
     // pickup to the putdown pose sweeps it through the bracket, while neither end touches it.
