@@ -81,4 +81,53 @@ pub enum RenderError {
         /// The polyline's name.
         name: String,
     },
+    /// A [`JointMap`](crate::JointMap) range that is not finite or not increasing.
+    #[error(
+        "joint map: the joint-{joint} range [{lo}, {hi}] is not a finite, increasing interval; \
+         give the joint's limits in radians with lower < upper"
+    )]
+    BadJointRange {
+        /// 1 (x axis) or 2 (y axis).
+        joint: u8,
+        /// The lower end given.
+        lo: f64,
+        /// The upper end given.
+        hi: f64,
+    },
+    /// A [`JointMap`](crate::JointMap) with no cells or too many.
+    #[error(
+        "joint map: {n1} × {n2} cells; give at least one cell per joint and at most {max} cells \
+         in all (use coarser cells)"
+    )]
+    BadCellCount {
+        /// Cells along joint 1.
+        n1: usize,
+        /// Cells along joint 2.
+        n2: usize,
+        /// The most cells a map takes.
+        max: usize,
+    },
+    /// A joint-space point is NaN or infinite.
+    #[error(
+        "{kind} `{name}`: joint {joint} of point {index} is {value}; \
+         every joint value must be a finite number of radians"
+    )]
+    NonFiniteJoint {
+        /// "joint-map path" or "joint-map marker".
+        kind: &'static str,
+        /// The item's name or label.
+        name: String,
+        /// The index of the point.
+        index: usize,
+        /// 1 or 2.
+        joint: u8,
+        /// The offending value.
+        value: f64,
+    },
+    /// A joint-map path without points.
+    #[error("joint-map path `{name}` has no points; give at least one (or use JointMap::marker)")]
+    EmptyJointPath {
+        /// The path's name.
+        name: String,
+    },
 }

@@ -11,6 +11,9 @@
 //! that a browser draws on a 2-D canvas (orbit, pan, zoom, a checkbox per layer); it knows nothing
 //! of robots or scenes. Bad input gives a [`RenderError`] naming the item.
 //!
+//! A [`JointMap`] draws joint space: a joint 1 × joint 2 grid of shaded cells (e.g. the share of
+//! joint 3 that keeps the arm clear), joint-space paths and markers, axes in degrees.
+//!
 //! The crate only builds SVG and HTML text; writing files is the caller's job.
 //!
 //! ```
@@ -40,8 +43,10 @@
 
 mod error;
 mod figure;
+mod joint_map;
 mod view3d;
 
 pub use error::RenderError;
 pub use figure::{Fill, Panel, Sheet};
+pub use joint_map::{JointMap, Stroke};
 pub use view3d::{LayerId, View3d};
