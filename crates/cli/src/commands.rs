@@ -150,6 +150,10 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
     for (name, svg) in figures(&outcome, loaded.scene.resolution.theta_slices as usize) {
         outputs.add(name, svg);
     }
+    outputs.add(
+        "plan.html",
+        crate::view::plan_view(&loaded.scene, loaded.robot.as_ref(), &outcome.report)?,
+    );
     outputs.write_all(&args.out)?;
     if args.json {
         println!("{json}");

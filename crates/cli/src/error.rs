@@ -34,6 +34,10 @@ pub enum CliError {
     /// A command-line value is out of range.
     #[error("{0}")]
     Usage(String),
+    /// The 3-D view (plan.html) could not be drawn (an internal failure, e.g. a non-finite
+    /// pose in the plan).
+    #[error("cannot draw plan.html: {0}")]
+    View(String),
 }
 
 impl CliError {

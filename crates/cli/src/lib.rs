@@ -18,6 +18,7 @@ mod error;
 mod figures;
 pub mod output;
 pub mod tables;
+mod view;
 
 pub use error::CliError;
 pub use figures::figures;

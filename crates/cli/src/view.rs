@@ -1,0 +1,1175 @@
+//! `plan.html`: the whole plan as a self-contained 3-D page (scene, robot at key configurations, gripper path).
+//!
+//! [`plan_view`] turns a scene, the robot (if planned for) and a [`PlanReport`] into neutral
+//! world-frame geometry for [`handey_render::View3d`]:
+//!
+//! - layer `scene` (visible): every obstacle (the table grey, the others in distinct colours), the
+//!   part at pickup (opaque) and at putdown (the same colour, see-through);
+//! - with a robot and a complete motion (`report.segments`): one layer per key configuration —
+//!   `robot at start`, `robot at approach point`, `robot at grasp (pickup)` (the only one visible
+//!   at first), `robot at grasp (putdown)`, `robot at departure point`, `robot at final` — each
+//!   with the robot's collision shapes posed by forward kinematics, the gripper's four boxes at
+//!   the segment's opening and, at the grasps, the held part;
+//! - layer `gripper path` (visible): the gripper reference point over every segment (one polyline
+//!   per segment, named after it) and markers at the key configurations;
+//! - without a robot or without segments: the gripper (or the robot, when the report has joint
+//!   angles) at the grasp at pickup and putdown, and the approach and departure paths;
+//! - without a plan: the scene only.
+
+use glam::{DAffine3, DQuat, DVec3};
+use handey_kinematics::{Robot, ShapeGeometry};
+use handey_planner::{GripperAt, PlanReport, PoseOut, Segment, SegmentKind, Waypoint};
+use handey_render::{LayerId, View3d};
+use handey_scene::{GripperPart, Polyhedron, Role, Scene};
+
+use crate::error::CliError;
+
+/// The table's colour (neutral grey).
+const TABLE_COLOUR: &str = "#a3a3a0";
+/// Colours of the other obstacles, in scene order (cycled).
+const OBSTACLE_COLOURS: [&str; 6] = [
+    "#4e79a7", "#59a14f", "#b07aa1", "#76b7b2", "#edc948", "#9c755f",
+];
+/// The part's colour (at pickup, at putdown and in the gripper).
+const PART_COLOUR: &str = "#e8762b";
+/// Opacity of the part at putdown.
+const PUTDOWN_OPACITY: f64 = 0.35;
+/// The robot's fixed base (link 0).
+const BASE_COLOUR: &str = "#7d8794";
+/// Robot links 1, 3, 5 and 2, 4, 6: alternating, so that neighbouring links can be told apart.
+const LINK_COLOURS: [&str; 2] = ["#c3cad3", "#9fabb9"];
+/// The gripper's fingers.
+const FINGER_COLOUR: &str = "#30353c";
+/// The gripper's body and flange.
+const BODY_COLOUR: &str = "#58606c";
+/// One colour per segment name of [`handey_planner::SEGMENT_NAMES`]; others get the last.
+const SEGMENT_COLOURS: [(&str, &str); 8] = [
+    ("to_approach", "#1f77b4"),
+    ("approach", "#17becf"),
+    ("lift_off", "#2ca02c"),
+    ("transit", "#d62728"),
+    ("set_down", "#9467bd"),
+    ("departure", "#8c564b"),
+    ("to_final", "#e377c2"),
+    ("", "#555555"),
+];
+/// Colour of the key-configuration markers.
+const MARKER_COLOUR: &str = "#111111";
+/// Triangles around a cylinder, capsule or sphere.
+const ROUND_SEGMENTS: usize = 16;
+/// Latitude bands of a sphere (even: a capsule splits them at its equator).
+const SPHERE_BANDS: usize = 8;
+/// Largest joint step (rad, any joint) between points of the gripper path of a gross motion:
+/// its consecutive configurations are joint-interpolated, so a gross motion given by a few
+/// configurations is drawn along its true (curved) gripper path.
+const PATH_STEP_RAD: f64 = 0.05;
+/// At most this many interpolation steps between two configurations (bounds the work on
+/// absurd input).
+const MAX_PATH_STEPS: usize = 1000;
+
+/// The HTML page of a 3-D view of the whole plan, world frame (see the module docs for the
+/// layers). Deterministic: the same input gives the same bytes.
+///
+/// # Errors
+/// [`CliError::View`] when some geometry cannot be drawn (a non-finite coordinate, e.g. from a
+/// degenerate pose in the report).
+pub fn plan_view(
+    scene: &Scene,
+    robot: Option<&Robot>,
+    report: &PlanReport,
+) -> Result<String, CliError> {
+    let verdict = if report.feasible {
+        "plan found"
+    } else {
+        "no plan"
+    };
+    let mut view = View3d::new(&format!("handey — {}: {verdict}", scene.name));
+    add_scene(&mut view, scene)?;
+    if report.feasible {
+        match robot {
+            Some(robot) if !report.segments.is_empty() => {
+                add_motion(&mut view, scene, robot, &report.segments)?;
+            }
+            _ => add_grasps(&mut view, scene, robot, report)?,
+        }
+    }
+    Ok(view.to_html())
+}
+
+fn view_error(e: handey_render::RenderError) -> CliError {
+    CliError::View(e.to_string())
+}
+
+/// A triangle mesh in the world frame, triangles counter-clockwise seen from outside.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct TriMesh {
+    vertices: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl TriMesh {
+    fn add_to(
+        &self,
+        view: &mut View3d,
+        layer: LayerId,
+        name: &str,
+        colour: &str,
+        opacity: f64,
+    ) -> Result<(), CliError> {
+        view.mesh(
+            layer,
+            name,
+            &self.vertices,
+            &self.triangles,
+            colour,
+            opacity,
+        )
+        .map_err(view_error)
+    }
+
+    /// Appends `other`'s vertices and triangles.
+    fn append(&mut self, other: &TriMesh) -> Result<(), CliError> {
+        let offset = vertex_index(self.vertices.len())?;
+        self.vertices.extend_from_slice(&other.vertices);
+        for t in &other.triangles {
+            let shifted = t.map(|v| v.checked_add(offset));
+            let [Some(a), Some(b), Some(c)] = shifted else {
+                return Err(CliError::View("mesh vertex index exceeds u32".into()));
+            };
+            self.triangles.push([a, b, c]);
+        }
+        Ok(())
+    }
+
+    /// Six times the signed enclosed volume (positive when the triangles face outwards).
+    fn signed_volume6(&self) -> f64 {
+        let v = |i: u32| {
+            self.vertices
+                .get(i as usize)
+                .map_or(DVec3::ZERO, |p| DVec3::from_array(*p))
+        };
+        self.triangles
+            .iter()
+            .map(|t| v(t[0]).dot(v(t[1]).cross(v(t[2]))))
+            .sum()
+    }
+}
+
+fn vertex_index(i: usize) -> Result<u32, CliError> {
+    u32::try_from(i).map_err(|_| CliError::View(format!("mesh vertex index {i} exceeds u32")))
+}
+
+/// A validated polyhedron placed at world ← object. Its faces are counter-clockwise from
+/// outside by construction; the signed volume is checked anyway and the winding reversed if
+/// it came out negative (it cannot for a rotation, but an inside-out mesh would show its
+/// inside with back faces culled).
+fn polyhedron_mesh(solid: &Polyhedron, pose_world_object: &DAffine3) -> Result<TriMesh, CliError> {
+    let vertices = solid
+        .vertices_world(pose_world_object)
+        .iter()
+        .map(DVec3::to_array)
+        .collect();
+    let triangles = solid
+        .triangles()
+        .into_iter()
+        .map(|[a, b, c]| Ok([vertex_index(a)?, vertex_index(b)?, vertex_index(c)?]))
+        .collect::<Result<Vec<_>, CliError>>()?;
+    let mut mesh = TriMesh {
+        vertices,
+        triangles,
+    };
+    if mesh.signed_volume6() < 0.0 {
+        for t in &mut mesh.triangles {
+            t.swap(1, 2);
+        }
+    }
+    Ok(mesh)
+}
+
+/// A box with `half_extents` centred on the origin of its frame, placed at world ← box:
+/// 8 vertices (bit 0 = +x, bit 1 = +y, bit 2 = +z) and 12 triangles.
+fn box_mesh(pose_world_box: &DAffine3, half_extents: DVec3) -> TriMesh {
+    let vertices = (0..8)
+        .map(|i| {
+            let s = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
+            let p = DVec3::new(s(1), s(2), s(4)) * half_extents;
+            pose_world_box.transform_point3(p).to_array()
+        })
+        .collect();
+    const QUADS: [[u32; 4]; 6] = [
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+    ];
+    let triangles = QUADS
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    TriMesh {
+        vertices,
+        triangles,
+    }
+}
+
+/// A surface of revolution about the z axis of its frame, placed at world ← shape. `profile`
+/// lists `(radius, z)` from the bottom pole to the top pole with z non-decreasing; its first
+/// and last points are taken as the poles (on the axis). `ROUND_SEGMENTS` around.
+fn lathe_mesh(pose_world_shape: &DAffine3, profile: &[[f64; 2]]) -> TriMesh {
+    let n = ROUND_SEGMENTS;
+    let (Some(bottom), Some(top)) = (profile.first(), profile.last()) else {
+        return TriMesh::default();
+    };
+    let rings = profile
+        .get(1..profile.len().saturating_sub(1))
+        .unwrap_or(&[]);
+    let mut vertices = Vec::with_capacity(2 + rings.len() * n);
+    let mut put = |p: DVec3| vertices.push(pose_world_shape.transform_point3(p).to_array());
+    put(DVec3::new(0.0, 0.0, bottom[1]));
+    for &[r, z] in rings {
+        for i in 0..n {
+            let phi = std::f64::consts::TAU * i as f64 / n as f64;
+            put(DVec3::new(r * phi.cos(), r * phi.sin(), z));
+        }
+    }
+    put(DVec3::new(0.0, 0.0, top[1]));
+    // Sizes are small constants times the profile length: the casts cannot truncate.
+    let ring = |k: usize, i: usize| (1 + k * n + i % n) as u32;
+    let top_pole = (1 + rings.len() * n) as u32;
+    let mut triangles = Vec::with_capacity(2 * n * rings.len());
+    if !rings.is_empty() {
+        for i in 0..n {
+            // Bottom fan, facing -z; then bands (φ̂ × upward profile = outward); top fan.
+            triangles.push([0, ring(0, i + 1), ring(0, i)]);
+            for k in 0..rings.len() - 1 {
+                triangles.push([ring(k, i), ring(k, i + 1), ring(k + 1, i + 1)]);
+                triangles.push([ring(k, i), ring(k + 1, i + 1), ring(k + 1, i)]);
+            }
+            let last = rings.len() - 1;
+            triangles.push([ring(last, i), ring(last, i + 1), top_pole]);
+        }
+    }
+    TriMesh {
+        vertices,
+        triangles,
+    }
+}
+
+/// Profile points of a hemisphere-capped round shape: the lower cap centred at `z = -h`, the
+/// upper one at `z = +h` (h = 0: a sphere).
+fn capsule_profile(radius: f64, half_length: f64) -> Vec<[f64; 2]> {
+    let half = SPHERE_BANDS / 2;
+    let mut profile = Vec::with_capacity(SPHERE_BANDS + 2);
+    for j in 0..=SPHERE_BANDS {
+        let phi =
+            -std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * j as f64 / SPHERE_BANDS as f64;
+        // The poles exactly on the axis.
+        let r = if j == 0 || j == SPHERE_BANDS {
+            0.0
+        } else {
+            radius * phi.cos()
+        };
+        let z = radius * phi.sin();
+        match j.cmp(&half) {
+            std::cmp::Ordering::Less => profile.push([r, z - half_length]),
+            std::cmp::Ordering::Equal => {
+                // The equator: twice for a capsule (the ends of its straight part).
+                profile.push([r, -half_length]);
+                if half_length > 0.0 {
+                    profile.push([r, half_length]);
+                }
+            }
+            std::cmp::Ordering::Greater => profile.push([r, z + half_length]),
+        }
+    }
+    profile
+}
+
+/// A link collision shape's geometry (URDF convention: round shapes along z) at world ← shape.
+fn shape_mesh(pose_world_shape: &DAffine3, geometry: &ShapeGeometry) -> TriMesh {
+    match *geometry {
+        ShapeGeometry::Box { half_extents } => box_mesh(pose_world_shape, half_extents),
+        ShapeGeometry::Cylinder {
+            radius,
+            half_length,
+        } => lathe_mesh(
+            pose_world_shape,
+            &[
+                [0.0, -half_length],
+                [radius, -half_length],
+                [radius, half_length],
+                [0.0, half_length],
+            ],
+        ),
+        ShapeGeometry::Sphere { radius } => {
+            lathe_mesh(pose_world_shape, &capsule_profile(radius, 0.0))
+        }
+        ShapeGeometry::Capsule {
+            radius,
+            half_length,
+        } => lathe_mesh(pose_world_shape, &capsule_profile(radius, half_length)),
+    }
+}
+
+/// world ← object of a report pose (quaternion `[x, y, z, w]`).
+fn affine_of(p: &PoseOut) -> DAffine3 {
+    let [x, y, z, w] = p.quaternion;
+    DAffine3::from_rotation_translation(
+        DQuat::from_xyzw(x, y, z, w).normalize(),
+        DVec3::from_array(p.position),
+    )
+}
+
+fn add_scene(view: &mut View3d, scene: &Scene) -> Result<(), CliError> {
+    let layer = view.layer("scene", true);
+    let mut others = OBSTACLE_COLOURS.iter().cycle();
+    for o in &scene.obstacles {
+        let colour = match o.role {
+            Role::Table => TABLE_COLOUR,
+            // `cycle` over a non-empty array never ends.
+            Role::Obstacle => others.next().copied().unwrap_or(TABLE_COLOUR),
+        };
+        polyhedron_mesh(&o.solid, &o.pose_world_object.to_affine())?
+            .add_to(view, layer, &o.name, colour, 1.0)?;
+    }
+    let part = &scene.part;
+    polyhedron_mesh(&part.solid, &part.pickup.to_affine())?.add_to(
+        view,
+        layer,
+        &format!("{} at pickup", part.name),
+        PART_COLOUR,
+        1.0,
+    )?;
+    polyhedron_mesh(&part.solid, &part.putdown.to_affine())?.add_to(
+        view,
+        layer,
+        &format!("{} at putdown", part.name),
+        PART_COLOUR,
+        PUTDOWN_OPACITY,
+    )?;
+    Ok(())
+}
+
+/// The gripper's four boxes at world ← gripper with the fingers `opening` apart, as two
+/// meshes (fingers; body and flange).
+fn add_gripper(
+    view: &mut View3d,
+    layer: LayerId,
+    scene: &Scene,
+    pose_world_gripper: &DAffine3,
+    opening: f64,
+) -> Result<(), CliError> {
+    let mut fingers = TriMesh::default();
+    let mut body = TriMesh::default();
+    for part in GripperPart::ALL {
+        let b = scene.gripper.part_box(part, opening);
+        let mesh = box_mesh(
+            &(*pose_world_gripper * DAffine3::from_translation(b.centre)),
+            b.half_extents,
+        );
+        match part {
+            GripperPart::FingerPos | GripperPart::FingerNeg => fingers.append(&mesh)?,
+            GripperPart::Body | GripperPart::Flange => body.append(&mesh)?,
+        }
+    }
+    fingers.add_to(view, layer, "gripper fingers", FINGER_COLOUR, 1.0)?;
+    body.add_to(view, layer, "gripper body and flange", BODY_COLOUR, 1.0)
+}
+
+/// world ← gripper at `q`: world ← flange (link 6, as the planner's checks use it) · flange ←
+/// gripper.
+fn pose_world_gripper(scene: &Scene, robot: &Robot, q: &[f64; 6]) -> DAffine3 {
+    let links = robot.link_poses_world(&scene.robot.base.to_affine(), q);
+    links[6] * scene.gripper.pose_flange_gripper()
+}
+
+/// The robot's collision shapes at `q` — the fixed base (link 0) and links 1–6, the links in
+/// two alternating colours (one mesh each: a short legend) — and the gripper.
+fn add_robot(
+    view: &mut View3d,
+    layer: LayerId,
+    scene: &Scene,
+    robot: &Robot,
+    q: &[f64; 6],
+    opening: f64,
+) -> Result<(), CliError> {
+    let links = robot.link_poses_world(&scene.robot.base.to_affine(), q);
+    // [base, odd links, even links]
+    let mut meshes = [TriMesh::default(), TriMesh::default(), TriMesh::default()];
+    for (k, (pose_world_link, shapes)) in links
+        .iter()
+        .zip(robot.link_collision_shapes().iter())
+        .enumerate()
+    {
+        let group = if k == 0 { 0 } else { 2 - k % 2 };
+        for shape in shapes {
+            let mesh = shape_mesh(&(*pose_world_link * shape.pose_link_shape), &shape.geometry);
+            meshes[group].append(&mesh)?;
+        }
+    }
+    let base_name = robot.chain().link_names()[0].as_str();
+    let [base, odd, even] = &meshes;
+    for (mesh, name, colour) in [
+        (base, base_name, BASE_COLOUR),
+        (odd, "links 1, 3, 5", LINK_COLOURS[0]),
+        (even, "links 2, 4, 6", LINK_COLOURS[1]),
+    ] {
+        if !mesh.triangles.is_empty() {
+            mesh.add_to(view, layer, name, colour, 1.0)?;
+        }
+    }
+    add_gripper(
+        view,
+        layer,
+        scene,
+        &(links[6] * scene.gripper.pose_flange_gripper()),
+        opening,
+    )
+}
+
+fn segment_colour(name: &str) -> &'static str {
+    SEGMENT_COLOURS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .or(SEGMENT_COLOURS.last())
+        .map_or(MARKER_COLOUR, |(_, c)| *c)
+}
+
+/// A key configuration of the motion: its layer, marker label, joints, the opening there and
+/// whether the part is in the gripper.
+struct KeyConfig {
+    layer: &'static str,
+    label: &'static str,
+    q: [f64; 6],
+    opening: f64,
+    holding: bool,
+}
+
+/// The key configurations present in `segments`, in execution order. At the two grasps the
+/// gripper is shown closed on the part: the opening (and `holding`) is that of the segment
+/// holding the part there (lift-off, set-down), when it exists.
+fn key_configs(segments: &[Segment]) -> Vec<KeyConfig> {
+    let find = |name: &str| segments.iter().find(|s| s.name == name);
+    let spec: [(&str, &str, &str, bool, Option<&str>); 6] = [
+        ("robot at start", "start", "to_approach", true, None),
+        (
+            "robot at approach point",
+            "approach point",
+            "approach",
+            true,
+            None,
+        ),
+        (
+            "robot at grasp (pickup)",
+            "grasp (pickup)",
+            "approach",
+            false,
+            Some("lift_off"),
+        ),
+        (
+            "robot at grasp (putdown)",
+            "grasp (putdown)",
+            "departure",
+            true,
+            Some("set_down"),
+        ),
+        (
+            "robot at departure point",
+            "departure point",
+            "departure",
+            false,
+            None,
+        ),
+        ("robot at final", "final", "to_final", false, None),
+    ];
+    spec.iter()
+        .filter_map(|&(layer, label, segment, first, holder)| {
+            let seg = find(segment)?;
+            let q = if first {
+                seg.configurations.first()
+            } else {
+                seg.configurations.last()
+            }?;
+            let holder = holder
+                .and_then(find)
+                .filter(|h| h.holding_part)
+                .unwrap_or(seg);
+            Some(KeyConfig {
+                layer,
+                label,
+                q: *q,
+                opening: holder.gripper_opening_m,
+                holding: holder.holding_part,
+            })
+        })
+        .collect()
+}
+
+/// The configurations of a segment with joint-interpolated points between consecutive ones so
+/// that no joint moves more than [`PATH_STEP_RAD`] between points.
+fn densified(configurations: &[[f64; 6]]) -> Vec<[f64; 6]> {
+    let mut out = Vec::with_capacity(configurations.len());
+    out.extend(configurations.first().copied());
+    for pair in configurations.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let step = (0..6).map(|j| (b[j] - a[j]).abs()).fold(0.0, f64::max);
+        let n = if step.is_finite() {
+            ((step / PATH_STEP_RAD).ceil() as usize).clamp(1, MAX_PATH_STEPS)
+        } else {
+            1
+        };
+        for k in 1..=n {
+            let t = k as f64 / n as f64;
+            out.push(std::array::from_fn(|j| a[j] + t * (b[j] - a[j])));
+        }
+    }
+    out
+}
+
+fn add_motion(
+    view: &mut View3d,
+    scene: &Scene,
+    robot: &Robot,
+    segments: &[Segment],
+) -> Result<(), CliError> {
+    let keys = key_configs(segments);
+    // gripper ← part from the grasp at pickup: inverse(world ← gripper) · world ← part.
+    let pose_gripper_part = keys
+        .iter()
+        .find(|k| k.label == "grasp (pickup)")
+        .map(|k| pose_world_gripper(scene, robot, &k.q).inverse() * scene.part.pickup.to_affine());
+    for key in &keys {
+        let layer = view.layer(key.layer, key.label == "grasp (pickup)");
+        add_robot(view, layer, scene, robot, &key.q, key.opening)?;
+        if let (true, Some(pose_gripper_part)) = (key.holding, pose_gripper_part) {
+            let pose_world_part = pose_world_gripper(scene, robot, &key.q) * pose_gripper_part;
+            polyhedron_mesh(&scene.part.solid, &pose_world_part)?.add_to(
+                view,
+                layer,
+                &format!("{} (held)", scene.part.name),
+                PART_COLOUR,
+                1.0,
+            )?;
+        }
+    }
+    let path = view.layer("gripper path", true);
+    for seg in segments {
+        let configurations = match seg.kind {
+            SegmentKind::Gross => densified(&seg.configurations),
+            // Listed densely along a straight line of the gripper already.
+            SegmentKind::Cartesian => seg.configurations.clone(),
+        };
+        let points: Vec<[f64; 3]> = configurations
+            .iter()
+            .map(|q| pose_world_gripper(scene, robot, q).translation.to_array())
+            .collect();
+        if !points.is_empty() {
+            view.polyline(path, seg.name, &points, segment_colour(seg.name))
+                .map_err(view_error)?;
+        }
+    }
+    for key in &keys {
+        let p = pose_world_gripper(scene, robot, &key.q)
+            .translation
+            .to_array();
+        view.marker(path, key.label, p, MARKER_COLOUR)
+            .map_err(view_error)?;
+    }
+    Ok(())
+}
+
+/// Without a complete motion: the gripper (or, with joint angles and a robot, the robot) at
+/// both grasps, and the approach and departure paths of the gripper reference point.
+fn add_grasps(
+    view: &mut View3d,
+    scene: &Scene,
+    robot: Option<&Robot>,
+    report: &PlanReport,
+) -> Result<(), CliError> {
+    // Closed on the part (its faces `distance` apart).
+    let opening = report
+        .feature_pair
+        .as_ref()
+        .map_or(scene.gripper.max_opening, |p| p.distance);
+    let grasps: [(&str, Option<&GripperAt>); 2] = [
+        ("pickup", report.pickup.as_ref()),
+        ("putdown", report.putdown.as_ref()),
+    ];
+    for (i, (phase, at)) in grasps.into_iter().enumerate() {
+        let Some(at) = at else { continue };
+        match (robot, at.joints) {
+            (Some(robot), Some(q)) => {
+                let layer = view.layer(&format!("robot at grasp ({phase})"), i == 0);
+                add_robot(view, layer, scene, robot, &q, opening)?;
+            }
+            _ => {
+                let layer = view.layer(&format!("gripper at grasp ({phase})"), true);
+                add_gripper(
+                    view,
+                    layer,
+                    scene,
+                    &affine_of(&at.pose_world_gripper),
+                    opening,
+                )?;
+            }
+        }
+    }
+    let path = view.layer("gripper path", true);
+    let position = |w: &Waypoint| w.pose_world_gripper.position;
+    for (name, waypoints) in [
+        ("approach", &report.approach),
+        ("departure", &report.departure),
+    ] {
+        let points: Vec<[f64; 3]> = waypoints.iter().map(position).collect();
+        if !points.is_empty() {
+            view.polyline(path, name, &points, segment_colour(name))
+                .map_err(view_error)?;
+        }
+    }
+    let markers = [
+        ("approach point", report.approach.first().map(position)),
+        (
+            "grasp (pickup)",
+            report
+                .pickup
+                .as_ref()
+                .map(|g| g.pose_world_gripper.position),
+        ),
+        (
+            "grasp (putdown)",
+            report
+                .putdown
+                .as_ref()
+                .map(|g| g.pose_world_gripper.position),
+        ),
+        ("departure point", report.departure.last().map(position)),
+    ];
+    for (label, p) in markers {
+        if let Some(p) = p {
+            view.marker(path, label, p, MARKER_COLOUR)
+                .map_err(view_error)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use handey_planner::{
+        Config, Counts, FeaturePairOut, SEGMENT_NAMES, SegmentCheck, SegmentKind, Timings,
+    };
+    use std::path::PathBuf;
+
+    fn root() -> PathBuf {
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+    }
+
+    fn fig6() -> (Scene, Robot) {
+        let scene = Scene::load(root().join("fixtures/scenes/fig6-sample.ron")).unwrap();
+        let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
+        (scene, robot)
+    }
+
+    const DATA_OPEN: &str = r#"<script id="handey-view3d-data" type="application/json">"#;
+
+    fn embedded_json(html: &str) -> serde_json::Value {
+        let start = html.find(DATA_OPEN).expect("data element") + DATA_OPEN.len();
+        let len = html[start..].find("</script>").expect("end of data");
+        serde_json::from_str(&html[start..start + len]).expect("embedded JSON parses")
+    }
+
+    fn floats(v: &serde_json::Value) -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    }
+
+    /// (name, visible) of every layer, in order.
+    fn layers(json: &serde_json::Value) -> Vec<(String, bool)> {
+        json["layers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| {
+                (
+                    l["name"].as_str().unwrap().to_string(),
+                    l["visible"].as_bool().unwrap(),
+                )
+            })
+            .collect()
+    }
+
+    fn layer_index(json: &serde_json::Value, name: &str) -> u64 {
+        json["layers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .position(|l| l["name"] == name)
+            .unwrap_or_else(|| panic!("no layer {name}")) as u64
+    }
+
+    /// The meshes of one layer.
+    fn meshes_of<'a>(json: &'a serde_json::Value, layer: &str) -> Vec<&'a serde_json::Value> {
+        let l = layer_index(json, layer);
+        json["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|m| m["layer"] == l)
+            .collect()
+    }
+
+    fn segment(name: &'static str, configurations: Vec<[f64; 6]>, holding: bool) -> Segment {
+        Segment {
+            name,
+            kind: if matches!(name, "to_approach" | "transit" | "to_final") {
+                SegmentKind::Gross
+            } else {
+                SegmentKind::Cartesian
+            },
+            holding_part: holding,
+            gripper_opening_m: if holding { 0.03 } else { 0.046 },
+            branch: None,
+            direction: None,
+            s: (0..configurations.len()).map(|i| i as f64).collect(),
+            configurations,
+            check: SegmentCheck {
+                passed: true,
+                samples: 0,
+                max_joint_step_rad: 0.0,
+                max_point_step_m: 0.0,
+                failure: None,
+            },
+        }
+    }
+
+    fn pose_out(p: [f64; 3], q: DQuat) -> PoseOut {
+        PoseOut {
+            position: p,
+            quaternion: q.to_array(),
+        }
+    }
+
+    fn report(feasible: bool, segments: Vec<Segment>) -> PlanReport {
+        let at = |p: [f64; 3], joints| GripperAt {
+            pose_world_gripper: pose_out(p, DQuat::from_rotation_x(std::f64::consts::PI)),
+            joints,
+        };
+        let waypoint = |p: [f64; 3]| Waypoint {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+            pose_world_gripper: pose_out(p, DQuat::from_rotation_x(std::f64::consts::PI)),
+            joints: None,
+        };
+        PlanReport {
+            format: 1,
+            scene: "fig6-sample".into(),
+            feasible,
+            feature_pair: feasible.then(|| FeaturePairOut {
+                face_a: 0,
+                face_b: 1,
+                distance: 0.03,
+                overlap_area: 0.0016,
+                pose_part_grasp: pose_out([0.0; 3], DQuat::IDENTITY),
+                rank: 0,
+            }),
+            grasp: feasible.then_some(Config {
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+            }),
+            branch: None,
+            pickup: feasible.then(|| at([0.435, 0.15, -0.36], None)),
+            putdown: feasible.then(|| at([0.52, -0.105, -0.36], None)),
+            approach: if feasible {
+                vec![
+                    waypoint([0.435, 0.15, -0.3]),
+                    waypoint([0.435, 0.15, -0.36]),
+                ]
+            } else {
+                vec![]
+            },
+            departure: if feasible {
+                vec![
+                    waypoint([0.52, -0.105, -0.36]),
+                    waypoint([0.52, -0.105, -0.3]),
+                ]
+            } else {
+                vec![]
+            },
+            verification: None,
+            segments,
+            motion_failures: vec![],
+            rejected: vec![],
+            verification_failures: vec![],
+            counts: Counts::default(),
+            timing: Timings::default(),
+        }
+    }
+
+    /// A made-up complete motion: configurations chosen only to be distinct.
+    fn motion() -> Vec<Segment> {
+        let q = |k: f64| [0.1 * k, 0.4 + 0.01 * k, -3.3, 0.2, -0.3, -1.1 + 0.1 * k];
+        vec![
+            segment("to_approach", vec![[0.0; 6], q(1.0)], false),
+            segment("approach", vec![q(1.0), q(1.2), q(1.4)], false),
+            segment("lift_off", vec![q(1.4), q(1.6)], true),
+            segment("transit", vec![q(1.6), q(3.0)], true),
+            segment("set_down", vec![q(3.0), q(3.2)], true),
+            segment("departure", vec![q(3.2), q(3.4)], false),
+            segment("to_final", vec![q(3.4), [0.0; 6]], false),
+        ]
+    }
+
+    #[test]
+    fn gripper_path_starts_at_the_start_configuration_and_names_every_segment() {
+        let (scene, robot) = fig6();
+        let segments = motion();
+        let html = plan_view(&scene, Some(&robot), &report(true, segments.clone())).unwrap();
+        assert!(html.contains("handey — fig6-sample: plan found"));
+        for name in SEGMENT_NAMES {
+            assert!(html.contains(&format!("\"{name}\"")), "{name} missing");
+        }
+        let json = embedded_json(&html);
+        let path = layer_index(&json, "gripper path");
+        let lines: Vec<&serde_json::Value> = json["polylines"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["layer"] == path)
+            .collect();
+        let names: Vec<&str> = lines.iter().map(|p| p["name"].as_str().unwrap()).collect();
+        assert_eq!(names, SEGMENT_NAMES);
+        // Independent FK: world ← base · base ← flange (Robot::fk) · flange ← gripper.
+        let q0 = segments[0].configurations[0];
+        let expected =
+            (scene.robot.base.to_affine() * robot.fk(&q0) * scene.gripper.pose_flange_gripper())
+                .translation;
+        let first = floats(&lines[0]["points"]);
+        for (axis, (got, want)) in first.iter().zip(expected.to_array()).enumerate() {
+            assert!(
+                (got - want).abs() <= 0.51e-4,
+                "axis {axis}: {got} vs {want}"
+            );
+        }
+        // The start marker is there too, at the same point.
+        let start = json["markers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["label"] == "start")
+            .unwrap();
+        assert_eq!(floats(&start["point"]), first[..3].to_vec());
+        // Each polyline ends where the next begins (one continuous path).
+        for w in lines.windows(2) {
+            let a = floats(&w[0]["points"]);
+            let b = floats(&w[1]["points"]);
+            assert_eq!(a[a.len() - 3..], b[..3]);
+        }
+    }
+
+    #[test]
+    fn robot_layers_at_the_key_configurations_only_the_pickup_grasp_visible() {
+        let (scene, robot) = fig6();
+        let html = plan_view(&scene, Some(&robot), &report(true, motion())).unwrap();
+        let json = embedded_json(&html);
+        let expected = [
+            ("scene", true),
+            ("robot at start", false),
+            ("robot at approach point", false),
+            ("robot at grasp (pickup)", true),
+            ("robot at grasp (putdown)", false),
+            ("robot at departure point", false),
+            ("robot at final", false),
+            ("gripper path", true),
+        ];
+        let expected: Vec<(String, bool)> =
+            expected.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+        assert_eq!(layers(&json), expected);
+        // Every robot layer: base, odd links, even links, fingers, body and flange; the two
+        // grasps also hold the part.
+        for (name, _) in &expected[1..7] {
+            let meshes = meshes_of(&json, name);
+            let held = meshes
+                .iter()
+                .filter(|m| m["name"] == "l_block (held)")
+                .count();
+            let grasp = name.contains("grasp");
+            assert_eq!(held, usize::from(grasp), "{name}");
+            assert_eq!(meshes.len(), 3 + 2 + held, "{name}");
+        }
+        // At the pickup grasp the held part is exactly where the part is at pickup.
+        let held = meshes_of(&json, "robot at grasp (pickup)")
+            .into_iter()
+            .find(|m| m["name"] == "l_block (held)")
+            .unwrap();
+        let at_pickup = meshes_of(&json, "scene")
+            .into_iter()
+            .find(|m| m["name"] == "l_block at pickup")
+            .unwrap();
+        let (a, b) = (floats(&held["vertices"]), floats(&at_pickup["vertices"]));
+        assert_eq!(a.len(), b.len());
+        assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1.01e-4));
+        // The gripper at the pickup grasp is drawn closed on the part (lift-off's opening):
+        // the fingers' inner faces 0.03 m apart.
+        let finger = |n: &str| {
+            meshes_of(&json, "robot at grasp (pickup)")
+                .into_iter()
+                .find(|m| m["name"] == n)
+                .map(|m| floats(&m["vertices"]))
+                .unwrap()
+        };
+        let centre = |v: &[f64]| {
+            let n = v.len() / 3;
+            DVec3::new(
+                v.iter().step_by(3).sum::<f64>() / n as f64,
+                v.iter().skip(1).step_by(3).sum::<f64>() / n as f64,
+                v.iter().skip(2).step_by(3).sum::<f64>() / n as f64,
+            )
+        };
+        // Two boxes of 8 vertices: the +x finger, then the -x finger.
+        let fingers = finger("gripper fingers");
+        assert_eq!(fingers.len(), 2 * 8 * 3);
+        let gap = (centre(&fingers[..24]) - centre(&fingers[24..])).length();
+        let want = 0.03 + scene.gripper.finger.thickness;
+        assert!((gap - want).abs() < 2e-4, "{gap} vs {want}");
+    }
+
+    #[test]
+    fn without_robot_the_gripper_at_both_grasps_and_the_waypoint_paths() {
+        let (scene, _) = fig6();
+        let r = report(true, vec![]);
+        let html = plan_view(&scene, None, &r).unwrap();
+        let json = embedded_json(&html);
+        let names: Vec<String> = layers(&json).into_iter().map(|(n, _)| n).collect();
+        assert_eq!(
+            names,
+            [
+                "scene",
+                "gripper at grasp (pickup)",
+                "gripper at grasp (putdown)",
+                "gripper path"
+            ]
+        );
+        // The fingers straddle the grasp point: their centres' midpoint is the reference point.
+        let fingers: Vec<Vec<f64>> = meshes_of(&json, "gripper at grasp (pickup)")
+            .into_iter()
+            .filter(|m| m["name"].as_str().unwrap().contains("finger"))
+            .map(|m| floats(&m["vertices"]))
+            .collect();
+        assert_eq!(fingers.len(), 1);
+        assert_eq!(fingers[0].len(), 2 * 8 * 3);
+        let mid: Vec<f64> = (0..3)
+            .map(|k| {
+                fingers
+                    .iter()
+                    .flat_map(|v| v.iter().skip(k).step_by(3))
+                    .sum::<f64>()
+                    / 16.0
+            })
+            .collect();
+        let want = r.pickup.as_ref().unwrap().pose_world_gripper.position;
+        for k in 0..3 {
+            assert!((mid[k] - want[k]).abs() < 1e-4, "{mid:?} vs {want:?}");
+        }
+        let lines: Vec<&str> = json["polylines"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(lines, ["approach", "departure"]);
+        let labels: Vec<&str> = json["markers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["label"].as_str().unwrap())
+            .collect();
+        assert_eq!(
+            labels,
+            [
+                "approach point",
+                "grasp (pickup)",
+                "grasp (putdown)",
+                "departure point"
+            ]
+        );
+    }
+
+    #[test]
+    fn without_a_plan_the_scene_only() {
+        let (scene, robot) = fig6();
+        let html = plan_view(&scene, Some(&robot), &report(false, vec![])).unwrap();
+        assert!(html.contains("handey — fig6-sample: no plan"));
+        let json = embedded_json(&html);
+        assert_eq!(layers(&json), [("scene".to_string(), true)]);
+        // Every obstacle and the part twice; the table grey, the part's two copies alike.
+        let meshes = meshes_of(&json, "scene");
+        assert_eq!(meshes.len(), scene.obstacles.len() + 2);
+        assert_eq!(meshes[0]["name"], "table");
+        assert_eq!(meshes[0]["colour"], TABLE_COLOUR);
+        let colours: std::collections::BTreeSet<&str> = meshes[1..scene.obstacles.len()]
+            .iter()
+            .map(|m| m["colour"].as_str().unwrap())
+            .collect();
+        assert_eq!(colours.len(), scene.obstacles.len() - 1, "distinct colours");
+        let part = &meshes[scene.obstacles.len()..];
+        assert_eq!(part[0]["colour"], part[1]["colour"]);
+        assert_eq!(part[0]["opacity"], 1.0);
+        assert_eq!(part[1]["opacity"], PUTDOWN_OPACITY);
+        assert_eq!(json["polylines"].as_array().unwrap().len(), 0);
+    }
+
+    #[test]
+    fn the_page_is_deterministic() {
+        let (scene, robot) = fig6();
+        let a = plan_view(&scene, Some(&robot), &report(true, motion())).unwrap();
+        let b = plan_view(&scene, Some(&robot), &report(true, motion())).unwrap();
+        assert_eq!(a, b);
+    }
+
+    /// Every triangle of a convex mesh faces away from `centre` (outward), by the reference
+    /// definition: the right-hand normal points from the centre towards the triangle.
+    fn assert_outward(mesh: &TriMesh, centre: DVec3, what: &str) {
+        let v = |i: u32| DVec3::from_array(mesh.vertices[i as usize]);
+        for t in &mesh.triangles {
+            let (a, b, c) = (v(t[0]), v(t[1]), v(t[2]));
+            let n = (b - a).cross(c - a);
+            assert!(n.length() > 0.0, "{what}: degenerate triangle {t:?}");
+            assert!(
+                n.dot((a + b + c) / 3.0 - centre) > 0.0,
+                "{what}: triangle {t:?} faces inward"
+            );
+        }
+    }
+
+    #[test]
+    fn primitive_meshes_face_outward_and_enclose_the_right_volume() {
+        let n = ROUND_SEGMENTS as f64;
+        let polygon_area = |r: f64| 0.5 * n * r * r * (std::f64::consts::TAU / n).sin();
+        for (i, pose) in [
+            DAffine3::IDENTITY,
+            DAffine3::from_rotation_translation(
+                DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -1.2, 2.0),
+                DVec3::new(0.5, -0.2, 0.1),
+            ),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let centre = pose.translation;
+            let half = DVec3::new(0.1, 0.02, 0.05);
+            let m = box_mesh(pose, half);
+            assert_eq!(m.triangles.len(), 12);
+            assert_outward(&m, centre, "box");
+            let want = 8.0 * half.x * half.y * half.z;
+            assert!(
+                (m.signed_volume6() / 6.0 - want).abs() < 1e-12 * 8.0,
+                "box {i}"
+            );
+
+            let (r, h) = (0.03, 0.07);
+            let m = shape_mesh(
+                pose,
+                &ShapeGeometry::Cylinder {
+                    radius: r,
+                    half_length: h,
+                },
+            );
+            assert_eq!(m.triangles.len(), 4 * ROUND_SEGMENTS);
+            assert_outward(&m, centre, "cylinder");
+            let want = polygon_area(r) * 2.0 * h;
+            assert!(
+                (m.signed_volume6() / 6.0 - want).abs() < 1e-12,
+                "cylinder {i}"
+            );
+            // Along the shape's z axis: the extreme vertices are at ±h along it.
+            let axis = pose.transform_vector3(DVec3::Z);
+            let extent = m
+                .vertices
+                .iter()
+                .map(|p| (DVec3::from_array(*p) - centre).dot(axis))
+                .fold(0.0, f64::max);
+            assert!((extent - h).abs() < 1e-12);
+
+            let m = shape_mesh(pose, &ShapeGeometry::Sphere { radius: r });
+            assert_outward(&m, centre, "sphere");
+            let ball = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+            let v = m.signed_volume6() / 6.0;
+            assert!(v < ball && v > 0.85 * ball, "sphere {i}: {v} vs {ball}");
+
+            let m = shape_mesh(
+                pose,
+                &ShapeGeometry::Capsule {
+                    radius: r,
+                    half_length: h,
+                },
+            );
+            assert_outward(&m, centre, "capsule");
+            let capsule = ball + std::f64::consts::PI * r * r * 2.0 * h;
+            let v = m.signed_volume6() / 6.0;
+            assert!(v < capsule && v > 0.85 * capsule, "capsule {i}");
+            // The same caps as the sphere, moved apart by the straight part (a 16-gon prism).
+            let sphere = shape_mesh(pose, &ShapeGeometry::Sphere { radius: r }).signed_volume6();
+            let prism = polygon_area(r) * 2.0 * h;
+            assert!(((v - sphere / 6.0) - prism).abs() < 1e-12, "capsule {i}");
+        }
+    }
+
+    #[test]
+    fn scene_solids_are_drawn_outward_with_their_volume() {
+        let (scene, _) = fig6();
+        let solids = scene
+            .obstacles
+            .iter()
+            .map(|o| (&o.solid, o.pose_world_object.to_affine()))
+            .chain([
+                (&scene.part.solid, scene.part.pickup.to_affine()),
+                (&scene.part.solid, scene.part.putdown.to_affine()),
+            ]);
+        for (solid, pose) in solids {
+            let m = polyhedron_mesh(solid, &pose).unwrap();
+            assert_eq!(m.triangles.len(), solid.triangles().len());
+            let v = m.signed_volume6() / 6.0;
+            assert!(
+                (v - solid.volume()).abs() <= 1e-9 * solid.volume(),
+                "{v} vs {}",
+                solid.volume()
+            );
+        }
+    }
+
+    #[test]
+    fn densified_paths_keep_every_configuration_and_bound_the_step() {
+        let configs = [
+            [0.0; 6],
+            [0.3, -0.2, 0.0, 0.0, 0.0, 0.01],
+            [0.3, -0.2, 0.0, 0.0, 0.0, 0.01],
+            [0.31, 1.0, 0.0, 0.0, 2.0, 0.01],
+        ];
+        let d = densified(&configs);
+        assert_eq!(d.first(), configs.first());
+        assert_eq!(d.last(), configs.last());
+        // Every input configuration appears, in order.
+        let mut at = 0;
+        for c in &configs {
+            at += d[at..].iter().position(|q| q == c).unwrap();
+        }
+        for w in d.windows(2) {
+            let step = (0..6)
+                .map(|j| (w[1][j] - w[0][j]).abs())
+                .fold(0.0, f64::max);
+            assert!(step <= PATH_STEP_RAD + 1e-12, "{step}");
+        }
+        // 6 + 1 + 40 steps (the largest joint move / 0.05, rounded up; at least 1 each).
+        assert_eq!(d.len(), 1 + 6 + 1 + 40);
+        assert!(densified(&[]).is_empty());
+    }
+}
