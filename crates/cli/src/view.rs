@@ -37,7 +37,7 @@ const PUTDOWN_OPACITY: f64 = 0.35;
 /// The robot's fixed base (link 0).
 const BASE_COLOUR: &str = "#7d8794";
 /// Robot links 1, 3, 5 and 2, 4, 6: alternating, so that neighbouring links can be told apart.
-const LINK_COLOURS: [&str; 2] = ["#c3cad3", "#9fabb9"];
+const LINK_COLOURS: [&str; 2] = ["#d6dbe1", "#8494a8"];
 /// The gripper's fingers.
 const FINGER_COLOUR: &str = "#30353c";
 /// The gripper's body and flange.
