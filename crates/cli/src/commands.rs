@@ -154,6 +154,11 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
         "plan.html",
         crate::view::plan_view(&loaded.scene, loaded.robot.as_ref(), &outcome.report)?,
     );
+    if let Some(robot) = loaded.robot.as_ref()
+        && let Some(svg) = crate::joint_figure::joint_figure(&loaded.scene, robot, &outcome.report)?
+    {
+        outputs.add("fig15-joint-space.svg", svg);
+    }
     outputs.write_all(&args.out)?;
     if args.json {
         println!("{json}");

@@ -31,6 +31,14 @@ pub enum CliError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// A figure could not be drawn (its obstacles or maps could not be built).
+    #[error("cannot draw {figure}: {message}")]
+    Figure {
+        /// The figure's file name.
+        figure: &'static str,
+        /// What went wrong.
+        message: String,
+    },
     /// A command-line value is out of range.
     #[error("{0}")]
     Usage(String),

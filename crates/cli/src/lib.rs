@@ -16,6 +16,7 @@
 pub mod commands;
 mod error;
 mod figures;
+mod joint_figure;
 pub mod output;
 pub mod tables;
 mod view;

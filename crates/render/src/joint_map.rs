@@ -66,6 +66,7 @@ pub struct JointMap {
     shades: Option<Shades>,
     paths: Vec<MapPath>,
     markers: Vec<MapMarker>,
+    captions: Vec<String>,
 }
 
 /// Longer side of the plot area, px.
@@ -77,6 +78,10 @@ const LEGEND_GAP_PX: f64 = 24.0;
 const LEGEND_W_PX: f64 = 240.0;
 const LEGEND_LINE_PX: f64 = 18.0;
 const BAR_W_PX: f64 = 160.0;
+const CAPTION_LINE_PX: f64 = 15.0;
+const MARKER_R_PX: f64 = 6.0;
+const MARKER_RING_PX: f64 = 4.0;
+const MARKER_NEAR_PX: f64 = 4.0;
 const BAR_STEPS: usize = 20;
 const FONT: &str = "sans-serif";
 
@@ -121,6 +126,7 @@ impl JointMap {
             shades: None,
             paths: Vec::new(),
             markers: Vec::new(),
+            captions: Vec::new(),
         })
     }
 
@@ -182,7 +188,8 @@ impl JointMap {
         Ok(())
     }
 
-    /// Adds a ring marker at `(q1, q2)` (radians), named `label` in the legend.
+    /// Adds a ring marker at `(q1, q2)` (radians), named `label` in the legend. A marker within
+    /// a few pixels of earlier ones is drawn as a larger ring around them.
     ///
     /// # Errors
     /// [`RenderError::NonFiniteJoint`], [`RenderError::BadColour`].
@@ -195,6 +202,11 @@ impl JointMap {
             colour,
         });
         Ok(())
+    }
+
+    /// Adds a line of text under the plot (e.g. what the shades and strokes mean).
+    pub fn caption(&mut self, text: &str) {
+        self.captions.push(text.to_string());
     }
 
     /// Number of cell rectangles [`to_svg`](Self::to_svg) draws: the runs of equal (rounded)
@@ -373,15 +385,23 @@ impl JointMap {
             };
             plot = plot.add(Group::new().add(Title::new(p.name.clone())).add(line));
         }
+        let mut placed: Vec<(f64, f64)> = Vec::new();
         for m in &self.markers {
             let (x, y) = self.to_px(m.point);
+            // Markers at (nearly) the same place are drawn as concentric rings, so none hides.
+            let under = placed
+                .iter()
+                .filter(|&&(px, py)| (px - x).hypot(py - y) < MARKER_NEAR_PX)
+                .count();
+            placed.push((x, y));
+            let r = MARKER_R_PX + MARKER_RING_PX * under as f64;
             plot = plot.add(
                 Group::new().add(Title::new(m.label.clone())).add(
                     Circle::new()
                         .set("class", "marker")
                         .set("cx", fmt(x))
                         .set("cy", fmt(y))
-                        .set("r", 6)
+                        .set("r", fmt(r))
                         .set("fill", "none")
                         .set("stroke", m.colour.clone())
                         .set("stroke-width", 2.5),
@@ -477,7 +497,19 @@ impl JointMap {
             yl += LEGEND_LINE_PX;
         }
 
-        let height = (TOP_PX + h + BOTTOM_PX).max(yl + 12.0);
+        let mut yc = TOP_PX + h + BOTTOM_PX;
+        let mut captions = Group::new().set("class", "captions");
+        for c in &self.captions {
+            captions = captions.add(
+                Text::new(c.clone())
+                    .set("x", fmt(LEFT_PX))
+                    .set("y", fmt(yc))
+                    .set("font-size", 11)
+                    .set("font-family", FONT),
+            );
+            yc += CAPTION_LINE_PX;
+        }
+        let height = (yc - CAPTION_LINE_PX + 16.0).max(yl + 12.0);
         doc = doc
             .set("viewBox", (0, 0, fmt(width), fmt(height)))
             .set("width", fmt(width))
@@ -497,7 +529,8 @@ impl JointMap {
                     .set("font-weight", "bold"),
             )
             .add(plot)
-            .add(legend);
+            .add(legend)
+            .add(captions);
         doc.to_string()
     }
 }
@@ -646,6 +679,7 @@ mod tests {
         m.path_with("b", &[[0.5, 0.5]], "#a0b0c0", Stroke::Dashed)
             .unwrap();
         m.marker("start", [0.0, 0.0], "#208020").unwrap();
+        m.caption("dashed: held");
         m
     }
 
@@ -734,6 +768,21 @@ mod tests {
         ));
         assert!(m.path("p", &[[0.0, 0.0]], "#00000").is_err());
         assert!(m.to_svg().matches("<polyline").count() == 0);
+    }
+
+    #[test]
+    fn coincident_markers_are_concentric_rings() {
+        let mut m = JointMap::new("t", [0.0, 1.0], [0.0, 1.0], 2, 2).unwrap();
+        m.marker("start", [0.5, 0.5], "#111").unwrap();
+        m.marker("final", [0.5, 0.5], "#2b2").unwrap();
+        m.marker("elsewhere", [0.1, 0.1], "#22b").unwrap();
+        let svg = m.to_svg();
+        let radii: Vec<&str> = svg
+            .split("class=\"marker\"")
+            .skip(1)
+            .map(|t| t.split("r=\"").nth(1).unwrap().split('"').next().unwrap())
+            .collect();
+        assert_eq!(radii, ["6", "10", "6"]);
     }
 
     #[test]

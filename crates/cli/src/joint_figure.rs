@@ -1,0 +1,266 @@
+//! The joint-space figure: the plan's segments over the joint 1–2 region map of the transit's obstacles.
+
+use handey_armspace::{JointRegions, JointResolution};
+use handey_kinematics::Robot;
+use handey_planner::PlanReport;
+use handey_render::{JointMap, Stroke};
+use handey_scene::Scene;
+
+use crate::error::CliError;
+
+/// Joint 1–2 cell size of the figure's region map (coarser than the planner's 2°: a figure).
+pub(crate) const FIGURE_Q12_DEG: f64 = 5.0;
+/// Joint-3 cell size of the figure's region map.
+pub(crate) const FIGURE_Q3_DEG: f64 = 5.0;
+
+/// One colour per segment name, in execution order; unknown names get the last one.
+const SEGMENT_COLOURS: [(&str, &str); 8] = [
+    ("to_approach", "#1f77b4"),
+    ("approach", "#ff7f0e"),
+    ("lift_off", "#2ca02c"),
+    ("transit", "#d62728"),
+    ("set_down", "#9467bd"),
+    ("departure", "#8c564b"),
+    ("to_final", "#e377c2"),
+    ("", "#17becf"),
+];
+
+/// The joint-space figure of `report` (SVG text), or `None` when the plan has no segments
+/// (no robot, no complete motion, or no plan).
+///
+/// The map shades each (joint 1, joint 2) cell of a [`JointRegions`] over the scene's obstacles
+/// without the part (the transit's obstacles; `handey_gross::scene_obstacles`) by the share of
+/// joint 3's range whose boxes keep links 1–4 clear (0: no joint-3 value does); every segment's
+/// (q1, q2) projection is drawn on it (dashed while the part is held), with markers at the
+/// start, the two grasps and the final configuration.
+///
+/// # Errors
+/// [`CliError::Figure`] when the obstacles or the region map cannot be built.
+pub fn joint_figure(
+    scene: &Scene,
+    robot: &Robot,
+    report: &PlanReport,
+) -> Result<Option<String>, CliError> {
+    if report.segments.is_empty() {
+        return Ok(None);
+    }
+    let fig_err = |e: &dyn std::fmt::Display| CliError::Figure {
+        figure: "fig15-joint-space.svg",
+        message: e.to_string(),
+    };
+    let obstacles = handey_gross::scene_obstacles(scene).map_err(|e| fig_err(&e))?;
+    let mut regions = figure_regions(scene, robot, &obstacles)?;
+    let [n1, n2, _] = regions.cell_counts();
+    let (lower, upper) = (regions.lower(), regions.upper());
+    let range3 = upper[2] - lower[2];
+    let mut share = vec![0.0; n1 * n2];
+    for i2 in 0..n2 {
+        for i1 in 0..n1 {
+            let legal: f64 = regions
+                .cell_intervals(i1, i2)
+                .iter()
+                .map(|(a, b)| b - a)
+                .sum();
+            if let Some(s) = share.get_mut(i1 + n1 * i2) {
+                *s = if range3 > 0.0 { legal / range3 } else { 0.0 };
+            }
+        }
+    }
+    let title = format!(
+        "Figure 15: {} — joint-space path over the joint 1–2 region map",
+        report.scene
+    );
+    let mut map = JointMap::new(&title, [lower[0], upper[0]], [lower[1], upper[1]], n1, n2)
+        .map_err(|e| fig_err(&e))?;
+    map.shades(
+        |i1, i2| share.get(i1 + n1 * i2).copied().unwrap_or(0.0),
+        "share of joint 3 keeping links 1–4 clear",
+    );
+    map.caption(
+        "Region map of the transit's obstacles: the scene without the part (handey_gross::scene_obstacles).",
+    );
+    map.caption(&format!(
+        "Cells {FIGURE_Q12_DEG}° × {FIGURE_Q12_DEG}°, joint 3 in {FIGURE_Q3_DEG}° boxes; a box \
+         counts when links 1–4 clear the obstacles over the whole box (conservative)."
+    ));
+    map.caption("Dashed: the part is held (the region map ignores the held part and the gripper).");
+    for seg in &report.segments {
+        let points: Vec<[f64; 2]> = seg.configurations.iter().map(|q| [q[0], q[1]]).collect();
+        if points.is_empty() {
+            continue;
+        }
+        let stroke = if seg.holding_part {
+            Stroke::Dashed
+        } else {
+            Stroke::Solid
+        };
+        let name = if seg.holding_part {
+            format!("{} (holding the part)", seg.name)
+        } else {
+            seg.name.to_string()
+        };
+        map.path_with(&name, &points, segment_colour(seg.name), stroke)
+            .map_err(|e| fig_err(&e))?;
+    }
+    let q12 = |q: &[f64; 6]| [q[0], q[1]];
+    let find = |name: &str| report.segments.iter().find(|s| s.name == name);
+    let markers = [
+        (
+            "start",
+            report
+                .segments
+                .first()
+                .and_then(|s| s.configurations.first()),
+            "#111111",
+        ),
+        (
+            "grasp (pickup)",
+            find("approach").and_then(|s| s.configurations.last()),
+            "#e6a000",
+        ),
+        (
+            "grasp (putdown)",
+            find("departure").and_then(|s| s.configurations.first()),
+            "#0090e0",
+        ),
+        (
+            "final",
+            report.segments.last().and_then(|s| s.configurations.last()),
+            "#20b020",
+        ),
+    ];
+    for (label, q, colour) in markers {
+        if let Some(q) = q {
+            map.marker(label, q12(q), colour).map_err(|e| fig_err(&e))?;
+        }
+    }
+    Ok(Some(map.to_svg()))
+}
+
+/// The region map the figure shades, at the figure's resolution.
+pub(crate) fn figure_regions(
+    scene: &Scene,
+    robot: &Robot,
+    obstacles: &[handey_armspace::Obstacle],
+) -> Result<JointRegions, CliError> {
+    JointRegions::new(
+        robot,
+        &scene.robot.base.to_affine(),
+        obstacles,
+        JointResolution {
+            q12: FIGURE_Q12_DEG.to_radians(),
+            q3: FIGURE_Q3_DEG.to_radians(),
+        },
+    )
+    .map_err(|e| CliError::Figure {
+        figure: "fig15-joint-space.svg",
+        message: e.to_string(),
+    })
+}
+
+fn segment_colour(name: &str) -> &'static str {
+    SEGMENT_COLOURS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .or(SEGMENT_COLOURS.last())
+        .map_or("#17becf", |(_, c)| c)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use handey_gross::{Body, CollisionModel};
+
+    fn fig6() -> (Scene, Robot) {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig6-sample.ron"
+        );
+        let scene = Scene::load(std::path::Path::new(path)).unwrap();
+        let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
+        (scene, robot)
+    }
+
+    /// A small deterministic generator (SplitMix64), so the samples are the same every run.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn range(&mut self, a: f64, b: f64) -> f64 {
+            a + (b - a) * self.next()
+        }
+    }
+
+    /// The shading does not lie: configurations drawn as legal (a random point of a random
+    /// cell, joint 3 in one of its legal intervals, any joint 4) have links 1–4 clear of the
+    /// scene's obstacles by the gross planner's exact collision model (arm only, no gripper),
+    /// and the crate's own exact reference agrees.
+    #[test]
+    fn legal_cells_are_collision_free_by_an_exact_check() {
+        let (scene, robot) = fig6();
+        let obstacles = handey_gross::scene_obstacles(&scene).unwrap();
+        let mut regions = figure_regions(&scene, &robot, &obstacles).unwrap();
+        let model = CollisionModel::new(&robot, scene.robot.base.to_affine(), &obstacles).unwrap();
+        let [n1, n2, _] = regions.cell_counts();
+        let (lo, size) = (regions.lower(), regions.cell_size());
+        let limits = robot.joint_limits();
+        let mut rng = Rng(15);
+        let (mut checked, mut blocked_cells) = (0, 0);
+        for _ in 0..400 {
+            let i1 = ((rng.next() * n1 as f64) as usize).min(n1 - 1);
+            let i2 = ((rng.next() * n2 as f64) as usize).min(n2 - 1);
+            let intervals = regions.cell_intervals(i1, i2).to_vec();
+            if intervals.is_empty() {
+                blocked_cells += 1;
+                continue;
+            }
+            let (a, b) = intervals
+                [((rng.next() * intervals.len() as f64) as usize).min(intervals.len() - 1)];
+            let q1 = lo[0] + (i1 as f64 + rng.next()) * size[0];
+            let q2 = lo[1] + (i2 as f64 + rng.next()) * size[1];
+            let q3 = rng.range(a, b);
+            let q4 = rng.range(limits.lower[3], limits.upper[3]);
+            let q = [q1, q2, q3, q4, 0.0, 0.0];
+            if let Some(c) = model.collision(&q) {
+                assert!(
+                    matches!(c.body, Body::Link { index, .. } if index > 4),
+                    "q = {q:?} is drawn legal (cell {i1},{i2}, joint 3 in [{a}, {b}]) but {} touches {}",
+                    c.body,
+                    c.obstacle
+                );
+            }
+            assert!(regions.is_free_exact([q1, q2, q3]), "{q:?}");
+            checked += 1;
+        }
+        // The samples cover both kinds of cells, so the test has teeth.
+        assert!(
+            checked > 100 && blocked_cells > 0,
+            "{checked} {blocked_cells}"
+        );
+    }
+
+    #[test]
+    fn every_segment_name_has_a_colour_of_its_own() {
+        let names = [
+            "to_approach",
+            "approach",
+            "lift_off",
+            "transit",
+            "set_down",
+            "departure",
+            "to_final",
+        ];
+        let mut colours: Vec<&str> = names.iter().map(|n| segment_colour(n)).collect();
+        colours.sort_unstable();
+        colours.dedup();
+        assert_eq!(colours.len(), names.len());
+        assert_eq!(segment_colour("other"), "#17becf");
+    }
+}
