@@ -162,7 +162,11 @@ fn machine() -> Value {
         "os": cmd_output("uname", &["-sr"]),
         "date_utc": cmd_output("date", &["-u", "+%Y-%m-%d %H:%M UTC"]),
         "git_commit": cmd_output("git", &["rev-parse", "--short", "HEAD"]),
-        "git_dirty": cmd_output("git", &["status", "--porcelain", "--untracked-files=no"])
+        "git_dirty": Command::new("git")
+            .args(["status", "--porcelain", "--untracked-files=no"])
+            .output()
+            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+            .unwrap_or_default()
             .lines()
             .filter_map(|l| l.get(3..))
             .filter(|p| !p.starts_with("docs/perf") && *p != "docs/PERFORMANCE.md")
