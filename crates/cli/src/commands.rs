@@ -52,6 +52,13 @@ pub struct PlanArgs {
     /// motions, lift-off or set-down.
     #[arg(long)]
     pub no_motion: bool,
+    /// Seed of the gross-motion planner (RRT-Connect and its shortcutting): the same seed and
+    /// scene give the same plan.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Lift the part off and set it down straight up and down only (no tilted lines).
+    #[arg(long)]
+    pub vertical_lifts: bool,
 }
 
 /// Options of `handey cspace`.
@@ -135,10 +142,14 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
     let t = Instant::now();
     let loaded = load(&args.problem)?;
     let load_ms = t.elapsed().as_secs_f64() * 1e3;
-    let options = PlanOptions {
+    let mut options = PlanOptions {
         complete_motion: !args.no_motion,
         ..PlanOptions::default()
     };
+    if let Some(seed) = args.seed {
+        options.motion.gross.seed = seed;
+    }
+    options.motion.tilted_lifts = !args.vertical_lifts;
     let planner = Planner::new(&loaded.scene, arm_inputs(&loaded, &args.problem), options);
     let outcome = planner
         .plan()
