@@ -1,5 +1,7 @@
 //! Output files: staged in memory, then each written atomically (temporary file + rename), so
-//! an error or an interruption never leaves a half-written file behind.
+//! an error or an interruption never leaves a half-written file behind. A set of files is
+//! written in two phases: every temporary first, then the renames, so a failure while writing
+//! changes nothing and an interruption can mix old and new files only during the renames.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,23 +35,40 @@ impl Outputs {
         self.files.iter().map(|(p, _)| p.as_path())
     }
 
-    /// Writes every file under `dir` (created if missing), each atomically.
+    /// Writes every file under `dir` (created if missing), each atomically: all temporaries
+    /// are written and synced before the first rename; on an error every temporary is removed
+    /// and no file is replaced.
     ///
     /// # Errors
     /// [`CliError::Io`] naming the file.
     pub fn write_all(&self, dir: &Path) -> Result<(), CliError> {
+        let mut staged: Vec<(PathBuf, PathBuf)> = Vec::with_capacity(self.files.len());
+        let cleanup = |staged: &[(PathBuf, PathBuf)]| {
+            for (tmp, _) in staged {
+                let _ = std::fs::remove_file(tmp);
+            }
+        };
         for (rel, bytes) in &self.files {
-            write_atomic(&dir.join(rel), bytes)?;
+            match write_temporary(&dir.join(rel), bytes) {
+                Ok(pair) => staged.push(pair),
+                Err(e) => {
+                    cleanup(&staged);
+                    return Err(e);
+                }
+            }
+        }
+        for (i, (tmp, path)) in staged.iter().enumerate() {
+            if let Err(e) = std::fs::rename(tmp, path) {
+                cleanup(staged.get(i..).unwrap_or(&[]));
+                return Err(CliError::io("rename into place", path, e));
+            }
         }
         Ok(())
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
-///
-/// # Errors
-/// [`CliError::Io`] naming the file and the step that failed.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+/// Writes and syncs `bytes` to a temporary file beside `path`; returns (temporary, path).
+fn write_temporary(path: &Path, bytes: &[u8]) -> Result<(PathBuf, PathBuf), CliError> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -64,11 +83,65 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
         let mut f = std::fs::File::create(&tmp).map_err(|e| CliError::io("create", &tmp, e))?;
         f.write_all(bytes)
             .map_err(|e| CliError::io("write", &tmp, e))?;
-        f.sync_all().map_err(|e| CliError::io("sync", &tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| CliError::io("rename into place", path, e))
+        f.sync_all().map_err(|e| CliError::io("sync", &tmp, e))
     })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    match result {
+        Ok(()) => Ok((tmp, path.to_path_buf())),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
     }
-    result
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
+///
+/// # Errors
+/// [`CliError::Io`] naming the file and the step that failed.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let (tmp, path) = write_temporary(path, bytes)?;
+    std::fs::rename(&tmp, &path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        CliError::io("rename into place", &path, e)
+    })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_write_replaces_nothing_and_leaves_no_temporaries() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        std::fs::write(dir.join("plan.json"), "old plan").unwrap();
+        // `blocker` is a file, so `blocker/fig.svg` cannot be created.
+        std::fs::write(dir.join("blocker"), "a file, not a folder").unwrap();
+        let mut outputs = Outputs::default();
+        outputs.add("plan.json", "new plan");
+        outputs.add("blocker/fig.svg", "<svg/>");
+        assert!(outputs.write_all(dir).is_err());
+        assert_eq!(
+            std::fs::read_to_string(dir.join("plan.json")).unwrap(),
+            "old plan"
+        );
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["blocker", "plan.json"]);
+        // Without the blocker every file is written.
+        std::fs::remove_file(dir.join("blocker")).unwrap();
+        outputs.write_all(dir).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.join("plan.json")).unwrap(),
+            "new plan"
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.join("blocker/fig.svg")).unwrap(),
+            "<svg/>"
+        );
+    }
 }
