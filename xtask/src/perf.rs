@@ -598,7 +598,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
         },
         Target {
             issue: "7 gross",
-            what: "complete pick-and-place, fig6-sample (five segments) ≤ 200 ms".into(),
+            what: "complete pick-and-place, fig6-sample (all five segments, with lift-off and set-down) ≤ 200 ms".into(),
             measured: complete.as_ref().map(|e| e.median),
             limit: 200e-3,
             fastest: complete.as_ref().map(|e| e.fastest),
@@ -982,13 +982,13 @@ fn report_md(
         Some(e) => {
             let _ = writeln!(
                 s,
-                "| complete pick-and-place, fig6-sample (five segments; issue 7 target ≤ 200 ms) | {} | {} |",
+                "| complete pick-and-place, fig6-sample (the five segments of the issue plus lift-off and set-down, each checked; issue 7 target ≤ 200 ms) | {} | {} |",
                 fmt_s(e.fastest),
                 fmt_s(e.median)
             );
         }
         None => {
-            s += "| complete pick-and-place, fig6-sample (five segments; issue 7 target ≤ 200 ms) | — | no `complete_plan` entry in `crates/planner/benches/planner.rs` yet; `cargo xtask perf` picks it up when it exists |\n";
+            s += "| complete pick-and-place, fig6-sample (the five segments of the issue plus lift-off and set-down, each checked; issue 7 target ≤ 200 ms) | — | no `complete_plan` entry in `crates/planner/benches/planner.rs` yet; `cargo xtask perf` picks it up when it exists |\n";
         }
     }
     s += &row(
