@@ -1,5 +1,6 @@
 //! Panels, sheets and their SVG output.
 
+use crate::text::trimmed_px as fmt;
 use handey_scanline::{Frame, Polygon, Region};
 use svg::Document;
 use svg::node::element::{Circle, Group, Line, Polyline, Rectangle, Text, Title};
@@ -440,17 +441,6 @@ impl Sheet {
             doc = doc.add(g);
         }
         doc.to_string()
-    }
-}
-
-/// Formats a pixel coordinate with two decimals, trimming zeros, for compact, stable output.
-fn fmt(v: f64) -> String {
-    let s = format!("{v:.2}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
     }
 }
 

@@ -4,6 +4,8 @@ use svg::Document;
 use svg::node::element::{Circle, Group, Line, Polyline, Rectangle, Text, Title};
 
 use crate::error::RenderError;
+use crate::text::check_colour;
+use crate::text::trimmed_px as fmt;
 
 /// How a [`JointMap`] path is stroked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -593,40 +595,6 @@ fn check_points(kind: &'static str, name: &str, points: &[[f64; 2]]) -> Result<(
         }
     }
     Ok(())
-}
-
-/// `colour` as lower-case `#rrggbb`, or [`RenderError::BadColour`].
-fn check_colour(kind: &'static str, name: &str, colour: &str) -> Result<String, RenderError> {
-    let bad = || RenderError::BadColour {
-        kind,
-        name: name.to_string(),
-        colour: colour.to_string(),
-    };
-    let hex = colour.strip_prefix('#').ok_or_else(bad)?;
-    if !hex.chars().all(|c| c.is_ascii_hexdigit()) {
-        return Err(bad());
-    }
-    let hex = hex.to_ascii_lowercase();
-    match hex.len() {
-        3 => Ok(hex.chars().fold(String::from("#"), |mut s, c| {
-            s.push(c);
-            s.push(c);
-            s
-        })),
-        6 => Ok(format!("#{hex}")),
-        _ => Err(bad()),
-    }
-}
-
-/// Formats a pixel coordinate with two decimals, trimming zeros (stable, compact output).
-fn fmt(v: f64) -> String {
-    let s = format!("{v:.2}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
-    }
 }
 
 #[cfg(test)]

@@ -20,6 +20,8 @@
 //! uncaught script error sets `data-render="error: <message>"` instead.
 
 use crate::error::RenderError;
+use crate::text::check_colour;
+use crate::text::trimmed_4 as number;
 use std::fmt::Write as _;
 
 /// A layer of a [`View3d`], returned by [`View3d::layer`]; only valid on the view that made it.
@@ -105,7 +107,7 @@ impl View3d {
     ) -> Result<(), RenderError> {
         const KIND: &str = "mesh";
         self.check_layer(KIND, name, layer)?;
-        let colour = parse_colour(KIND, name, colour)?;
+        let colour = check_colour(KIND, name, colour)?;
         check_points(KIND, name, vertices)?;
         for (t, tri) in triangles.iter().enumerate() {
             for &v in tri {
@@ -148,7 +150,7 @@ impl View3d {
     ) -> Result<(), RenderError> {
         const KIND: &str = "polyline";
         self.check_layer(KIND, name, layer)?;
-        let colour = parse_colour(KIND, name, colour)?;
+        let colour = check_colour(KIND, name, colour)?;
         if points.is_empty() {
             return Err(RenderError::EmptyPolyline {
                 name: name.to_string(),
@@ -174,7 +176,7 @@ impl View3d {
     ) -> Result<(), RenderError> {
         const KIND: &str = "marker";
         self.check_layer(KIND, label, layer)?;
-        let colour = parse_colour(KIND, label, colour)?;
+        let colour = check_colour(KIND, label, colour)?;
         check_points(KIND, label, &[p])?;
         self.markers.push(Marker {
             layer: layer.0,
@@ -310,40 +312,6 @@ fn check_points(kind: &'static str, name: &str, points: &[[f64; 3]]) -> Result<(
         }
     }
     Ok(())
-}
-
-/// `"#rgb"` or `"#rrggbb"` (any case) → lowercase `"#rrggbb"`.
-fn parse_colour(kind: &'static str, name: &str, colour: &str) -> Result<String, RenderError> {
-    let bad = || RenderError::BadColour {
-        kind,
-        name: name.to_string(),
-        colour: colour.to_string(),
-    };
-    let hex = colour.strip_prefix('#').ok_or_else(bad)?;
-    if !hex.chars().all(|c| c.is_ascii_hexdigit()) {
-        return Err(bad());
-    }
-    let hex = hex.to_ascii_lowercase();
-    match hex.len() {
-        3 => Ok(hex.chars().fold(String::from("#"), |mut s, c| {
-            s.push(c);
-            s.push(c);
-            s
-        })),
-        6 => Ok(format!("#{hex}")),
-        _ => Err(bad()),
-    }
-}
-
-/// A finite number rounded to 4 decimals (0.1 mm for metres), trailing zeros trimmed, no `-0`.
-fn number(v: f64) -> String {
-    let s = format!("{v:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
-    }
 }
 
 /// Points as one flat JSON array `[x0,y0,z0,x1,...]`.
@@ -706,10 +674,10 @@ mod tests {
 
     #[test]
     fn colours_are_normalised_or_rejected() {
-        assert_eq!(parse_colour("mesh", "m", "#AbC").unwrap(), "#aabbcc");
-        assert_eq!(parse_colour("mesh", "m", "#b03030").unwrap(), "#b03030");
+        assert_eq!(check_colour("mesh", "m", "#AbC").unwrap(), "#aabbcc");
+        assert_eq!(check_colour("mesh", "m", "#b03030").unwrap(), "#b03030");
         for bad in ["b03030", "#b0303", "#ggg", "red", "#", "#b03030ff", "#ｂ03"] {
-            assert!(parse_colour("mesh", "m", bad).is_err(), "{bad}");
+            assert!(check_colour("mesh", "m", bad).is_err(), "{bad}");
         }
     }
 
