@@ -3,44 +3,16 @@
 //! plan.json (apart from its `timing` object) and the same figures.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+mod common;
+
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
 fn handey(threads: u32) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_handey"));
-    c.env("RAYON_NUM_THREADS", threads.to_string())
-        .current_dir(root());
+    let mut c = common::handey();
+    c.env("RAYON_NUM_THREADS", threads.to_string());
     c
-}
-
-/// A small table (a few hundred sample points, 96 normals, 32 θ samples: well under a second)
-/// with the default robot and gripper, which fig6-sample.ron uses too.
-fn build_table(threads: u32, out: &Path) {
-    let o = handey(threads)
-        .args(["tables", "--out"])
-        .arg(out)
-        .args(["--box", "0.35", "-0.25", "0.2", "0.65", "0.2", "0.45"])
-        .args([
-            "--region-cell",
-            "0.1",
-            "--normals",
-            "96",
-            "--theta-samples",
-            "32",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
 }
 
 /// Every file of `dir` by name; plan.json without its `timing` object.
@@ -68,7 +40,7 @@ fn table_and_plan_do_not_depend_on_the_thread_count() {
     let mut plans = Vec::new();
     for threads in [1, 2] {
         let table = tmp.path().join(format!("t{threads}.table"));
-        build_table(threads, &table);
+        common::build_small_table(handey(threads), &table);
         tables.push(std::fs::read(&table).unwrap());
         let out = tmp.path().join(format!("out{threads}"));
         let o = handey(threads)

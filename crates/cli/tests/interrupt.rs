@@ -4,21 +4,14 @@
 #![cfg(unix)]
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+mod common;
+use common::handey;
+
 use std::collections::BTreeMap;
 use std::os::unix::process::ExitStatusExt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-fn handey() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_handey"));
-    c.current_dir(root());
-    c
-}
 
 /// Every file of `dir` (missing dir: empty), by name.
 fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {

@@ -2,42 +2,10 @@
 //! map, every segment named in the legend; no segments (`--no-motion`), no figure.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::handey;
 
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
-fn handey() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_handey"));
-    c.current_dir(root());
-    c
-}
-
-/// A small table (well under a second) with the default robot and gripper, as fig6 uses.
-fn build_table(out: &Path) {
-    let o = handey()
-        .args(["tables", "--out"])
-        .arg(out)
-        .args(["--box", "0.35", "-0.25", "0.2", "0.65", "0.2", "0.45"])
-        .args([
-            "--region-cell",
-            "0.1",
-            "--normals",
-            "96",
-            "--theta-samples",
-            "32",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+use std::path::Path;
 
 fn plan(table: &Path, out: &Path, extra: &[&str]) {
     let o = handey()
@@ -63,7 +31,7 @@ fn plan(table: &Path, out: &Path, extra: &[&str]) {
 fn fig6_plan_writes_the_joint_space_figure() {
     let tmp = tempfile::tempdir().unwrap();
     let table = tmp.path().join("t.table");
-    build_table(&table);
+    common::build_small_table(handey(), &table);
     let out = tmp.path().join("out");
     plan(&table, &out, &[]);
     let json: serde_json::Value =

@@ -72,9 +72,6 @@ fn y_axis_points_up() {
 mod view3d {
     use handey_render::{RenderError, View3d};
     use proptest::prelude::*;
-    use std::path::{Path, PathBuf};
-    use std::process::{Command, Stdio};
-    use std::time::{Duration, Instant};
 
     /// An axis-aligned box from `lo` to `hi`: 8 vertices (bit 0 = x, bit 1 = y, bit 2 = z at
     /// `hi`) and 12 triangles, counter-clockwise seen from outside.
@@ -314,31 +311,8 @@ mod view3d {
         }
     }
 
-    /// `HANDEY_CHROMIUM`, else /usr/bin/chromium, else `chromium` on PATH.
-    fn chromium() -> PathBuf {
-        if let Some(p) = std::env::var_os("HANDEY_CHROMIUM") {
-            return PathBuf::from(p);
-        }
-        let default = Path::new("/usr/bin/chromium");
-        if default.exists() {
-            return default.to_path_buf();
-        }
-        if let Some(path) = std::env::var_os("PATH") {
-            for dir in std::env::split_paths(&path) {
-                let c = dir.join("chromium");
-                if c.is_file() {
-                    return c;
-                }
-            }
-        }
-        panic!(
-            "no Chromium for the headless load test: install chromium \
-             (apt-get install -y chromium) or set HANDEY_CHROMIUM"
-        );
-    }
-
-    /// Loads `html` from a file in headless Chromium (fresh profile, no network, killed after
-    /// 60 s) and returns the `<body ...>` start tag of the DOM after the scripts ran.
+    /// Writes `html` to a file (and to `HANDEY_VIEW3D_OUT`, if set, to keep it) and loads it
+    /// in headless Chromium: the `<body ...>` tag after the scripts ran.
     fn headless_body_tag(html: &str) -> String {
         let dir = tempfile::tempdir().unwrap();
         let page = dir.path().join("view.html");
@@ -346,63 +320,10 @@ mod view3d {
         if let Some(out) = std::env::var_os("HANDEY_VIEW3D_OUT") {
             std::fs::write(out, html).unwrap();
         }
-        let profile = dir.path().join("profile");
-        let stdout = dir.path().join("dom.html");
-        let stderr = dir.path().join("stderr.txt");
-        let mut child = Command::new(chromium())
-            .args([
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--disable-quic",
-                "--no-first-run",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--disable-sync",
-                "--virtual-time-budget=5000",
-                "--dump-dom",
-            ])
-            .arg(format!("--user-data-dir={}", profile.display()))
-            .arg(format!("file://{}", page.display()))
-            .stdin(Stdio::null())
-            .stdout(std::fs::File::create(&stdout).unwrap())
-            .stderr(std::fs::File::create(&stderr).unwrap())
-            .spawn()
-            .expect("start chromium");
-        let start = Instant::now();
-        let status = loop {
-            if let Some(status) = child.try_wait().unwrap() {
-                break status;
-            }
-            if start.elapsed() > Duration::from_secs(60) {
-                let _ = child.kill();
-                let _ = child.wait();
-                panic!(
-                    "chromium did not finish within 60 s; stderr:\n{}",
-                    std::fs::read_to_string(&stderr).unwrap_or_default()
-                );
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        };
-        let dom = std::fs::read_to_string(&stdout).unwrap();
-        let err = std::fs::read_to_string(&stderr).unwrap_or_default();
-        assert!(
-            status.success(),
-            "chromium failed ({status}); stderr:\n{err}"
-        );
-        let at = dom
-            .find("<body")
-            .unwrap_or_else(|| panic!("no <body> in the dumped DOM; stderr:\n{err}"));
-        let end = dom[at..].find('>').unwrap();
-        dom[at..=at + end].to_string()
+        handey_testkit::headless_body_tag(&page)
     }
 
-    fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-        let key = format!("{name}=\"");
-        let start = tag.find(&key)? + key.len();
-        let len = tag[start..].find('"')?;
-        Some(&tag[start..start + len])
-    }
+    use handey_testkit::attribute;
 
     #[test]
     fn the_page_draws_every_visible_triangle_in_headless_chromium() {
