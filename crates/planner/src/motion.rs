@@ -28,6 +28,11 @@ pub struct MotionOptions {
     /// Try tilted lift-off and set-down directions when straight up is blocked (`false`:
     /// vertical only, the usual choice of a pick-and-place cell).
     pub tilted_lifts: bool,
+    /// At most this many grasps get a complete-motion attempt per plan (over all feature
+    /// pairs): a gross motion that does not exist costs the planner's whole iteration bound,
+    /// so the budget bounds the time of a plan without one. Verified grasps beyond it are
+    /// reported as not attempted.
+    pub max_attempts: usize,
     /// Resolution of the independent check of every segment: largest joint step (rad) and
     /// largest displacement of any point of the arm, gripper or part (m) between samples.
     pub check: Resolution,
@@ -38,6 +43,7 @@ impl Default for MotionOptions {
         MotionOptions {
             lift_m: 0.03,
             tilted_lifts: true,
+            max_attempts: 12,
             gross: PlannerSettings {
                 shortcut_attempts: SHORTCUTS,
                 ..PlannerSettings::default()

@@ -156,6 +156,7 @@ impl<'a> Planner<'a> {
         };
         timing.motion_ms += ms(t_motion);
         let mut motion_failures: Vec<MotionRejection> = Vec::new();
+        let mut motion_attempts = 0usize;
         let mut segments: Vec<Segment> = Vec::new();
         let mut details = Vec::new();
         let mut rejected = Vec::new();
@@ -249,7 +250,19 @@ impl<'a> Planner<'a> {
                 let mut ok = v.passed;
                 if let (true, Some(m), Some(bp), Some(bd)) = (ok, &motions, bp, bd) {
                     let tm = Instant::now();
-                    match m.complete(&verifier, cand, &v, [bp, bd]) {
+                    let budget = self.options.motion.max_attempts;
+                    let result = if motion_attempts < budget {
+                        motion_attempts += 1;
+                        m.complete(&verifier, cand, &v, [bp, bd])
+                    } else {
+                        Err(crate::motion::MotionFailure {
+                            segment: "not_attempted",
+                            reason: format!(
+                                "the budget of {budget} complete-motion attempts per plan is spent (MotionOptions::max_attempts)"
+                            ),
+                        })
+                    };
+                    match result {
                         Ok(s) => {
                             segments = s;
                             v.transit = "verified";

@@ -476,6 +476,24 @@ fn fig3_the_grasp_must_let_the_block_out_from_under_the_bracket() {
         .find(|p| (p.face_a, p.face_b) == (2, 3))
         .unwrap();
     assert_eq!(rejection(&report, pair23), Some(Stage::MotionFailed));
+    // The attempt budget bounds the work: past it, verified grasps are reported as not
+    // attempted.
+    let budget = PlanOptions {
+        motion: MotionOptions {
+            tilted_lifts: false,
+            max_attempts: 2,
+            ..MotionOptions::default()
+        },
+        ..PlanOptions::default()
+    };
+    let limited = plan_with(&scene, budget).unwrap();
+    let segments: Vec<&str> = limited.motion_failures.iter().map(|m| m.segment).collect();
+    assert_eq!(segments.len(), report.motion_failures.len());
+    assert_eq!(segments[..2], ["set_down", "set_down"]);
+    assert!(
+        segments[2..].iter().all(|s| *s == "not_attempted"),
+        "{segments:?}"
+    );
     // Holding the part changes the answer: 2.5 cm above the first failed grasp at putdown the
     // empty gripper (closed, among the same solids) and the arm are free, the held block is not.
     let m = failures[0];
