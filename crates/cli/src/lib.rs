@@ -1,6 +1,8 @@
-//! The `handey` command line as a library: `plan` (plan.json and figures), `cspace` (the
-//! C-space stages as PBM files), `tables` (orientation-range tables). `cargo xtask tables`
-//! reuses [`tables::build_tables`].
+//! The `handey` command line as a library: `plan` (plan.json with the complete motion, the
+//! SVG figures of the paper's Figures 9–14, the joint-space Figure 15 and the 3-D `plan.html`),
+//! `cspace` (the C-space stages as PBM files), `tables` (orientation-range tables). `cargo
+//! xtask tables` reuses [`tables::build_tables`]. Every output is staged in memory and written
+//! atomically ([`output::Outputs`]).
 //!
 //! Exit codes of the binary: 0 a plan was found (or the command succeeded), 1 no plan exists,
 //! 2 bad input (the message names the file and what to fix).

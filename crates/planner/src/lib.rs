@@ -5,7 +5,11 @@
 //! - [`Planner`]: one scene, optionally with the robot ([`ArmInputs`]: the arm, its
 //!   orientation-range table, arm collisions). [`Planner::plan`] returns a [`PlanOutcome`]: the
 //!   [`PlanReport`] (serialised as `plan.json`, see [`to_json`]) and per-pair details for
-//!   figures.
+//!   figures. With a robot the report holds the complete pick-and-place motion: seven
+//!   [`Segment`]s ([`SEGMENT_NAMES`]: the gross motions from `handey-gross`, the Cartesian
+//!   approach and departure, the part's lift-off and set-down), each checked independently
+//!   ([`SegmentCheck`]); a grasp whose motion fails is reported and the next is tried
+//!   ([`MotionOptions`]).
 //! - [`PhaseCspace`]: the lazily built θ slices of one pair at one phase: union of the four
 //!   gripper parts' C-space obstacles, then per branch the [`GraspPlaneConstraints`].
 //! - [`Verifier`]: the exact check of a candidate plan (parry3d-f64 boxes and links, IK).

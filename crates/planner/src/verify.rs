@@ -28,7 +28,7 @@ pub struct ArmModel<'a> {
 impl ArmModel<'_> {
     /// The IK solution in `branch` for the gripper at `pose_world_gripper`, within the joint
     /// limits, nearest `prev` (joints moved by whole turns where the limits allow, see
-    /// [`nearest_equivalent`]); `None` when the branch has no solution there.
+    /// `nearest_equivalent`); `None` when the branch has no solution there.
     pub fn follow(
         &self,
         pose_world_gripper: &DAffine3,
