@@ -237,16 +237,7 @@ fn write_summary(
                 (Some(b), None) => format!(", branch {b}"),
                 _ => String::new(),
             };
-            let length: f64 = seg
-                .configurations
-                .windows(2)
-                .map(|p| {
-                    (0..6)
-                        .map(|j| (p[1][j] - p[0][j]).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                })
-                .sum();
+            let length = seg.joint_length();
             writeln!(
                 w,
                 "    {:<11} {kind:<9} {:>3} configurations, {length:.3} rad{}{detail}; check {} ({} samples){}",

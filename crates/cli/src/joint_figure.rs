@@ -248,15 +248,7 @@ mod tests {
 
     #[test]
     fn every_segment_name_has_a_colour_of_its_own() {
-        let names = [
-            "to_approach",
-            "approach",
-            "lift_off",
-            "transit",
-            "set_down",
-            "departure",
-            "to_final",
-        ];
+        let names = handey_planner::SEGMENT_NAMES;
         let mut colours: Vec<&str> = names.iter().map(|n| segment_colour(n)).collect();
         colours.sort_unstable();
         colours.dedup();

@@ -674,22 +674,6 @@ mod tests {
         (scene, robot)
     }
 
-    const DATA_OPEN: &str = r#"<script id="handey-view3d-data" type="application/json">"#;
-
-    fn embedded_json(html: &str) -> serde_json::Value {
-        let start = html.find(DATA_OPEN).expect("data element") + DATA_OPEN.len();
-        let len = html[start..].find("</script>").expect("end of data");
-        serde_json::from_str(&html[start..start + len]).expect("embedded JSON parses")
-    }
-
-    fn floats(v: &serde_json::Value) -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    }
-
     /// (name, visible) of every layer, in order.
     fn layers(json: &serde_json::Value) -> Vec<(String, bool)> {
         json["layers"]
@@ -837,7 +821,7 @@ mod tests {
         for name in SEGMENT_NAMES {
             assert!(html.contains(&format!("\"{name}\"")), "{name} missing");
         }
-        let json = embedded_json(&html);
+        let json = handey_testkit::view3d_json(&html);
         let path = layer_index(&json, "gripper path");
         let lines: Vec<&serde_json::Value> = json["polylines"]
             .as_array()
@@ -852,7 +836,7 @@ mod tests {
         let expected =
             (scene.robot.base.to_affine() * robot.fk(&q0) * scene.gripper.pose_flange_gripper())
                 .translation;
-        let first = floats(&lines[0]["points"]);
+        let first = handey_testkit::floats(&lines[0]["points"]);
         for (axis, (got, want)) in first.iter().zip(expected.to_array()).enumerate() {
             assert!(
                 (got - want).abs() <= 0.51e-4,
@@ -866,11 +850,11 @@ mod tests {
             .iter()
             .find(|m| m["label"] == "start")
             .unwrap();
-        assert_eq!(floats(&start["point"]), first[..3].to_vec());
+        assert_eq!(handey_testkit::floats(&start["point"]), first[..3].to_vec());
         // Each polyline ends where the next begins (one continuous path).
         for w in lines.windows(2) {
-            let a = floats(&w[0]["points"]);
-            let b = floats(&w[1]["points"]);
+            let a = handey_testkit::floats(&w[0]["points"]);
+            let b = handey_testkit::floats(&w[1]["points"]);
             assert_eq!(a[a.len() - 3..], b[..3]);
         }
     }
@@ -879,7 +863,7 @@ mod tests {
     fn robot_layers_at_the_key_configurations_only_the_pickup_grasp_visible() {
         let (scene, robot) = fig6();
         let html = plan_view(&scene, Some(&robot), &report(true, motion())).unwrap();
-        let json = embedded_json(&html);
+        let json = handey_testkit::view3d_json(&html);
         let expected = [
             ("scene", true),
             ("robot at start", false),
@@ -914,7 +898,10 @@ mod tests {
             .into_iter()
             .find(|m| m["name"] == "l_block at pickup")
             .unwrap();
-        let (a, b) = (floats(&held["vertices"]), floats(&at_pickup["vertices"]));
+        let (a, b) = (
+            handey_testkit::floats(&held["vertices"]),
+            handey_testkit::floats(&at_pickup["vertices"]),
+        );
         assert_eq!(a.len(), b.len());
         assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1.01e-4));
         // The gripper at the pickup grasp is drawn closed on the part (lift-off's opening):
@@ -923,7 +910,7 @@ mod tests {
             meshes_of(&json, "robot at grasp (pickup)")
                 .into_iter()
                 .find(|m| m["name"] == n)
-                .map(|m| floats(&m["vertices"]))
+                .map(|m| handey_testkit::floats(&m["vertices"]))
                 .unwrap()
         };
         let centre = |v: &[f64]| {
@@ -947,7 +934,7 @@ mod tests {
         let (scene, _) = fig6();
         let r = report(true, vec![]);
         let html = plan_view(&scene, None, &r).unwrap();
-        let json = embedded_json(&html);
+        let json = handey_testkit::view3d_json(&html);
         let names: Vec<String> = layers(&json).into_iter().map(|(n, _)| n).collect();
         assert_eq!(
             names,
@@ -962,7 +949,7 @@ mod tests {
         let fingers: Vec<Vec<f64>> = meshes_of(&json, "gripper at grasp (pickup)")
             .into_iter()
             .filter(|m| m["name"].as_str().unwrap().contains("finger"))
-            .map(|m| floats(&m["vertices"]))
+            .map(|m| handey_testkit::floats(&m["vertices"]))
             .collect();
         assert_eq!(fingers.len(), 1);
         assert_eq!(fingers[0].len(), 2 * 8 * 3);
@@ -1008,7 +995,7 @@ mod tests {
         let (scene, robot) = fig6();
         let html = plan_view(&scene, Some(&robot), &report(false, vec![])).unwrap();
         assert!(html.contains("handey — fig6-sample: no plan"));
-        let json = embedded_json(&html);
+        let json = handey_testkit::view3d_json(&html);
         assert_eq!(layers(&json), [("scene".to_string(), true)]);
         // Every obstacle and the part twice; the table grey, the part's two copies alike.
         let meshes = meshes_of(&json, "scene");

@@ -31,14 +31,6 @@ fn plan_html(extra: &[&str], out: &Path) -> String {
     std::fs::read_to_string(page).unwrap()
 }
 
-const DATA_OPEN: &str = r#"<script id="handey-view3d-data" type="application/json">"#;
-
-fn embedded_json(html: &str) -> serde_json::Value {
-    let start = html.find(DATA_OPEN).expect("data element") + DATA_OPEN.len();
-    let len = html[start..].find("</script>").expect("end of data");
-    serde_json::from_str(&html[start..start + len]).expect("embedded JSON parses")
-}
-
 /// Triangles of the meshes in initially visible layers, counted from the embedded JSON.
 fn visible_triangles(json: &serde_json::Value) -> usize {
     let layers = json["layers"].as_array().unwrap();
@@ -68,14 +60,6 @@ fn mesh<'a>(json: &'a serde_json::Value, layer: &str, name: &str) -> &'a serde_j
         .iter()
         .find(|m| m["layer"] == l && m["name"] == name)
         .unwrap_or_else(|| panic!("no mesh {name} in {layer}"))
-}
-
-fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 /// The page draws in Chromium: `data-render="ok"`, `data-triangles` = the visible layers'
@@ -110,7 +94,7 @@ fn fig6_plan_html_shows_the_robot_and_draws_in_chromium() {
     let table_arg = table.to_str().unwrap();
     let html = plan_html(&["--table", table_arg], &out);
     assert!(html.contains("handey — fig6-sample: plan found"));
-    let json = embedded_json(&html);
+    let json = handey_testkit::view3d_json(&html);
     let layers: Vec<&str> = json["layers"]
         .as_array()
         .unwrap()
@@ -149,8 +133,10 @@ fn fig6_plan_html_shows_the_robot_and_draws_in_chromium() {
     assert_eq!(segments.len(), 7);
     // The part carried to the putdown grasp is where the part is to go (both rounded to
     // 0.1 mm in the page).
-    let held = floats(&mesh(&json, "robot at grasp (putdown)", "l_block (held)")["vertices"]);
-    let goal = floats(&mesh(&json, "scene", "l_block at putdown")["vertices"]);
+    let held = handey_testkit::floats(
+        &mesh(&json, "robot at grasp (putdown)", "l_block (held)")["vertices"],
+    );
+    let goal = handey_testkit::floats(&mesh(&json, "scene", "l_block at putdown")["vertices"]);
     assert_eq!(held.len(), goal.len());
     let worst = held
         .iter()
@@ -166,7 +152,7 @@ fn gripper_only_plan_html_draws_in_chromium() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let html = plan_html(&["--gripper-only"], &out);
-    let json = embedded_json(&html);
+    let json = handey_testkit::view3d_json(&html);
     let layers: Vec<&str> = json["layers"]
         .as_array()
         .unwrap()

@@ -14,7 +14,7 @@ use parry3d_f64::query::intersection_test;
 use crate::error::PlannerError;
 use crate::report::{round_all, round12};
 use crate::search::Candidate;
-use crate::verify::{ArmModel, CLOSED_GAP_M, PathCheck, Verification, Verifier};
+use crate::verify::{ArmModel, CLOSED_GAP_M, PathCheck, Verification, Verifier, VerifyOptions};
 use crate::world::{MovingSolid, Phase, World};
 
 /// Tunables of the complete motion.
@@ -104,6 +104,14 @@ pub struct Segment {
     pub s: Vec<f64>,
     /// The independent check.
     pub check: SegmentCheck,
+}
+
+impl Segment {
+    /// The joint-space length of the segment: the Euclidean joint distance summed over
+    /// consecutive configurations (rad).
+    pub fn joint_length(&self) -> f64 {
+        handey_gross::JointPath::new(self.configurations.clone()).map_or(0.0, |p| p.length())
+    }
 }
 
 /// Why a verified grasp got no complete motion.
@@ -288,6 +296,7 @@ impl<'a> Motions<'a> {
             .lift(
                 &holding,
                 &arm,
+                &verifier.options,
                 &pose_world_gripper_pickup,
                 branches[0],
                 q_grasp_pickup,
@@ -297,6 +306,7 @@ impl<'a> Motions<'a> {
             .lift(
                 &holding,
                 &arm,
+                &verifier.options,
                 &pose_world_gripper_putdown,
                 branches[1],
                 q_grasp_putdown,
@@ -332,8 +342,6 @@ impl<'a> Motions<'a> {
         })?;
 
         let worlds = [verifier.pickup, &self.transit_world, verifier.putdown];
-        let radii_open = model_pickup.sweep_radii();
-        let radii_holding = holding.sweep_radii();
         let mut segments = vec![
             self.gross_segment(
                 "to_approach",
@@ -341,7 +349,7 @@ impl<'a> Motions<'a> {
                 open,
                 None,
                 worlds[0],
-                &radii_open,
+                &model_pickup,
             ),
             cartesian_from_check("approach", approach, open, branches[0]),
         ];
@@ -352,7 +360,7 @@ impl<'a> Motions<'a> {
                 closed,
                 Some((pose_gripper_part, exempt)),
                 worlds[1],
-                &radii_holding,
+                &holding,
             );
             seg.kind = SegmentKind::Cartesian;
             seg.branch = Some(branch.name().to_string());
@@ -372,7 +380,7 @@ impl<'a> Motions<'a> {
             closed,
             Some((pose_gripper_part, Exempt::None)),
             worlds[1],
-            &radii_holding,
+            &holding,
         ));
         segments.push(lift_segment(
             "set_down",
@@ -393,7 +401,7 @@ impl<'a> Motions<'a> {
             open,
             None,
             worlds[2],
-            &radii_open,
+            &model_putdown,
         ));
         check_continuity(&mut segments);
         if let Some(bad) = segments.iter().find(|s| !s.check.passed) {
@@ -416,12 +424,12 @@ impl<'a> Motions<'a> {
         &self,
         model: &CollisionModel,
         arm: &ArmModel<'_>,
+        verify: &VerifyOptions,
         pose_world_gripper: &DAffine3,
         branch: Branch,
         q_grasp: &[f64; 6],
     ) -> Result<(DVec3, Vec<[f64; 6]>), String> {
-        let step = 0.001_f64;
-        let n = (self.options.lift_m / step).ceil().max(1.0) as usize;
+        let n = (self.options.lift_m / verify.max_step_m).ceil().max(1.0) as usize;
         let mut first_failure = None;
         let directions = lift_directions(self.options.tilted_lifts);
         'dirs: for d in &directions {
@@ -437,7 +445,9 @@ impl<'a> Motions<'a> {
                     });
                     continue 'dirs;
                 };
-                if prev.is_some_and(|p| crate::verify::joint_distance(&p, &q) > 0.05) {
+                if prev.is_some_and(|p| {
+                    crate::verify::joint_distance(&p, &q) > verify.max_joint_step_rad
+                }) {
                     first_failure.get_or_insert_with(|| {
                         format!("joint jump in branch {branch} {h:.3} m up (near a singularity)")
                     });
@@ -483,7 +493,7 @@ impl<'a> Motions<'a> {
         opening: f64,
         held: Option<(DAffine3, Exempt)>,
         world: &World,
-        radii: &[f64; 6],
+        model: &CollisionModel,
     ) -> Segment {
         let res = self.options.check;
         let mut check = SegmentCheck {
@@ -523,17 +533,12 @@ impl<'a> Motions<'a> {
                 break;
             }
             let (qa, qb) = (w[0], w[1]);
-            let mut max_dq = 0.0_f64;
-            let mut sweep = 0.0;
-            for j in 0..6 {
-                let dq = (qb[j] - qa[j]).abs();
-                max_dq = max_dq.max(dq);
-                sweep += dq * radii[j];
-            }
-            let n = (max_dq / res.max_joint_step)
-                .ceil()
-                .max((sweep / res.max_point_step).ceil())
-                .max(1.0) as usize;
+            // The sample count of the gross planner's own resolution rule (sweep radii bound
+            // every point's displacement), at this check's finer steps.
+            let n = model.steps(&qa, &qb, &res);
+            let radii = model.sweep_radii();
+            let max_dq = (0..6).map(|j| (qb[j] - qa[j]).abs()).fold(0.0, f64::max);
+            let sweep: f64 = (0..6).map(|j| (qb[j] - qa[j]).abs() * radii[j]).sum();
             check.max_joint_step_rad = check.max_joint_step_rad.max(max_dq / n as f64);
             check.max_point_step_m = check.max_point_step_m.max(sweep / n as f64);
             for k in 1..=n {
@@ -578,28 +583,18 @@ impl<'a> Motions<'a> {
         world: &World,
     ) -> Option<String> {
         let links = self.robot.link_poses_world(&self.pose_world_base, q);
-        let shapes = self.robot.link_collision_shapes();
-        let names = self.robot.chain().link_names();
-        let link_name = |k: usize| names.get(k).map_or("?", String::as_str);
-        for (k, link_shapes) in shapes.iter().enumerate().skip(1) {
-            let Some(pose_link) = links.get(k) else {
-                continue;
-            };
-            for ls in link_shapes {
-                let p = ls.parry_pose_world_shape(pose_link);
-                if let Some(hit) = world.shape_hit(ls.shape.as_ref(), &p) {
-                    return Some(format!("robot link '{}' hits '{hit}'", link_name(k)));
-                }
-            }
+        if let Some((link, hit)) = world.link_hit(self.robot, &links) {
+            return Some(format!("robot link '{link}' hits '{hit}'"));
         }
         let pose_world_flange = links.last().copied()?;
         let pose_world_gripper = pose_world_flange * self.scene.gripper.pose_flange_gripper();
-        for part in GripperPart::ALL {
-            let b = self.scene.gripper.part_box(part, opening);
-            let pose_box = pose_world_gripper * DAffine3::from_translation(b.centre);
-            if let Some(hit) = world.box_hit(&pose_box, b.half_extents) {
-                return Some(format!("gripper {} hits '{hit}'", part.name()));
-            }
+        if let Some((part, hit)) = world.gripper_hit(
+            &self.scene.gripper,
+            &GripperPart::ALL,
+            &pose_world_gripper,
+            opening,
+        ) {
+            return Some(format!("gripper {} hits '{hit}'", part.name()));
         }
         let pose_gripper_part = held?;
         let pose_world_part = pose_world_gripper * pose_gripper_part;
@@ -610,6 +605,8 @@ impl<'a> Motions<'a> {
             ));
         }
         let pose_part = handey_scene::affine_to_parry(&pose_world_part);
+        let shapes = self.robot.link_collision_shapes();
+        let names = self.robot.chain().link_names();
         for (k, link_shapes) in shapes.iter().enumerate().take(5).skip(1) {
             let Some(pose_link) = links.get(k) else {
                 continue;
@@ -622,7 +619,7 @@ impl<'a> Motions<'a> {
                     return Some(format!(
                         "the held part '{}' hits robot link '{}'",
                         self.scene.part.name,
-                        link_name(k)
+                        names.get(k).map_or("?", String::as_str)
                     ));
                 }
             }
@@ -688,22 +685,12 @@ fn check_continuity(segments: &mut [Segment]) {
     }
 }
 
-/// s ∈ [0, 1] by cumulative Euclidean joint distance (all zeros for a motionless segment).
+/// s ∈ [0, 1] by cumulative Euclidean joint distance ([`handey_gross::JointPath::s`]),
+/// rounded like every number of the report.
 fn time_free(qs: &[[f64; 6]]) -> Vec<f64> {
-    let mut acc = vec![0.0];
-    let mut total = 0.0;
-    for w in qs.windows(2) {
-        total += (0..6)
-            .map(|j| (w[1][j] - w[0][j]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        acc.push(total);
-    }
-    if total > 0.0 {
-        acc.iter().map(|d| round12(d / total)).collect()
-    } else {
-        vec![0.0; qs.len()]
-    }
+    handey_gross::JointPath::new(qs.to_vec())
+        .map(|p| p.s().iter().map(|s| round12(*s)).collect())
+        .unwrap_or_default()
 }
 
 /// A gross-motion error in the words of this segment's ends.

@@ -199,20 +199,17 @@ impl Verifier<'_> {
         };
         let pose = self.pose_world_gripper(phase, c);
         let closed = self.feature_distance + 2.0 * CLOSED_GAP_M;
-        [GripperPart::FingerPos, GripperPart::FingerNeg]
-            .into_iter()
-            .find_map(|part| {
-                let b = self.gripper.part_box(part, closed);
-                let pose_box = pose * DAffine3::from_translation(b.centre);
-                world.box_hit(&pose_box, b.half_extents).map(|hit| {
-                    format!(
-                        "gripper {} closed at the grasp hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
-                        part.name(),
-                        c.x,
-                        c.y,
-                        c.theta
-                    )
-                })
+        let fingers = [GripperPart::FingerPos, GripperPart::FingerNeg];
+        world
+            .gripper_hit(self.gripper, &fingers, &pose, closed)
+            .map(|(part, hit)| {
+                format!(
+                    "gripper {} closed at the grasp hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
+                    part.name(),
+                    c.x,
+                    c.y,
+                    c.theta
+                )
             })
     }
 
@@ -267,22 +264,20 @@ impl Verifier<'_> {
         for (c, is_waypoint) in samples {
             check.samples += 1;
             let pose = self.pose_world_gripper(phase, &c);
-            for part in GripperPart::ALL {
-                let b = self.gripper.part_box(part, opening);
-                let pose_box = pose * DAffine3::from_translation(b.centre);
-                if let Some(hit) = world.box_hit(&pose_box, b.half_extents) {
-                    fail(
-                        &mut check,
-                        format!(
-                            "gripper {} hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
-                            part.name(),
-                            c.x,
-                            c.y,
-                            c.theta
-                        ),
-                    );
-                    return check;
-                }
+            if let Some((part, hit)) =
+                world.gripper_hit(self.gripper, &GripperPart::ALL, &pose, opening)
+            {
+                fail(
+                    &mut check,
+                    format!(
+                        "gripper {} hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
+                        part.name(),
+                        c.x,
+                        c.y,
+                        c.theta
+                    ),
+                );
+                return check;
             }
             let (Some(arm), Some(branch)) = (&self.arm, branch) else {
                 continue;
@@ -318,34 +313,15 @@ impl Verifier<'_> {
                 check.waypoint_joints.push(q);
             }
             let links = arm.robot.link_poses_world(&arm.pose_world_base, &q);
-            let shapes = arm.robot.link_collision_shapes();
-            // Every moving link (the paper's links 1-3 are URDF links 1-4, up to the wrist
-            // centre; the wrist links 5-6 are checked too).
-            for link in 1..links.len() {
-                let (Some(pose_link), Some(link_shapes)) = (links.get(link), shapes.get(link))
-                else {
-                    continue;
-                };
-                for ls in link_shapes {
-                    let p = ls.parry_pose_world_shape(pose_link);
-                    if let Some(hit) = world.shape_hit(ls.shape.as_ref(), &p) {
-                        fail(
-                            &mut check,
-                            format!(
-                                "robot link '{}' hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
-                                arm.robot
-                                    .chain()
-                                    .link_names()
-                                    .get(link)
-                                    .map_or("?", String::as_str),
-                                c.x,
-                                c.y,
-                                c.theta
-                            ),
-                        );
-                        return check;
-                    }
-                }
+            if let Some((link, hit)) = world.link_hit(arm.robot, &links) {
+                fail(
+                    &mut check,
+                    format!(
+                        "robot link '{link}' hits '{hit}' at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
+                        c.x, c.y, c.theta
+                    ),
+                );
+                return check;
             }
         }
         check

@@ -89,8 +89,19 @@ impl Solid {
         point_in_triangles(p, &self.triangles_world)
     }
 
-    /// True when `shape` at world pose `pose` overlaps the solid (touching counts).
-    fn overlaps(&self, shape: &dyn Shape, pose: &parry3d_f64::math::Pose, aabb: &Aabb) -> bool {
+    /// True when `shape` at world pose `pose` (world box `aabb`) overlaps the solid (touching
+    /// counts): surface contact, or one inside the other. Without surface contact a point of
+    /// either solid decides containment: `interior`, a point of the moving shape (world), tested
+    /// inside this solid, and this solid's first vertex tested with `contains` (inside the
+    /// moving shape?).
+    fn overlaps(
+        &self,
+        shape: &dyn Shape,
+        pose: &parry3d_f64::math::Pose,
+        aabb: &Aabb,
+        interior: DVec3,
+        contains: impl Fn(DVec3) -> bool,
+    ) -> bool {
         if !self.aabb.intersects(aabb) {
             return false;
         }
@@ -99,13 +110,7 @@ impl Solid {
         {
             return true;
         }
-        // No surface contact: either disjoint, or one solid inside the other.
-        if self.contains_point(pose.translation) {
-            return true;
-        }
-        self.vertices_world
-            .first()
-            .is_some_and(|v| shape.contains_point(pose, *v))
+        self.contains_point(interior) || self.vertices_world.first().is_some_and(|v| contains(*v))
     }
 }
 
@@ -233,31 +238,18 @@ impl World {
     pub fn moving_hit(&self, m: &MovingSolid, pose_world_object: &DAffine3) -> Option<&str> {
         let pose = affine_to_parry(pose_world_object);
         let aabb = m.shape.compute_aabb(&pose).loosened(1e-9);
+        // A vertex of a closed solid is a point of it; the moving mesh's inside test is ray
+        // parity in its own frame.
+        let vertex = m
+            .vertices
+            .first()
+            .map_or(pose.translation, |v| pose_world_object.transform_point3(*v));
+        let object_world = pose_world_object.inverse();
+        let contains =
+            |p: DVec3| point_in_triangles(object_world.transform_point3(p), &m.triangles);
         self.solids
             .iter()
-            .find(|s| {
-                if !s.aabb.intersects(&aabb) {
-                    return false;
-                }
-                if intersection_test(&pose, m.shape.as_ref(), &s.pose, s.shape.as_ref())
-                    .map_or(true, |r| r.intersecting)
-                {
-                    return true;
-                }
-                // Surfaces apart: one inside the other, or disjoint. Any vertex of the one
-                // decides whether it lies inside the other.
-                let v = m
-                    .vertices
-                    .first()
-                    .map(|v| pose_world_object.transform_point3(*v));
-                if v.is_some_and(|v| s.contains_point(v)) {
-                    return true;
-                }
-                s.vertices_world.first().is_some_and(|p| {
-                    let local = pose_world_object.inverse().transform_point3(*p);
-                    point_in_triangles(local, &m.triangles)
-                })
-            })
+            .find(|s| s.overlaps(m.shape.as_ref(), &pose, &aabb, vertex, contains))
             .map(|s| s.name.as_str())
     }
 
@@ -272,12 +264,56 @@ impl World {
         self.shape_hit(&cuboid, &affine_to_parry(pose_world_box))
     }
 
+    /// The first of the gripper's `parts` (boxes with the fingers `opening` apart, gripper at
+    /// world pose `pose_world_gripper`) that overlaps a solid: (part, solid name).
+    pub fn gripper_hit(
+        &self,
+        gripper: &handey_scene::Gripper,
+        parts: &[handey_scene::GripperPart],
+        pose_world_gripper: &DAffine3,
+        opening: f64,
+    ) -> Option<(handey_scene::GripperPart, &str)> {
+        parts.iter().find_map(|&part| {
+            let b = gripper.part_box(part, opening);
+            let pose_box = *pose_world_gripper * DAffine3::from_translation(b.centre);
+            self.box_hit(&pose_box, b.half_extents)
+                .map(|hit| (part, hit))
+        })
+    }
+
+    /// The first moving robot link (URDF links 1–6: the paper's links 1-3 are links 1–4, up
+    /// to the wrist centre; the wrist links 5–6 too) at the world link poses `links` (from
+    /// `Robot::link_poses_world`) that overlaps a solid: (link name, solid name).
+    pub fn link_hit<'r>(
+        &self,
+        robot: &'r handey_kinematics::Robot,
+        links: &[DAffine3; 7],
+    ) -> Option<(&'r str, &str)> {
+        let names = robot.chain().link_names();
+        let shapes = robot.link_collision_shapes();
+        for (k, (pose_link, link_shapes)) in links.iter().zip(shapes.iter()).enumerate().skip(1) {
+            for ls in link_shapes {
+                let p = ls.parry_pose_world_shape(pose_link);
+                if let Some(hit) = self.shape_hit(ls.shape.as_ref(), &p) {
+                    return Some((names.get(k).map_or("?", String::as_str), hit));
+                }
+            }
+        }
+        None
+    }
+
     /// The name of the first solid that `shape` at world pose `pose` overlaps.
     pub fn shape_hit(&self, shape: &dyn Shape, pose: &parry3d_f64::math::Pose) -> Option<&str> {
         let aabb = shape.compute_aabb(pose).loosened(1e-9);
         self.solids
             .iter()
-            .find(|s| s.overlaps(shape, pose, &aabb))
+            // Gripper boxes and link shapes are primitives centred on their frame: its origin is
+            // interior, and parry's own inside test is exact for them.
+            .find(|s| {
+                s.overlaps(shape, pose, &aabb, pose.translation, |p| {
+                    shape.contains_point(pose, p)
+                })
+            })
             .map(|s| s.name.as_str())
     }
 }

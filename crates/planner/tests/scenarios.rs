@@ -478,14 +478,8 @@ fn fig3_the_grasp_must_let_the_block_out_from_under_the_bracket() {
     assert_eq!(rejection(&report, pair23), Some(Stage::MotionFailed));
     // The attempt budget bounds the work: past it, verified grasps are reported as not
     // attempted.
-    let budget = PlanOptions {
-        motion: MotionOptions {
-            tilted_lifts: false,
-            max_attempts: 2,
-            ..MotionOptions::default()
-        },
-        ..PlanOptions::default()
-    };
+    let mut budget = vertical;
+    budget.motion.max_attempts = 2;
     let limited = plan_with(&scene, budget).unwrap();
     let segments: Vec<&str> = limited.motion_failures.iter().map(|m| m.segment).collect();
     assert_eq!(segments.len(), report.motion_failures.len());

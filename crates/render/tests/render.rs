@@ -150,22 +150,6 @@ mod view3d {
         view
     }
 
-    const DATA_OPEN: &str = r#"<script id="handey-view3d-data" type="application/json">"#;
-
-    fn embedded_json(html: &str) -> serde_json::Value {
-        let start = html.find(DATA_OPEN).expect("data element") + DATA_OPEN.len();
-        let len = html[start..].find("</script>").expect("end of data");
-        serde_json::from_str(&html[start..start + len]).expect("embedded JSON parses")
-    }
-
-    fn floats(v: &serde_json::Value) -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    }
-
     #[test]
     fn the_page_is_self_contained_and_escapes_the_title() {
         let html = sample().to_html();
@@ -173,14 +157,17 @@ mod view3d {
             assert!(!html.contains(external), "page refers to {external}");
         }
         assert!(html.contains("<title>two cubes &amp; a &lt;path&gt;</title>"));
-        let json = embedded_json(&html);
+        let json = handey_testkit::view3d_json(&html);
         assert_eq!(json["title"], "two cubes & a <path>");
         assert_eq!(json["layers"][2]["name"], "robot at start");
         assert_eq!(json["layers"][2]["visible"], false);
         assert_eq!(json["meshes"].as_array().unwrap().len(), 5);
         assert_eq!(json["meshes"][3]["opacity"].as_f64(), Some(0.6));
         assert_eq!(json["markers"][0]["label"], "grasp");
-        assert_eq!(floats(&json["markers"][0]["point"]), [0.13, 0.13, 0.03]);
+        assert_eq!(
+            handey_testkit::floats(&json["markers"][0]["point"]),
+            [0.13, 0.13, 0.03]
+        );
         assert_eq!(sample().visible_triangle_count(), 48);
     }
 
@@ -237,7 +224,7 @@ mod view3d {
         ));
         // Nothing bad was stored.
         assert!(
-            embedded_json(&view.to_html())["meshes"]
+            handey_testkit::view3d_json(&view.to_html())["meshes"]
                 .as_array()
                 .unwrap()
                 .is_empty()
@@ -265,10 +252,10 @@ mod view3d {
             view.mesh(l, "m", &v, &t, "#AbCdEf", opacity).unwrap();
             let html = view.to_html();
             prop_assert_eq!(&html, &view.clone().to_html());
-            let json = embedded_json(&html);
+            let json = handey_testkit::view3d_json(&html);
             let mesh = &json["meshes"][0];
             prop_assert_eq!(&mesh["colour"], "#abcdef");
-            let got = floats(&mesh["vertices"]);
+            let got = handey_testkit::floats(&mesh["vertices"]);
             prop_assert_eq!(got.len(), 3 * v.len());
             for (g, want) in got.iter().zip(v.iter().flatten()) {
                 // Within half a tenth of a millimetre and on the 0.1 mm grid.

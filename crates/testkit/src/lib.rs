@@ -1,6 +1,7 @@
 //! Test support shared by handey's integration tests (a dev-dependency only, never published):
 //! loading an HTML page in headless Chromium and reading back the `<body>` tag after its
-//! scripts ran, as the 3-D view's load tests do ([`headless_body_tag`], [`attribute`]).
+//! scripts ran, as the 3-D view's load tests do ([`headless_body_tag`], [`attribute`]), and
+//! reading the geometry a `handey_render::View3d` page embeds ([`view3d_json`], [`floats`]).
 //!
 //! Chromium is found at `HANDEY_CHROMIUM`, else `/usr/bin/chromium`, else `chromium` on the
 //! `PATH` ([`chromium`]); without it the tests fail and say how to install it (CI installs it
@@ -109,4 +110,29 @@ pub fn attribute<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     let start = tag.find(&key)? + key.len();
     let len = tag[start..].find('"')?;
     Some(&tag[start..start + len])
+}
+
+/// The opening tag of the JSON a `View3d` page embeds.
+const VIEW3D_DATA_OPEN: &str = r#"<script id="handey-view3d-data" type="application/json">"#;
+
+/// The geometry embedded in a `handey_render::View3d` page, parsed.
+///
+/// # Panics
+/// When the page has no data element or its JSON does not parse.
+pub fn view3d_json(html: &str) -> serde_json::Value {
+    let start = html.find(VIEW3D_DATA_OPEN).expect("data element") + VIEW3D_DATA_OPEN.len();
+    let len = html[start..].find("</script>").expect("end of data");
+    serde_json::from_str(&html[start..start + len]).expect("embedded JSON parses")
+}
+
+/// A JSON array of numbers as `f64`s.
+///
+/// # Panics
+/// When `v` is not an array of numbers.
+pub fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
