@@ -50,6 +50,8 @@ pub struct JointStats {
     pub narrow_tests: u64,
     /// Off-grid boxes tested by [`JointRegions::box_free`].
     pub direct_tests: u64,
+    /// Blocks of joint boxes tested at once by [`JointRegions::fill_all`].
+    pub block_tests: u64,
 }
 
 /// An equal-cell grid over one joint's limits.
@@ -327,6 +329,86 @@ impl JointRegions {
             })) => v,
             _ => &self.empty,
         }
+    }
+
+    /// Fills every cell (as [`cell_intervals`](Self::cell_intervals) of each would), proving
+    /// blocks of joint boxes legal at once: a block (a range of cells along each joint) whose
+    /// cells all have links 1–2 clear, and whose links 3–4 at the block's centre clear the
+    /// obstacles by the margin of the block's half-widths, holds only collision-free
+    /// configurations (the same bound as a single box, [`ArmModel::shape_margin`]), so every box
+    /// in it is legal; other blocks are halved along their longest side, down to single boxes
+    /// tested as usual. Every box marked legal is therefore collision-free, as with the lazy
+    /// fill; a box may come out legal here that its own test would have refused (its block's
+    /// proof is the tighter one), never the reverse. Work: about the boxes near obstacles,
+    /// instead of every box (for figures of the whole map).
+    pub fn fill_all(&mut self) {
+        let n = self.axes.map(|a| a.n);
+        for i2 in 0..n[1] {
+            for i1 in 0..n[0] {
+                let _ = self.cell(i1, i2);
+            }
+        }
+        let mut stack = vec![([0usize; 3], n)];
+        while let Some((lo, hi)) = stack.pop() {
+            let count: [usize; 3] = std::array::from_fn(|k| hi[k] - lo[k]);
+            if count.contains(&0) {
+                continue;
+            }
+            if count == [1, 1, 1] {
+                self.box_legal(lo[0], lo[1], lo[2]);
+                continue;
+            }
+            if self.block_legal(lo, hi) {
+                for i2 in lo[1]..hi[1] {
+                    for i1 in lo[0]..hi[0] {
+                        if let Some(cell) = self.cell(i1, i2) {
+                            for s in lo[2]..hi[2] {
+                                set_bit(&mut cell.evaluated, s);
+                                set_bit(&mut cell.legal, s);
+                            }
+                        }
+                    }
+                }
+                continue;
+            }
+            // Halve the longest side (in joint angle, ties to the lower joint).
+            let widths: [f64; 3] = std::array::from_fn(|k| count[k] as f64 * self.axes[k].step);
+            let k = (0..3)
+                .filter(|&k| count[k] > 1)
+                .max_by(|&a, &b| widths[a].total_cmp(&widths[b]).then(b.cmp(&a)))
+                .unwrap_or(0);
+            let mid = lo[k] + count[k] / 2;
+            let (mut hi_a, mut lo_b) = (hi, lo);
+            hi_a[k] = mid;
+            lo_b[k] = mid;
+            stack.push((lo_b, hi));
+            stack.push((lo, hi_a));
+        }
+        for i2 in 0..n[1] {
+            for i1 in 0..n[0] {
+                let _ = self.cell_intervals(i1, i2);
+            }
+        }
+    }
+
+    /// Whether every configuration of the block of cells `lo..hi` (half-open, per joint) is
+    /// collision-free: links 1–2 clear over each of its (joint 1, joint 2) cells, links 3–4 at
+    /// the block's centre clear by the margin of its half-widths.
+    fn block_legal(&mut self, lo: [usize; 3], hi: [usize; 3]) -> bool {
+        for i2 in lo[1]..hi[1] {
+            for i1 in lo[0]..hi[0] {
+                if !self.cell(i1, i2).is_some_and(|c| c.base_free) {
+                    return false;
+                }
+            }
+        }
+        let a = self.axes;
+        let centre: [f64; 3] =
+            std::array::from_fn(|k| 0.5 * (a[k].start(lo[k]) + a[k].start(hi[k])));
+        let half: [f64; 3] = std::array::from_fn(|k| 0.5 * (hi[k] - lo[k]) as f64 * a[k].step);
+        self.stats.block_tests += 1;
+        let poses = self.arm.link_poses(centre);
+        self.links_clear(&poses, 3..=4, Some(BoxHalf::Axis(half)))
     }
 
     /// Whether `(q1, q2, q3)` lies in a legal joint box (conservative: `true` ⇒ collision-free
@@ -713,6 +795,84 @@ mod tests {
         assert_eq!(r.filled_cells(), 1);
         assert_eq!(r.legal_map().area(), 1);
         assert!(r.legal_q3(5.0, 0.0).is_empty());
+    }
+
+    /// `fill_all` against the box-by-box fill: every box its own test makes legal stays
+    /// legal, the extra ones are collision-free at sampled configurations (exact reference),
+    /// and the block proofs did save box tests.
+    #[test]
+    fn fill_all_keeps_every_legal_box_and_adds_only_free_ones() {
+        let robot = puma();
+        let solids = vec![
+            handey_world::Solid::from_shape(
+                "table",
+                SharedShape::cuboid(1.0, 1.0, 0.05),
+                DAffine3::from_translation(DVec3::new(0.5, 0.0, -0.3)),
+            )
+            .unwrap(),
+            handey_world::Solid::from_shape(
+                "post",
+                SharedShape::cuboid(0.05, 0.05, 0.3),
+                DAffine3::from_translation(DVec3::new(0.45, 0.25, 0.0)),
+            )
+            .unwrap(),
+        ];
+        let world = World::from_solids(handey_world::Placement::Holding, solids);
+        let res = JointResolution {
+            q12: 10f64.to_radians(),
+            q3: 10f64.to_radians(),
+        };
+        let mut lazy = JointRegions::new(&robot, &DAffine3::IDENTITY, &world, res).unwrap();
+        let mut all = lazy.clone();
+        all.fill_all();
+        let [n1, n2, n3] = all.cell_counts();
+        let (lo, size) = (all.lower(), all.cell_size());
+        let mut state = 7u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut own, mut extra, mut blocked) = (0, 0, 0);
+        for i2 in 0..n2 {
+            for i1 in 0..n1 {
+                for s3 in 0..n3 {
+                    let q = [
+                        lo[0] + (i1 as f64 + 0.5) * size[0],
+                        lo[1] + (i2 as f64 + 0.5) * size[1],
+                        lo[2] + (s3 as f64 + 0.5) * size[2],
+                    ];
+                    let by_box = lazy.is_legal(q[0], q[1], q[2]);
+                    let by_block = all.is_legal(q[0], q[1], q[2]);
+                    assert!(!by_box || by_block, "box {i1},{i2},{s3} lost");
+                    if by_block {
+                        if by_box {
+                            own += 1;
+                        } else {
+                            extra += 1;
+                        }
+                        for _ in 0..3 {
+                            let p: [f64; 3] =
+                                std::array::from_fn(|k| q[k] + (rnd() - 0.5) * size[k]);
+                            assert!(all.is_free_exact(p), "{p:?} in a legal box collides");
+                        }
+                    } else {
+                        blocked += 1;
+                    }
+                }
+            }
+        }
+        assert!(own > 0 && blocked > 0, "{own} {extra} {blocked}");
+        assert_eq!(all.filled_cells(), n1 * n2);
+        let (a, b) = (all.stats(), lazy.stats());
+        assert!(a.block_tests > 0);
+        assert!(
+            a.boxes_tested < b.boxes_tested,
+            "fill_all tested {} boxes, the box-by-box fill {}",
+            a.boxes_tested,
+            b.boxes_tested
+        );
     }
 
     #[test]
