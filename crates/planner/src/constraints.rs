@@ -213,6 +213,25 @@ impl GraspPlaneConstraints for RobotConstraints<'_> {
 }
 
 impl RobotConstraints<'_> {
+    /// The kinematic constraint of slice `k`, branch `b` alone among `mask` (the units
+    /// [`GraspPlaneConstraints::kinematic_within`] would decide, with only this branch's
+    /// interval IK; for figures of a whole slice).
+    pub fn kinematic_branch_within(
+        &mut self,
+        phase: Placement,
+        k: usize,
+        b: usize,
+        mask: &Region,
+    ) -> Result<Region, PlannerError> {
+        let pi = phase_index(phase)?;
+        let theta = slice_range(k, self.num_slices);
+        self.kinematic_phase(pi)?
+            .forbidden_for_branch(theta, b, mask)
+            .ok_or(PlannerError::Internal {
+                what: "kinematic branch index",
+            })
+    }
+
     /// Work counters of the kinematic constraint, summed over both phases.
     pub fn kinematic_stats(&self) -> KinematicStats {
         let mut s = KinematicStats::default();

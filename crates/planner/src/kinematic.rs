@@ -113,7 +113,7 @@ impl<'a> KinematicPhase<'a> {
             None => mask.clone(),
         };
         if !todo.is_empty() {
-            let allowed = self.evaluate(theta, &todo);
+            let allowed = self.evaluate(theta, &todo, 0xff);
             let slot = self.slices.get_mut(k)?;
             match slot {
                 Some((covered, have)) => {
@@ -129,8 +129,23 @@ impl<'a> KinematicPhase<'a> {
         Some(mask.difference(allowed.get(b)?))
     }
 
-    /// The allowed cells of every branch among `todo` for the θ range `theta`.
-    fn evaluate(&mut self, theta: (f64, f64), todo: &Region) -> [Region; 8] {
+    /// The forbidden reference cells of the θ range `theta` for branch `b` alone among the
+    /// cells of `mask`, the same units decided as by [`forbidden_within`](Self::forbidden_within)
+    /// but with only this branch's interval IK (not cached: for a figure of a whole slice).
+    pub(crate) fn forbidden_for_branch(
+        &mut self,
+        theta: (f64, f64),
+        b: usize,
+        mask: &Region,
+    ) -> Option<Region> {
+        let bit = u8::try_from(b).ok().filter(|&b| b < 8)?;
+        let mask = mask.resized(self.frame.width, self.frame.height);
+        let allowed = self.evaluate(theta, &mask, 1 << bit);
+        Some(mask.difference(allowed.get(b)?))
+    }
+
+    /// The allowed cells of the branches `open` (bits) among `todo` for the θ range `theta`.
+    fn evaluate(&mut self, theta: (f64, f64), todo: &Region, open: u8) -> [Region; 8] {
         let (w, h) = (self.frame.width, self.frame.height);
         // Prefix sums of `todo`, for the quadtree's emptiness tests.
         let stride = w as usize + 1;
@@ -157,8 +172,8 @@ impl<'a> KinematicPhase<'a> {
         let mut out: [RegionBuilder; 8] = std::array::from_fn(|_| RegionBuilder::new(w, h));
         let root = w.max(h).next_power_of_two();
         self.stats.slices += 1;
-        self.stats.units += 8 * todo.area();
-        self.node(0, 0, root, 0xff, [theta.0, theta.1], &mut out);
+        self.stats.units += u64::from(open.count_ones()) * todo.area();
+        self.node(0, 0, root, open, [theta.0, theta.1], &mut out);
         out.map(|b| b.build().intersection(todo))
     }
 

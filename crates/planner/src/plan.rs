@@ -733,7 +733,7 @@ impl Planner<'_> {
         }
         let (w, h) = (projection.frame.width, projection.frame.height);
         let everywhere = handey_scanline::Region::empty(w, h).complement();
-        let kinematic = constraints.kinematic_within(phase, k, b, &everywhere)?;
+        let kinematic = Some(constraints.kinematic_branch_within(phase, k, b, &everywhere)?);
         let arm = constraints.arm_within(phase, k, b, &everywhere)?;
         Ok((kinematic, arm))
     }

@@ -67,6 +67,7 @@ fn compare(
         arm_collisions: false,
     };
     let mut c = RobotConstraints::new(scene, &arm, &projection, poses, n, None);
+    let mut single = RobotConstraints::new(scene, &arm, &projection, poses, n, None);
     let (i0, j0, size) = block;
     let mask = Region::rect(frame.width, frame.height, i0, j0, i0 + size, j0 + size);
     let base = scene.robot.base.to_affine().inverse();
@@ -90,6 +91,19 @@ fn compare(
                         .unwrap_or_else(|| Region::empty(frame.width, frame.height))
                 })
                 .collect();
+            // The one-branch evaluation (Figure 14's) forbids no unit the all-branch one
+            // allows; its own allowed units are checked below like the others.
+            let forbidden_single: Vec<Region> = (0..8)
+                .map(|b| single.kinematic_branch_within(phase, k, b, &mask).unwrap())
+                .collect();
+            for (b, (all, one)) in forbidden.iter().zip(&forbidden_single).enumerate() {
+                assert!(
+                    one.difference(all).is_empty(),
+                    "{} slice {k} branch {b}: the one-branch evaluation forbids {} cells the all-branch one allows",
+                    phase.name(),
+                    one.difference(all).area()
+                );
+            }
             let (t0, t1) = slice_range(k, n);
             for _ in 0..40 {
                 let i = i0 + (rng.next() * size as f64) as i64;
@@ -110,6 +124,16 @@ fn compare(
                     cy + (rng.next() - 0.5) * 2.0 * h,
                 );
                 let point = exact(&poses[pi], px, py, t);
+                for (b, f) in forbidden_single.iter().enumerate() {
+                    let bit = 1u8 << b;
+                    if !f.contains(i, j) {
+                        assert!(
+                            all & bit != 0 && point & bit != 0,
+                            "{} slice {k}: cell ({i}, {j}) branch {b} allowed by the one-branch evaluation, exact IK misses it",
+                            phase.name()
+                        );
+                    }
+                }
                 for (b, f) in forbidden.iter().enumerate() {
                     let bit = 1u8 << b;
                     let allowed = !f.contains(i, j);
