@@ -269,7 +269,7 @@ pub fn figures_only(p: &PlannedScene) -> Result<Vec<(String, String)>, CliError>
     let mut files = crate::figures(scene, &p.outcome, &whole);
     if let Some(arm) = &p.arm
         && let Some(svg) =
-            crate::joint_figure::joint_figure(scene, &arm.robot, p.outcome.plan.as_ref())?
+            crate::joint_figure::joint_figure_of(scene, &arm.robot, p.outcome.plan.as_ref())?
     {
         files.push(("fig15-joint-space.svg".to_string(), svg));
     }

@@ -1,7 +1,6 @@
 //! `handey plan` and `handey cspace`.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use clap::Args;
 use handey_kinematics::Robot;
@@ -210,12 +209,13 @@ fn arm_inputs<'a>(l: &'a Loaded, args: &ProblemArgs) -> Option<ArmInputs<'a>> {
 /// # Errors
 /// Bad input (scene, robot, table) or IO.
 pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
+    let mut clock = crate::stopwatch::Stopwatch::new();
     let execution = args.execution_options()?;
     // An existing output folder is locked now, so that a concurrent run fails before planning.
     let early_lock = OutputDir::lock_existing(&args.out)?;
-    let t = Instant::now();
+    clock.lap("locking");
     let loaded = load(&args.problem)?;
-    let load_ms = t.elapsed().as_secs_f64() * 1e3;
+    let load_ms = clock.lap("loading");
     let mut options = PlanOptions {
         complete_motion: !args.no_motion,
         execution,
@@ -225,85 +225,125 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
         options.motion.gross.seed = seed;
     }
     options.motion.tilted_lifts = !args.vertical_lifts;
-    let planner = Planner::new(&loaded.scene, arm_inputs(&loaded, &args.problem), options);
-    let outcome = planner
-        .plan()
-        .map_err(CliError::planner(&args.problem.scene))?;
-    let regrasped = match args.regrasp {
-        Some(n) if outcome.plan.is_none() && n > 0 => Some(
-            handey_planner::regrasp::search_regrasps(
-                &loaded.scene,
-                arm_inputs(&loaded, &args.problem),
-                &options,
-                &handey_planner::regrasp::RegraspOptions {
-                    max_regrasps: n,
-                    ..Default::default()
-                },
-                outcome.clone(),
-            )
-            .map_err(CliError::planner(&args.problem.scene))?,
-        ),
-        _ => None,
-    };
-    let report = PlanReport::new(&loaded.scene, &outcome);
-    let json = to_json(&report)
-        .map_err(|e| CliError::Internal(format!("cannot format plan.json: {e}")))?;
-    let mut outputs = Outputs::default();
-    outputs.add("plan.json", format!("{json}\n"));
     let scene = &loaded.scene;
-    let whole = crate::figures::constraints_everywhere(&planner, scene, &outcome);
-    for (name, svg) in figures(scene, &outcome, &whole) {
-        outputs.add(name, svg);
-    }
-    let explained = if args.explain {
-        crate::explain::explain(scene, &outcome)
-            .into_iter()
-            .map(|(name, svg, e)| {
-                outputs.add(name, svg);
-                e
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    outputs.add(
-        "plan.html",
-        crate::view::plan_view(scene, loaded.robot.as_ref(), &outcome)?,
-    );
-    if let Some(robot) = loaded.robot.as_ref()
-        && let Some(svg) = crate::joint_figure::joint_figure(scene, robot, outcome.plan.as_ref())?
-    {
-        outputs.add("fig15-joint-space.svg", svg);
-    }
-    if let Some(svg) = crate::trajectory_figure::trajectory_figure(&scene.name, &outcome)? {
-        outputs.add(crate::trajectory_figure::FIGURE, svg);
-    }
-    if let Some(r) = &regrasped {
-        crate::regrasp::add_outputs(&mut outputs, r, loaded.robot.as_ref())?;
-    }
-    let out_dir = match early_lock {
-        Some(l) => l,
-        None => OutputDir::lock(&args.out)?,
-    };
-    outputs.commit(&out_dir, crate::output::PLAN_OUTPUTS)?;
-    if args.json {
-        crate::output::write_stdout(&format!("{json}\n"))?;
-    }
-    print_summary(&report, &args.out, &outputs, load_ms);
-    crate::explain::print_summary(&explained, &args.out);
-    if let Some(r) = &regrasped {
-        crate::regrasp::print_summary(r, &args.out);
-        return Ok(r.feasible());
-    }
-    Ok(report.feasible)
+    std::thread::scope(|threads| {
+        // Figure 15's map needs only the scene and the robot: it is computed on the second
+        // core while the plan is made (only when a complete motion will be drawn on it).
+        let shares = loaded
+            .robot
+            .as_ref()
+            .filter(|_| options.complete_motion)
+            .map(|robot| {
+                threads.spawn(move || {
+                    let t = std::time::Instant::now();
+                    let shares = crate::joint_figure::JointShares::new(scene, robot);
+                    (shares, t.elapsed().as_secs_f64() * 1e3)
+                })
+            });
+        let planner = Planner::new(scene, arm_inputs(&loaded, &args.problem), options);
+        let outcome = planner
+            .plan()
+            .map_err(CliError::planner(&args.problem.scene))?;
+        clock.lap("planning");
+        let regrasped = match args.regrasp {
+            Some(n) if outcome.plan.is_none() && n > 0 => Some(
+                handey_planner::regrasp::search_regrasps(
+                    scene,
+                    arm_inputs(&loaded, &args.problem),
+                    &options,
+                    &handey_planner::regrasp::RegraspOptions {
+                        max_regrasps: n,
+                        ..Default::default()
+                    },
+                    outcome.clone(),
+                )
+                .map_err(CliError::planner(&args.problem.scene))?,
+            ),
+            _ => None,
+        };
+        clock.lap("regrasping");
+        let report = PlanReport::new(scene, &outcome);
+        let json = to_json(&report)
+            .map_err(|e| CliError::Internal(format!("cannot format plan.json: {e}")))?;
+        let mut outputs = Outputs::default();
+        outputs.add("plan.json", format!("{json}\n"));
+        clock.lap("plan.json");
+        let whole = crate::figures::constraints_everywhere(&planner, scene, &outcome);
+        clock.lap("fig14 constraints");
+        for (name, svg) in figures(scene, &outcome, &whole) {
+            outputs.add(name, svg);
+        }
+        clock.lap("figures 9-14");
+        let explained = if args.explain {
+            crate::explain::explain(scene, &outcome)
+                .into_iter()
+                .map(|(name, svg, e)| {
+                    outputs.add(name, svg);
+                    e
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        clock.lap("explain");
+        outputs.add(
+            "plan.html",
+            crate::view::plan_view(scene, loaded.robot.as_ref(), &outcome)?,
+        );
+        clock.lap("plan.html");
+        if let Some(handle) = shares {
+            let (shares, ms) = handle
+                .join()
+                .map_err(|_| CliError::Internal("the Figure 15 thread panicked".into()))?;
+            clock.lap("fig15 map (rest)");
+            clock.within("fig15 map", ms);
+            if let Some(svg) =
+                crate::joint_figure::joint_figure(scene, &shares?, outcome.plan.as_ref())?
+            {
+                outputs.add("fig15-joint-space.svg", svg);
+            }
+            clock.lap("fig15");
+        }
+        if let Some(svg) = crate::trajectory_figure::trajectory_figure(&scene.name, &outcome)? {
+            outputs.add(crate::trajectory_figure::FIGURE, svg);
+        }
+        clock.lap("fig16");
+        if let Some(r) = &regrasped {
+            crate::regrasp::add_outputs(&mut outputs, r, loaded.robot.as_ref())?;
+        }
+        clock.lap("regrasp outputs");
+        let out_dir = match early_lock {
+            Some(l) => l,
+            None => OutputDir::lock(&args.out)?,
+        };
+        outputs.commit(&out_dir, crate::output::PLAN_OUTPUTS)?;
+        clock.lap("writing");
+        if args.json {
+            crate::output::write_stdout(&format!("{json}\n"))?;
+        }
+        print_summary(&report, &args.out, &outputs, load_ms, &clock);
+        crate::explain::print_summary(&explained, &args.out);
+        if let Some(r) = &regrasped {
+            crate::regrasp::print_summary(r, &args.out);
+            return Ok(r.feasible());
+        }
+        Ok(report.feasible)
+    })
 }
 
-fn print_summary(report: &PlanReport, out: &Path, outputs: &Outputs, load_ms: f64) {
+fn print_summary(
+    report: &PlanReport,
+    out: &Path,
+    outputs: &Outputs,
+    load_ms: f64,
+    clock: &crate::stopwatch::Stopwatch,
+) {
     // Names come from files: control characters are escaped line by line, so a scene or
     // object name cannot retitle or clear the terminal. A closed pipe (e.g. `| head`) must
     // not turn a finished plan into a panic.
     let mut text = Vec::new();
     let _ = write_summary(&mut text, report, out, outputs, load_ms);
+    let _ = std::io::Write::write_fmt(&mut text, format_args!("  {}\n", clock.line()));
     let text = String::from_utf8_lossy(&text);
     let escaped: Vec<String> = text.lines().map(crate::escape).collect();
     let mut w = std::io::stdout().lock();

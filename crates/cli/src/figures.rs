@@ -405,36 +405,31 @@ pub fn constraints_everywhere(
     scene: &Scene,
     outcome: &PlanOutcome,
 ) -> [Option<Region>; 2] {
-    let mut out = [None, None];
     let Some(plan) = &outcome.plan else {
-        return out;
+        return [None, None];
     };
     let Some(d) = outcome.pairs.get(plan.pair) else {
-        return out;
+        return [None, None];
     };
     if d.resolution != scene.resolution {
-        return out;
+        return [None, None];
     }
     let c = &plan.candidate;
     let k = slice_of(c.grasp.theta, d.resolution.theta_slices as usize);
-    for (pi, (phase, b)) in [
-        (Placement::Pickup, c.branch_pickup),
-        (Placement::Putdown, c.branch_putdown),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if let Ok((kinematic, arm)) = planner.constraints_over_window(&d.pair, phase, k, b) {
-            let mut r = Region::empty(d.projection.frame.width, d.projection.frame.height);
-            for part in [kinematic, arm].into_iter().flatten() {
-                r.union_with(&part);
-            }
-            if let Some(slot) = out.get_mut(pi) {
-                *slot = Some(r);
-            }
+    // The two phases are independent: one per core.
+    let phase = |phase: Placement, b: usize| {
+        let (kinematic, arm) = planner.constraints_over_window(&d.pair, phase, k, b).ok()?;
+        let mut r = Region::empty(d.projection.frame.width, d.projection.frame.height);
+        for part in [kinematic, arm].into_iter().flatten() {
+            r.union_with(&part);
         }
-    }
-    out
+        Some(r)
+    };
+    let (pickup, putdown) = rayon::join(
+        || phase(Placement::Pickup, c.branch_pickup),
+        || phase(Placement::Putdown, c.branch_putdown),
+    );
+    [pickup, putdown]
 }
 
 /// The gripper's outline at the grasp and, dashed, at the approach point (`pickup`) or the

@@ -14,48 +14,102 @@ pub(crate) const FIGURE_Q12_DEG: f64 = 5.0;
 /// Joint-3 cell size of the figure's region map.
 pub(crate) const FIGURE_Q3_DEG: f64 = 5.0;
 
-/// The joint-space figure of `plan` (SVG text), or `None` without a plan with segments
-/// (no robot, no complete motion, or no plan).
-///
-/// The map shades each (joint 1, joint 2) cell of a [`JointRegions`] over the scene's obstacles
-/// without the part (the transit's obstacles: the holding world) by the share of
-/// joint 3's range whose boxes keep links 1–4 clear (0: no joint-3 value does); every segment's
-/// (q1, q2) projection is drawn on it (dashed while the part is held), with markers at the
-/// start, the two grasps and the final configuration.
+/// The shading of the joint-space figure: per (joint 1, joint 2) cell the share of joint 3's
+/// range whose boxes keep links 1–4 clear of the transit's obstacles. It needs only the scene
+/// and the robot, so it can be computed while the plan is being made.
+#[derive(Debug, Clone)]
+pub struct JointShares {
+    lower: [f64; 3],
+    upper: [f64; 3],
+    counts: [usize; 2],
+    share: Vec<f64>,
+}
+
+impl JointShares {
+    /// The shares over the scene's obstacles without the part (the transit's obstacles: the
+    /// holding world) at the figure's resolution, every cell filled ([`JointRegions::fill_all`]).
+    ///
+    /// # Errors
+    /// [`CliError::Figure`] when the obstacles or the region map cannot be built.
+    pub fn new(scene: &Scene, robot: &Robot) -> Result<JointShares, CliError> {
+        let holding = handey_world::World::new(scene, handey_world::Placement::Holding)
+            .map_err(|e| figure_error(&e))?;
+        let mut regions = figure_regions(scene, robot, &holding)?;
+        regions.fill_all();
+        let [n1, n2, _] = regions.cell_counts();
+        let (lower, upper) = (regions.lower(), regions.upper());
+        let range3 = upper[2] - lower[2];
+        let mut share = vec![0.0; n1 * n2];
+        for i2 in 0..n2 {
+            for i1 in 0..n1 {
+                let legal: f64 = regions
+                    .cell_intervals(i1, i2)
+                    .iter()
+                    .map(|(a, b)| b - a)
+                    .sum();
+                if let Some(s) = share.get_mut(i1 + n1 * i2) {
+                    *s = if range3 > 0.0 { legal / range3 } else { 0.0 };
+                }
+            }
+        }
+        Ok(JointShares {
+            lower,
+            upper,
+            counts: [n1, n2],
+            share,
+        })
+    }
+}
+
+/// Whether `plan` has the segments Figure 15 draws (so its shares are worth computing).
+pub fn wants_figure(plan: Option<&Planned>) -> bool {
+    plan.is_some_and(|p| !p.segments.is_empty())
+}
+
+/// Figure 15 of `plan` for `robot` in one step (shares, then the drawing), `None` without
+/// segments.
 ///
 /// # Errors
-/// [`CliError::Figure`] when the obstacles or the region map cannot be built.
-pub fn joint_figure(
+/// As [`JointShares::new`] and [`joint_figure`].
+pub fn joint_figure_of(
     scene: &Scene,
     robot: &Robot,
     plan: Option<&Planned>,
 ) -> Result<Option<String>, CliError> {
-    let Some(plan) = plan.filter(|p| !p.segments.is_empty()) else {
+    if !wants_figure(plan) {
         return Ok(None);
-    };
-    let fig_err = |e: &dyn std::fmt::Display| CliError::Figure {
+    }
+    joint_figure(scene, &JointShares::new(scene, robot)?, plan)
+}
+
+fn figure_error(e: &dyn std::fmt::Display) -> CliError {
+    CliError::Figure {
         figure: "fig15-joint-space.svg",
         message: e.to_string(),
-    };
-    let holding = handey_world::World::new(scene, handey_world::Placement::Holding)
-        .map_err(|e| fig_err(&e))?;
-    let mut regions = figure_regions(scene, robot, &holding)?;
-    let [n1, n2, _] = regions.cell_counts();
-    let (lower, upper) = (regions.lower(), regions.upper());
-    let range3 = upper[2] - lower[2];
-    let mut share = vec![0.0; n1 * n2];
-    for i2 in 0..n2 {
-        for i1 in 0..n1 {
-            let legal: f64 = regions
-                .cell_intervals(i1, i2)
-                .iter()
-                .map(|(a, b)| b - a)
-                .sum();
-            if let Some(s) = share.get_mut(i1 + n1 * i2) {
-                *s = if range3 > 0.0 { legal / range3 } else { 0.0 };
-            }
-        }
     }
+}
+
+/// The joint-space figure of `plan` (SVG text) over `shares`, or `None` without a plan with
+/// segments (no robot, no complete motion, or no plan).
+///
+/// The map shades each (joint 1, joint 2) cell by the share of joint 3's range whose boxes
+/// keep links 1–4 clear (0: no joint-3 value does); every segment's (q1, q2) projection is
+/// drawn on it (dashed while the part is held), with markers at the start, the two grasps and
+/// the final configuration.
+///
+/// # Errors
+/// [`CliError::Figure`] when the figure cannot be drawn.
+pub fn joint_figure(
+    scene: &Scene,
+    shares: &JointShares,
+    plan: Option<&Planned>,
+) -> Result<Option<String>, CliError> {
+    let Some(plan) = plan.filter(|p| wants_figure(Some(p))) else {
+        return Ok(None);
+    };
+    let fig_err = |e: &dyn std::fmt::Display| figure_error(e);
+    let ([n1, n2], lower, upper) = (shares.counts, shares.lower, shares.upper);
+    let share = &shares.share;
     let title = format!(
         "Figure 15: {} — joint-space path over the joint 1–2 region map",
         scene.name
@@ -186,6 +240,7 @@ mod tests {
         let (scene, robot) = fig6();
         let holding = handey_world::World::new(&scene, handey_world::Placement::Holding).unwrap();
         let mut regions = figure_regions(&scene, &robot, &holding).unwrap();
+        regions.fill_all();
         let model = CollisionModel::new(&robot, scene.robot.base.to_affine(), &holding).unwrap();
         let [n1, n2, _] = regions.cell_counts();
         let (lo, size) = (regions.lower(), regions.cell_size());

@@ -27,6 +27,7 @@ mod joint_figure;
 pub mod output;
 pub mod regrasp;
 pub mod robot_args;
+mod stopwatch;
 mod style;
 pub mod tables;
 mod trajectory_figure;

@@ -24,6 +24,24 @@ pub struct Outputs {
     files: Vec<(PathBuf, Vec<u8>)>,
 }
 
+/// How the staged files are made durable before they are renamed into place (every scheme
+/// syncs the folders the renames change afterwards). `benches/output.rs` compares them;
+/// [`SyncScheme::default`] is the fastest measured on ext4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SyncScheme {
+    /// Each file written and `fsync`ed in turn (one journal commit per file).
+    Sequential,
+    /// Every file written first, then all `fsync`ed at once from parallel threads (the
+    /// file system joins them into few journal commits).
+    #[default]
+    Parallel,
+    /// Every file written first, then one `syncfs` of the output folder's file system (Linux;
+    /// elsewhere as [`SyncScheme::Parallel`]). Also waits for other programs' data there.
+    FileSystem,
+    /// No sync at all: not durable (a crash may leave empty or old files). For comparison only.
+    NoSync,
+}
+
 /// Which existing files of an output folder are stale outputs of an earlier run: a folder
 /// relative to the output folder (`""` for itself) and a test on file names in it.
 pub type StaleRule = (&'static str, fn(&str) -> bool);
@@ -217,6 +235,19 @@ impl Outputs {
     /// [`CliError::Io`] naming the file; [`CliError::Usage`] when a path to write is held
     /// by something other than a regular file (a folder, a link, a device).
     pub fn commit(&self, out: &OutputDir, stale: &[StaleRule]) -> Result<(), CliError> {
+        self.commit_with(out, stale, SyncScheme::default())
+    }
+
+    /// [`Outputs::commit`] with the given way of syncing.
+    ///
+    /// # Errors
+    /// As [`Outputs::commit`].
+    pub fn commit_with(
+        &self,
+        out: &OutputDir,
+        stale: &[StaleRule],
+        scheme: SyncScheme,
+    ) -> Result<(), CliError> {
         let dir = out.path();
         let targets: Vec<PathBuf> = self.files.iter().map(|(rel, _)| dir.join(rel)).collect();
         // What is there must be a file handey may replace, checked before anything changes.
@@ -262,12 +293,7 @@ impl Outputs {
         };
         // 1. Every new file written and synced in the staging folder.
         let staging = temp_in(STAGING_PREFIX)?;
-        let mut staged = Vec::with_capacity(self.files.len());
-        for (i, (_, bytes)) in self.files.iter().enumerate() {
-            let tmp = staging.path().join(i.to_string());
-            write_synced(&tmp, bytes)?;
-            staged.push(tmp);
-        }
+        let staged = write_staged(staging.path(), &self.files, scheme)?;
         // 2. The old files moved aside.
         let old = temp_in(OLD_PREFIX)?;
         let mut moved: Vec<(PathBuf, PathBuf)> = Vec::with_capacity(aside.len());
@@ -305,18 +331,86 @@ impl Outputs {
             }
             placed.push(target);
         }
-        // 4. Done: dropping `old` deletes the replaced and stale files, `staging` is empty.
+        // 4. The renames made durable: every folder that gained or lost an entry, synced.
+        if scheme != SyncScheme::NoSync {
+            let mut folders: Vec<&Path> = targets.iter().filter_map(|t| t.parent()).collect();
+            folders.extend(aside.iter().filter_map(|p| p.parent()));
+            folders.sort();
+            folders.dedup();
+            for f in folders {
+                sync_folder(f)?;
+            }
+        }
+        // 5. Done: dropping `old` deletes the replaced and stale files, `staging` is empty.
         drop(old);
         drop(staging);
         Ok(())
     }
 }
 
-fn write_synced(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let mut f = std::fs::File::create(path).map_err(|e| CliError::io("create", path, e))?;
-    f.write_all(bytes)
-        .map_err(|e| CliError::io("write", path, e))?;
-    f.sync_all().map_err(|e| CliError::io("sync", path, e))
+/// Writes `files` as `0`, `1`, … in `staging` and makes them durable by `scheme`; returns
+/// their paths.
+fn write_staged(
+    staging: &Path,
+    files: &[(PathBuf, Vec<u8>)],
+    scheme: SyncScheme,
+) -> Result<Vec<PathBuf>, CliError> {
+    let mut staged = Vec::with_capacity(files.len());
+    let mut open = Vec::with_capacity(files.len());
+    for (i, (_, bytes)) in files.iter().enumerate() {
+        let tmp = staging.join(i.to_string());
+        let mut f = std::fs::File::create(&tmp).map_err(|e| CliError::io("create", &tmp, e))?;
+        f.write_all(bytes)
+            .map_err(|e| CliError::io("write", &tmp, e))?;
+        if scheme == SyncScheme::Sequential {
+            f.sync_all().map_err(|e| CliError::io("sync", &tmp, e))?;
+        } else {
+            open.push((f, tmp.clone()));
+        }
+        staged.push(tmp);
+    }
+    match scheme {
+        SyncScheme::Sequential | SyncScheme::NoSync => {}
+        #[cfg(target_os = "linux")]
+        SyncScheme::FileSystem => {
+            let d = std::fs::File::open(staging)
+                .map_err(|e| CliError::io("open the staging folder", staging, e))?;
+            rustix::fs::syncfs(&d).map_err(|e| CliError::io("sync", staging, e.into()))?;
+        }
+        _ => {
+            // One thread per file: the syncs wait on the disk together, not in turn.
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = open
+                    .iter()
+                    .map(|(f, p)| scope.spawn(move || f.sync_all().map_err(|e| (p, e))))
+                    .collect();
+                for h in handles {
+                    match h.join() {
+                        Ok(Ok(())) => {}
+                        Ok(Err((p, e))) => return Err(CliError::io("sync", p, e)),
+                        Err(_) => {
+                            return Err(CliError::Internal("a sync thread panicked".into()));
+                        }
+                    }
+                }
+                Ok(())
+            })?;
+        }
+    }
+    Ok(staged)
+}
+
+/// Syncs a folder's entries (its renames and new files) to disk. Where folders cannot be
+/// opened for syncing (not Unix), nothing.
+fn sync_folder(dir: &Path) -> Result<(), CliError> {
+    #[cfg(unix)]
+    {
+        let d = std::fs::File::open(dir).map_err(|e| CliError::io("open", dir, e))?;
+        d.sync_all().map_err(|e| CliError::io("sync", dir, e))?;
+    }
+    #[cfg(not(unix))]
+    let _ = dir;
+    Ok(())
 }
 
 /// Prints an informational line on standard output; a closed or full stream is ignored.

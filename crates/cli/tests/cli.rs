@@ -380,6 +380,30 @@ fn tables_then_plan_with_the_robot() {
         for name in all {
             assert!(stdout.contains(&format!("    {name} ")), "{stdout}");
         }
+        // The wall-time breakdown names every output's part and accounts for the run.
+        let wall = stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with("wall "))
+            .unwrap_or_else(|| panic!("no wall line: {stdout}"));
+        for part in [
+            "loading ",
+            "planning ",
+            "fig14 constraints",
+            "figures 9-14 ",
+            "plan.html ",
+            "fig16 ",
+            "writing ",
+            "(in parallel: fig15 ",
+        ] {
+            assert!(wall.contains(part), "{part:?} missing: {wall}");
+        }
+        let share: f64 = wall
+            .rsplit("; ")
+            .next()
+            .and_then(|t| t.strip_suffix(" % accounted for"))
+            .and_then(|t| t.parse().ok())
+            .unwrap_or_else(|| panic!("{wall}"));
+        assert!(share >= 95.0, "{wall}");
     }
     // A start configuration outside the joint limits, or in collision: bad input (exit 2),
     // one line naming the scene and the configuration, nothing written.
