@@ -88,7 +88,7 @@ pub struct PlanArgs {
     pub explain: bool,
     /// When no single grasp works, search plans with up to N regrasps (default 2): put the
     /// part down in an intermediate stable placement on a table and grasp it again. Each leg
-    /// goes to `leg-K/` (plan.json, figures, plan.html), the chain to `regrasp.json`.
+    /// goes to `leg-K/` (plan.json, figures, plan.html), the chain to plan.json's `regrasp`.
     #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "2")]
     pub regrasp: Option<usize>,
 }
@@ -262,7 +262,26 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
             _ => None,
         };
         clock.lap("regrasping");
-        let report = PlanReport::new(scene, &outcome);
+        // Without --regrasp, a failed plan says whether one regrasp would do, when that is
+        // cheap to find (a bounded grasp-level search).
+        let hint = match args.regrasp {
+            None if outcome.plan.is_none() => Some(
+                handey_planner::regrasp::regrasp_hint(
+                    scene,
+                    arm_inputs(&loaded, &args.problem),
+                    &options,
+                    &outcome,
+                    REGRASP_HINT_LEGS,
+                )
+                .map_err(CliError::planner(&args.problem.scene))?,
+            ),
+            _ => None,
+        };
+        clock.lap("regrasp hint");
+        let mut report = PlanReport::new(scene, &outcome);
+        report.regrasp = regrasped
+            .as_ref()
+            .map(handey_planner::report::RegraspOut::new);
         let json = to_json(&report)
             .map_err(|e| CliError::Internal(format!("cannot format plan.json: {e}")))?;
         let mut outputs = Outputs::default();
@@ -322,6 +341,9 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
             crate::output::write_stdout(&format!("{json}\n"))?;
         }
         print_summary(&report, &args.out, &outputs, load_ms, &clock);
+        if let Some(hint) = &hint {
+            print_hint(hint.as_ref());
+        }
         crate::explain::print_summary(&explained, &args.out);
         if let Some(r) = &regrasped {
             crate::regrasp::print_summary(r, &args.out);
@@ -329,6 +351,24 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
         }
         Ok(report.feasible)
     })
+}
+
+/// Grasp-only leg plans the "no plan" summary's regrasp hint may spend.
+const REGRASP_HINT_LEGS: usize = 16;
+
+/// The regrasp hint line of a failed plan: where one regrasp would do, or that none was found
+/// within the hint's budget.
+fn print_hint(placement: Option<&handey_scene::Pose>) {
+    let line = match placement {
+        Some(p) => format!(
+            "  hint: one regrasp would do at the grasp level (put the part down at ({:.3}, {:.3}, {:.3}) m and grasp it again): run with --regrasp",
+            p.translation[0], p.translation[1], p.translation[2]
+        ),
+        None => format!(
+            "  hint: no plan with one regrasp found within {REGRASP_HINT_LEGS} grasp-only leg plans; --regrasp[=N] searches every placement"
+        ),
+    };
+    crate::output::say(format_args!("{line}"));
 }
 
 fn print_summary(

@@ -1,4 +1,4 @@
-//! `handey export`: a plan.json (format 3) written as ROS `trajectory_msgs/JointTrajectory`
+//! `handey export`: a plan.json (format 3 or 4) written as ROS `trajectory_msgs/JointTrajectory`
 //! messages in JSON (one per move step, or one for the whole plan) or as CSV for plotting.
 
 use std::path::{Path, PathBuf};
@@ -10,7 +10,7 @@ use crate::error::CliError;
 use crate::output::Outputs;
 
 /// The plan.json format `handey export` reads.
-pub const EXPORT_PLAN_FORMAT: u64 = 3;
+pub const EXPORT_PLAN_FORMATS: [u64; 2] = [3, 4];
 
 /// The export formats, as `--format` takes them.
 pub const EXPORT_FORMATS: [&str; 2] = ["joint-trajectory", "csv"];
@@ -18,7 +18,7 @@ pub const EXPORT_FORMATS: [&str; 2] = ["joint-trajectory", "csv"];
 /// Options of `handey export`.
 #[derive(Args, Debug, Clone)]
 pub struct ExportArgs {
-    /// The plan.json to export (format 3, written by `handey plan`).
+    /// The plan.json to export (format 3 or 4, written by `handey plan`).
     pub plan: PathBuf,
     /// `joint-trajectory`: ROS trajectory_msgs/JointTrajectory messages as JSON, one per move
     /// step (the gripper acts between them; see plan.json's `execution.steps`); `csv`: time, q,
@@ -188,16 +188,16 @@ fn read_plan(path: &Path) -> Result<(String, RobotFile, ExecutionFile), CliError
             "not a plan.json: no integer `format` field; give the plan.json that `handey plan` wrote",
         ));
     };
-    if format != EXPORT_PLAN_FORMAT {
+    if !EXPORT_PLAN_FORMATS.contains(&format) {
         return Err(export_error(
             path,
             format!(
-                "plan.json format {format}, but `handey export` reads format {EXPORT_PLAN_FORMAT} (timed steps); re-run `handey plan` on the scene to write it"
+                "plan.json format {format}, but `handey export` reads formats 3 and 4 (timed steps); re-run `handey plan` on the scene to write it"
             ),
         ));
     }
     let plan: PlanFile = serde_json::from_value(value)
-        .map_err(|e| export_error(path, format!("not a valid format-3 plan.json: {e}")))?;
+        .map_err(|e| export_error(path, format!("not a valid format-{format} plan.json: {e}")))?;
     let PlanFile {
         scene,
         robot,
@@ -336,7 +336,7 @@ fn render(
 ///
 /// # Errors
 /// [`CliError::Usage`] for an unknown format, [`CliError::Export`] for a file that is not a
-/// format-3 plan.json with an execution sequence, [`CliError::Io`] when writing fails.
+/// format-3 or -4 plan.json with an execution sequence, [`CliError::Io`] when writing fails.
 pub fn export(args: &ExportArgs) -> Result<(), CliError> {
     if !EXPORT_FORMATS.contains(&args.format.as_str()) {
         return Err(CliError::Usage(format!(

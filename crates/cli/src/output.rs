@@ -72,7 +72,7 @@ fn is_svg(name: &str) -> bool {
 fn is_plan_output(name: &str) -> bool {
     matches!(
         name,
-        "plan.json" | "plan.svg" | "plan.html" | "regrasp.json"
+        "plan.json" | "plan.svg" | "plan.html" | "regrasp.json" // (regrasp.json: format 3's)
     ) || (name.starts_with("fig") && name.ends_with(".svg"))
 }
 

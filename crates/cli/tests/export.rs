@@ -224,7 +224,7 @@ fn fig6_exports_round_trip_the_plans_samples() {
     std::fs::write(&old, serde_json::to_string(&v).unwrap()).unwrap();
     refused(
         &export(&old, "joint-trajectory", &tmp.path().join("x.json"), &[]),
-        &["format2.json", "format 2", "format 3", "handey plan"],
+        &["format2.json", "format 2", "formats 3 and 4", "handey plan"],
     );
 }
 

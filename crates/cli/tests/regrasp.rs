@@ -27,13 +27,19 @@ fn the_turn_over_block_plans_with_one_regrasp() {
             .output()
             .unwrap()
     };
-    // Without regrasping: no single grasp works.
+    // Without regrasping: no single grasp works, and the summary says one regrasp would do.
     let o = run(&tmp.path().join("direct"), &[]);
     assert_eq!(
         o.status.code(),
         Some(1),
         "{}",
         String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("hint: one regrasp would do at the grasp level")
+            && stdout.contains("run with --regrasp"),
+        "{stdout}"
     );
     // With it: one regrasp, two legs, each a verified plan of its own.
     let out = tmp.path().join("regrasp");
@@ -46,16 +52,21 @@ fn the_turn_over_block_plans_with_one_regrasp() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(stdout.contains("plan found with 1 regrasp"), "{stdout}");
-    let chain: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("regrasp.json")).unwrap()).unwrap();
+    // plan.json: the single-grasp attempt, with the chain in its `regrasp` section.
+    let plan = common::read_plan(&out.join("plan.json"));
+    assert_eq!(plan["feasible"], false);
+    let chain = &plan["regrasp"];
+    assert_eq!(chain["feasible"], true);
     assert_eq!(chain["regrasps"], 1);
     let legs = chain["legs"].as_array().unwrap();
     assert_eq!(legs.len(), 2);
     // The legs meet: the first ends where the second starts.
     assert_eq!(legs[0]["to"], legs[1]["from"]);
     // The first leg holds the x faces (free at pickup), the second the y faces.
-    assert_eq!(legs[0]["feature_pair"], serde_json::json!([0, 1]));
-    assert_eq!(legs[1]["feature_pair"], serde_json::json!([2, 3]));
+    assert_eq!(legs[0]["feature_pair"]["face_a"], 0);
+    assert_eq!(legs[0]["feature_pair"]["face_b"], 1);
+    assert_eq!(legs[1]["feature_pair"]["face_a"], 2);
+    assert_eq!(legs[1]["feature_pair"]["face_b"], 3);
     for (k, leg) in legs.iter().enumerate() {
         assert_eq!(leg["verified"], true);
         let v = common::read_plan(&out.join(format!("leg-{}", k + 1)).join("plan.json"));

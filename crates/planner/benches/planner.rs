@@ -40,6 +40,27 @@ fn fixture() -> &'static Fixture {
     })
 }
 
+/// regrasp-turn-over (no single grasp works, one regrasp does) with the same robot and its
+/// default table for the fixture's gripper.
+fn turn_over() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        let scene = Scene::load(format!("{root}/fixtures/scenes/regrasp-turn-over.ron")).unwrap();
+        let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
+        let tool = tool_spec(&scene.gripper, "regrasp-turn-over");
+        let settings = TableSettings::default();
+        let dir = std::path::PathBuf::from(format!("{root}/target/handey-bench-tables"));
+        let path = handey_kinematics::default_table_path(&dir, &robot, &tool, &settings);
+        let table = Table::load_or_build(&path, &robot, &tool, &settings, |_| {}).unwrap();
+        Fixture {
+            scene,
+            robot,
+            table,
+        }
+    })
+}
+
 fn arm(f: &Fixture, arm_collisions: bool) -> ArmInputs<'_> {
     ArmInputs {
         robot: &f.robot,
@@ -131,6 +152,22 @@ fn complete_plan() -> usize {
         .plan()
         .unwrap();
     outcome.plan.map_or(0, |p| p.segments.len())
+}
+
+/// The one-regrasp plan of regrasp-turn-over, complete motion of both legs included (the
+/// single-grasp attempt, the search over intermediate placements, the chain planned again).
+#[divan::bench(sample_count = 5)]
+fn regrasp_turn_over() -> usize {
+    let f = turn_over();
+    let out = handey_planner::regrasp::plan_with_regrasps(
+        &f.scene,
+        Some(arm(f, true)),
+        &PlanOptions::default(),
+        &handey_planner::regrasp::RegraspOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(out.regrasps(), Some(1));
+    out.legs.len()
 }
 
 fn grasp_only() -> PlanOptions {

@@ -294,6 +294,10 @@ pub struct RegraspCounts {
     pub legs_planned: usize,
     /// Chains planned again with the complete motion.
     pub chains_completed: usize,
+    /// Legs ruled out without planning: every feature pair uses a face that lies flat on a
+    /// support at one end (see [`covered_faces`]), or, in the cheap pass, failed before with
+    /// no gripper-free grasp at the leg's pickup.
+    pub legs_ruled_out: usize,
 }
 
 /// A plan with up to [`RegraspOptions::max_regrasps`] regrasps.
@@ -376,28 +380,193 @@ pub fn search_regrasps(
     // Nodes: 0 = pickup, 1 = putdown, 2.. = intermediate placements.
     let mut nodes = vec![scene.part.pickup, scene.part.putdown];
     nodes.extend(placements);
-    let search = PlanOptions {
+    // Legs are searched grasp only, first cheaply (the scene's resolution, no refinement, a
+    // small exact budget), then, when that finds no chain, with the caller's refinement and
+    // budget: so a chain is found fast when one exists, and "no plan" still means what the
+    // caller's options would find. A leg feasible in the cheap pass is feasible in the full
+    // one (the full search starts with the same pass), so its verdict is kept.
+    let cheap = cheap_options(options, regrasp);
+    let full = PlanOptions {
         complete_motion: false,
+        ..*options
+    };
+    let mut cache: std::collections::BTreeMap<(usize, usize), bool> = Default::default();
+    for (pass, search) in [cheap, full].iter().enumerate() {
+        if pass == 1
+            && search.refine_levels == cheap.refine_levels
+            && search.search.max_exact_probes == cheap.search.max_exact_probes
+        {
+            break;
+        }
+        // Only the feasible verdicts carry over to the full pass.
+        cache.retain(|_, ok| *ok);
+        if let Some(legs) = search_chains(
+            scene,
+            arm,
+            search,
+            regrasp,
+            &nodes,
+            &direct,
+            pass == 0,
+            usize::MAX,
+            &mut cache,
+            &mut counts,
+            &mut |chain| complete_chain(scene, arm, options, &nodes, chain),
+        )? {
+            return Ok(RegraspOutcome {
+                legs,
+                direct,
+                counts,
+            });
+        }
+    }
+    Ok(RegraspOutcome {
+        legs: Vec::new(),
+        direct,
+        counts,
+    })
+}
+
+/// The search's cheap pass: grasp only, the scene's resolution without refinement, the
+/// regrasp search's exact budget.
+fn cheap_options(options: &PlanOptions, regrasp: &RegraspOptions) -> PlanOptions {
+    PlanOptions {
+        complete_motion: false,
+        refine_levels: 0,
         search: crate::SearchOptions {
-            max_exact_probes: regrasp.search_exact_probes,
+            max_exact_probes: regrasp
+                .search_exact_probes
+                .min(options.search.max_exact_probes),
             ..options.search
         },
         ..*options
+    }
+}
+
+/// A cheap look for a plan with one regrasp, for the "no plan" summary of a run without
+/// `--regrasp`: the search's cheap pass (grasp only, no refinement, a small exact budget) over
+/// at most `max_legs` leg plans, without planning the complete motion. `Some` holds the
+/// intermediate placement (world ← object) of a chain whose two legs both plan at the grasp
+/// level; `None` says only that none was found within that budget. Deterministic (a work
+/// budget, not a time one).
+///
+/// # Errors
+/// As [`search_regrasps`].
+pub fn regrasp_hint(
+    scene: &Scene,
+    arm: Option<ArmInputs<'_>>,
+    options: &PlanOptions,
+    direct: &PlanOutcome,
+    max_legs: usize,
+) -> Result<Option<Pose>, PlannerError> {
+    if direct.plan.is_some() {
+        return Ok(None);
+    }
+    let regrasp = RegraspOptions {
+        max_regrasps: 1,
+        ..RegraspOptions::default()
     };
+    let mut nodes = vec![scene.part.pickup, scene.part.putdown];
+    nodes.extend(intermediate_placements(scene, &regrasp)?);
+    let cheap = cheap_options(options, &regrasp);
+    let mut cache = Default::default();
+    let mut counts = RegraspCounts::default();
+    search_chains(
+        scene,
+        arm,
+        &cheap,
+        &regrasp,
+        &nodes,
+        direct,
+        true,
+        max_legs,
+        &mut cache,
+        &mut counts,
+        &mut |chain| Ok(chain.get(1).and_then(|&m| nodes.get(m)).copied()),
+    )
+}
+
+/// What a chain search does with a chain whose legs all plan (node indices): `Some` ends it.
+type AcceptChain<'a, T> = dyn FnMut(&[usize]) -> Result<Option<T>, PlannerError> + 'a;
+
+/// Breadth-first over chains pickup → m₁ → … → mₖ → putdown (node indices: 0 pickup, 1
+/// putdown, 2.. intermediate), k = 1 ..= max_regrasps, each leg searched with `search`
+/// (verdicts cached in `cache`), at most `max_legs` leg plans; the first chain (node indices)
+/// that `accept` turns into `Some`.
+#[allow(clippy::too_many_arguments)]
+fn search_chains<T>(
+    scene: &Scene,
+    arm: Option<ArmInputs<'_>>,
+    search: &PlanOptions,
+    regrasp: &RegraspOptions,
+    nodes: &[Pose],
+    direct: &PlanOutcome,
+    cheap: bool,
+    max_legs: usize,
+    cache: &mut std::collections::BTreeMap<(usize, usize), bool>,
+    counts: &mut RegraspCounts,
+    accept: &mut AcceptChain<'_, T>,
+) -> Result<Option<T>, PlannerError> {
+    // The pairs in the planner's order, and per node the part's faces covered by a support
+    // there (a finger cannot reach them: pairs using one are surely infeasible at that node).
+    let pairs: Vec<(usize, usize)> = Planner::new(scene, arm, *search)
+        .feature_pairs()?
+        .iter()
+        .map(|p| (p.face_a, p.face_b))
+        .collect();
+    let covered: Vec<Vec<usize>> = nodes
+        .iter()
+        .map(|pose| covered_faces(scene, pose))
+        .collect();
+    // In the cheap pass: (node, pair) where the pair failed because no candidate grasp is free
+    // for the gripper with the node as the pickup (the rasters' test there looks at the
+    // pickup alone; the exact probes after it do not, so this is a heuristic of the cheap
+    // pass, which the full pass does not use). The direct attempt gives node 0's.
+    let mut pickup_fails: std::collections::BTreeSet<(usize, (usize, usize))> = direct
+        .pairs
+        .iter()
+        .filter(|d| d.stage == crate::Stage::GripperCollisionAtPickup)
+        .map(|d| (0, (d.pair.face_a, d.pair.face_b)))
+        .collect();
     // Whether a single grasp carries the part from node a to node b (grasp only), cached.
-    let mut cache: std::collections::BTreeMap<(usize, usize), bool> = Default::default();
     let mut leg_ok =
         |a: usize, b: usize, counts: &mut RegraspCounts| -> Result<bool, PlannerError> {
             if let Some(&ok) = cache.get(&(a, b)) {
                 return Ok(ok);
             }
-            let s = leg_scene(scene, nodes[a], nodes[b], 0);
-            counts.legs_planned += 1;
-            let ok = Planner::new(&s, arm, search).plan()?.plan.is_some();
+            if counts.legs_planned >= max_legs {
+                return Ok(false);
+            }
+            let usable: Vec<(usize, usize)> = usable_pairs(&pairs, &covered, a, b)
+                .into_iter()
+                .filter(|&pair| !(cheap && pickup_fails.contains(&(a, pair))))
+                .collect();
+            let mut ok = false;
+            if usable.is_empty() {
+                counts.legs_ruled_out += 1;
+            } else {
+                counts.legs_planned += 1;
+                // The usable pairs one by one, in the planner's order, until one plans.
+                let mut s = leg_scene(scene, nodes[a], nodes[b], 0);
+                for pair in usable {
+                    s.features = Some(pair);
+                    let outcome = Planner::new(&s, arm, *search).plan()?;
+                    if outcome.plan.is_some() {
+                        ok = true;
+                        break;
+                    }
+                    if outcome
+                        .pairs
+                        .last()
+                        .is_some_and(|d| d.stage == crate::Stage::GripperCollisionAtPickup)
+                    {
+                        pickup_fails.insert((a, pair));
+                    }
+                }
+            }
             cache.insert((a, b), ok);
             Ok(ok)
         };
-    // Breadth-first over chains pickup → m₁ → … → mₖ → putdown, k = 1 ..= max_regrasps.
     let n = nodes.len();
     let mut frontier: Vec<Vec<usize>> = vec![vec![0]];
     for _ in 0..regrasp.max_regrasps {
@@ -405,34 +574,90 @@ pub fn search_regrasps(
         for chain in &frontier {
             let last = chain[chain.len() - 1];
             for m in 2..n {
-                if chain.contains(&m) || !leg_ok(last, m, &mut counts)? {
+                if chain.contains(&m) || !leg_ok(last, m, counts)? {
                     continue;
                 }
                 let mut extended = chain.clone();
                 extended.push(m);
-                if leg_ok(m, 1, &mut counts)? {
+                if leg_ok(m, 1, counts)? {
                     let mut full = extended.clone();
                     full.push(1);
-                    if let Some(legs) = complete_chain(scene, arm, options, &nodes, &full)? {
-                        counts.chains_completed += 1;
-                        return Ok(RegraspOutcome {
-                            legs,
-                            direct,
-                            counts,
-                        });
-                    }
                     counts.chains_completed += 1;
+                    if let Some(found) = accept(&full)? {
+                        return Ok(Some(found));
+                    }
                 }
                 next.push(extended);
             }
         }
         frontier = next;
     }
-    Ok(RegraspOutcome {
-        legs: Vec::new(),
-        direct,
-        counts,
-    })
+    Ok(None)
+}
+
+/// Margin (m) by which the points just outside a face must lie inside a support for
+/// [`covered_faces`].
+const COVER_DEPTH_M: f64 = 1e-5;
+
+/// The faces of `scene`'s part at `pose` (world ← object) that lie flat on a convex obstacle
+/// and are covered by it: every vertex of the face, moved `COVER_DEPTH_M` along the face's
+/// outward normal, lies inside the obstacle (strictly, by every face plane of the convex
+/// solid). The obstacle then holds the whole face's neighbourhood outside the part (the convex
+/// hull of those points), so no finger pad can touch the face: a pair using it is infeasible
+/// at that placement for certain (a finger is at least 0.1 mm thick). Non-convex obstacles are
+/// not used (a "no" would need more than vertex tests).
+pub fn covered_faces(scene: &Scene, pose: &Pose) -> Vec<usize> {
+    let pose_world_part = pose.to_affine();
+    let supports: Vec<(glam::DAffine3, &Polyhedron)> = scene
+        .obstacles
+        .iter()
+        .filter(|o| o.solid.is_convex())
+        .map(|o| (o.pose_world_object.to_affine().inverse(), &o.solid))
+        .collect();
+    let part = &scene.part.solid;
+    let vertices = part.vertices();
+    let mut out = Vec::new();
+    for (i, face) in part.faces().iter().enumerate() {
+        let shift = face.normal() * COVER_DEPTH_M;
+        let points: Vec<DVec3> = face
+            .outer()
+            .iter()
+            .filter_map(|&v| vertices.get(v))
+            .map(|v| pose_world_part.transform_point3(*v + shift))
+            .collect();
+        let covered = supports.iter().any(|(pose_object_world, solid)| {
+            points.iter().all(|p| {
+                let q = pose_object_world.transform_point3(*p);
+                solid
+                    .faces()
+                    .iter()
+                    .all(|f| f.plane().normal.dot(q) < f.plane().offset)
+            })
+        });
+        if covered && !points.is_empty() {
+            out.push(i);
+        }
+    }
+    out
+}
+
+/// The pairs of `pairs` (the planner's order) that use no face covered at node `a` or `b`.
+fn usable_pairs(
+    pairs: &[(usize, usize)],
+    covered: &[Vec<usize>],
+    a: usize,
+    b: usize,
+) -> Vec<(usize, usize)> {
+    let blocked = |f: usize| {
+        [a, b]
+            .iter()
+            .any(|&n| covered.get(n).is_some_and(|c| c.contains(&f)))
+    };
+    pairs
+        .iter()
+        .copied()
+        .filter(|&(fa, fb)| !blocked(fa) && !blocked(fb))
+        .collect()
 }
 
 /// The legs of `chain` (node indices) planned with the caller's options, if every one plans.

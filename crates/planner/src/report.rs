@@ -15,8 +15,8 @@ use crate::plan::{PlanOutcome, Planned};
 use crate::search::Config;
 use crate::verify::{PathCheck, VerifyOptions};
 
-/// Format version of `plan.json`.
-pub const PLAN_FORMAT: u32 = 3;
+/// Format version of `plan.json` (4: the optional `regrasp` section).
+pub const PLAN_FORMAT: u32 = 4;
 
 /// A rigid pose: position (m) and unit quaternion `[x, y, z, w]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -392,6 +392,98 @@ pub struct PlanReport {
     pub counts: Counts,
     /// Timings (vary between runs).
     pub timing: Timings,
+    /// The plan with regrasps, when one was searched for (`handey plan --regrasp`); absent
+    /// otherwise. The fields above are the single-grasp attempt.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub regrasp: Option<RegraspOut>,
+}
+
+/// A search for a plan with regrasps (`plan.json`'s `regrasp`): the legs in execution order,
+/// each a plan of its own (its `plan.json`, figures and 3-D view in `folder`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegraspOut {
+    /// Whether a plan with up to the asked number of regrasps exists.
+    pub feasible: bool,
+    /// Its number of regrasps (legs − 1), null without a plan.
+    pub regrasps: Option<usize>,
+    /// The legs in order: the part moves from each leg's `from` to its `to` with one grasp.
+    pub legs: Vec<LegOut>,
+    /// What the search explored.
+    pub explored: ExploredOut,
+}
+
+/// One leg of a plan with regrasps.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LegOut {
+    /// The folder (relative to plan.json's) holding the leg's own plan.json and figures.
+    pub folder: String,
+    /// The part's pose (world ← object) where the leg picks it up.
+    pub from: PoseOut,
+    /// The part's pose where the leg puts it down.
+    pub to: PoseOut,
+    /// The leg's feature pair.
+    pub feature_pair: Option<FeaturePairOut>,
+    /// The leg's grasp in its pair's grasp frame.
+    pub grasp: Option<ConfigOut>,
+    /// Whether the leg's plan passed the exact verification.
+    pub verified: bool,
+    /// Segments of the leg's complete motion (0 without it).
+    pub segments: usize,
+    /// The leg's execution time (s), null without a complete motion.
+    pub duration_s: Option<f64>,
+}
+
+/// Work counters of the regrasp search ([`crate::regrasp::RegraspCounts`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ExploredOut {
+    /// Stable resting orientations of the part.
+    pub stable_poses: usize,
+    /// Intermediate placements tried.
+    pub placements: usize,
+    /// Legs planned during the search.
+    pub legs_planned: usize,
+    /// Legs ruled out without planning (every pair uses a face flat on a support, or failed
+    /// before for want of a gripper-free grasp at the same pickup).
+    pub legs_ruled_out: usize,
+    /// Chains planned again with the caller's options.
+    pub chains_completed: usize,
+}
+
+impl RegraspOut {
+    /// The report of a regrasp search; leg `k` (from 1) lives in `leg-k/`.
+    pub fn new(r: &crate::regrasp::RegraspOutcome) -> RegraspOut {
+        let legs = r
+            .legs
+            .iter()
+            .enumerate()
+            .map(|(k, leg)| {
+                let report = PlanReport::new(&leg.scene, &leg.outcome);
+                LegOut {
+                    folder: format!("leg-{}", k + 1),
+                    from: PoseOut::from_affine(&leg.scene.part.pickup.to_affine()),
+                    to: PoseOut::from_affine(&leg.scene.part.putdown.to_affine()),
+                    feature_pair: report.feature_pair,
+                    grasp: report.grasp,
+                    verified: report.verification.as_ref().is_some_and(|v| v.passed),
+                    segments: report.segments.len(),
+                    duration_s: report.execution.as_ref().map(|e| e.duration),
+                }
+            })
+            .collect();
+        let c = r.counts;
+        RegraspOut {
+            feasible: r.feasible(),
+            regrasps: r.regrasps(),
+            legs,
+            explored: ExploredOut {
+                stable_poses: c.stable_poses,
+                placements: c.placements,
+                legs_planned: c.legs_planned,
+                legs_ruled_out: c.legs_ruled_out,
+                chains_completed: c.chains_completed,
+            },
+        }
+    }
 }
 
 impl PlanReport {
@@ -399,6 +491,7 @@ impl PlanReport {
     pub fn new(scene: &Scene, outcome: &PlanOutcome) -> PlanReport {
         let mut report = PlanReport {
             format: PLAN_FORMAT,
+            regrasp: None,
             scene: scene.name.clone(),
             units: Units::SI,
             robot: outcome.robot.as_ref().map(RobotOut::from),

@@ -77,6 +77,52 @@ fn a_wedge_rests_on_all_five_faces_with_hand_derived_margins() {
     assert!(poses.windows(2).all(|w| w[0].margin_m >= w[1].margin_m));
 }
 
+/// fig6's 5 × 3 × 5 cm L block (the L profile (0,0) (5,0) (5,2) (2,2) (2,5) (0,5) cm in x-z,
+/// 3 cm deep): centre of mass (1.9375, 0, 1.9375) cm (bars of 10 and 6 cm² at x = 2.5, z = 1
+/// and x = 1, z = 3.5 cm). Its convex hull has seven faces: the caps (±y, the hull pentagon
+/// without the inner corner: nearest edges x = 0 and z = 0, 1.9375 cm), the bottom, the back
+/// (x = 0) and the slope from (5, 2) to (2, 5) (the projection at its middle, 2.12 cm from
+/// its ends: the half depth 1.5 cm binds), and the two narrow faces x = 5 (z ≤ 2) and z = 5
+/// (x ≤ 2), where the centre of mass projects 0.0625 cm inside the inner edge.
+#[test]
+fn the_l_block_rests_on_its_seven_hull_faces_with_hand_derived_margins() {
+    let profile = [
+        [0.0, 0.0],
+        [0.05, 0.0],
+        [0.05, 0.02],
+        [0.02, 0.02],
+        [0.02, 0.05],
+        [0.0, 0.05],
+    ];
+    let l = Polyhedron::prism(&profile, 0.03, Path::new("test"), "l_block").unwrap();
+    let poses = stable_poses(&l, 0.0);
+    assert_eq!(poses.len(), 7, "{poses:?}");
+    let s2 = std::f64::consts::FRAC_1_SQRT_2;
+    let want = [
+        (DVec3::Y, 0.019375),
+        (DVec3::NEG_Y, 0.019375),
+        (DVec3::NEG_Z, 0.015),
+        (DVec3::NEG_X, 0.015),
+        (DVec3::new(s2, 0.0, s2), 0.015),
+        (DVec3::X, 0.000625),
+        (DVec3::Z, 0.000625),
+    ];
+    for (n, m) in want {
+        let got = poses
+            .iter()
+            .find(|p| (p.normal_object - n).length() < 1e-9)
+            .unwrap_or_else(|| panic!("no resting face with normal {n}: {poses:?}"));
+        assert!(
+            (got.margin_m - m).abs() < 1e-9,
+            "{n}: {} vs {m}",
+            got.margin_m
+        );
+    }
+    assert!(poses.windows(2).all(|w| w[0].margin_m >= w[1].margin_m));
+    // The default stability margin (3 mm) drops the two narrow faces.
+    assert_eq!(stable_poses(&l, 0.003).len(), 5);
+}
+
 fn fixture(name: &str) -> handey_scene::Scene {
     handey_scene::Scene::load(format!(
         "{}/../../fixtures/scenes/{name}.ron",
@@ -159,4 +205,46 @@ fn no_regrasp_helps_when_the_only_grasp_faces_end_on_the_table() {
     assert!(out.direct.plan.is_none());
     assert_eq!(out.counts.placements, 8);
     assert!(out.counts.legs_planned >= 8, "{:?}", out.counts);
+}
+
+/// `covered_faces` (faces a finger cannot reach, lying flat on a support): the block of
+/// regrasp-turn-over at pickup (standing on its −z face between two walls 5 mm from its y
+/// faces: only the bottom is covered), at putdown (lying on an x face), lifted 1 mm (nothing),
+/// and overhanging the table's edge (not covered: a finger could reach the face from below).
+#[test]
+fn covered_faces_are_the_ones_flat_on_a_support() {
+    use handey_planner::regrasp::covered_faces;
+    let scene = fixture("regrasp-turn-over");
+    let part = &scene.part.solid;
+    let face_with_normal = |n: DVec3| {
+        part.faces()
+            .iter()
+            .position(|f| (f.normal() - n).length() < 1e-9)
+            .unwrap()
+    };
+    let down_at = |pose: &handey_scene::Pose| {
+        let r = pose.to_affine();
+        part.faces()
+            .iter()
+            .position(|f| (r.transform_vector3(f.normal()) + DVec3::Z).length() < 1e-9)
+            .unwrap()
+    };
+    assert_eq!(
+        covered_faces(&scene, &scene.part.pickup),
+        vec![face_with_normal(-DVec3::Z)]
+    );
+    assert_eq!(
+        covered_faces(&scene, &scene.part.putdown),
+        vec![down_at(&scene.part.putdown)]
+    );
+    let mut lifted = scene.part.pickup;
+    lifted.translation[2] += 0.001;
+    assert!(covered_faces(&scene, &lifted).is_empty());
+    // The table's edge is at x = 0.9: the block's centre 1 cm inside it overhangs by 5 mm.
+    let mut overhang = scene.part.putdown;
+    overhang.translation[0] = 0.89;
+    overhang.translation[1] = 0.0;
+    assert!(covered_faces(&scene, &overhang).is_empty());
+    overhang.translation[0] = 0.80;
+    assert_eq!(covered_faces(&scene, &overhang).len(), 1);
 }
