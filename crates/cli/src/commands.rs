@@ -305,10 +305,15 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
             Vec::new()
         };
         clock.lap("explain");
-        outputs.add(
-            "plan.html",
-            crate::view::plan_view(scene, loaded.robot.as_ref(), &outcome)?,
-        );
+        // With regrasps, the 3-D view shows the whole chain (each leg's own is in leg-K/).
+        let html = match regrasped.as_ref().filter(|r| r.feasible()) {
+            Some(r) => {
+                let legs: Vec<_> = r.legs.iter().map(|l| (&l.scene, &l.outcome)).collect();
+                crate::view::chain_view(scene, loaded.robot.as_ref(), &legs)?
+            }
+            None => crate::view::plan_view(scene, loaded.robot.as_ref(), &outcome)?,
+        };
+        outputs.add("plan.html", html);
         clock.lap("plan.html");
         if let Some(handle) = shares {
             let (shares, ms) = handle

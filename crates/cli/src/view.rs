@@ -98,7 +98,7 @@ pub fn plan_view(
         match robot {
             Some(robot) if !plan.segments.is_empty() => {
                 add_motion(&mut view, scene, robot, &plan.segments)?;
-                add_timeline(&mut view, scene, robot, &plan.segments)?;
+                add_timeline(&mut view, robot, &[(scene, &plan.segments)])?;
             }
             _ => add_grasps(&mut view, scene, robot, outcome, plan)?,
         }
@@ -229,12 +229,18 @@ fn pose3d(a: &DAffine3) -> Pose3d {
 /// execution order, one keyframe per configuration (gross motions joint-interpolated as
 /// drawn), each labelled with its segment's name. The part rests at pickup until lift-off,
 /// moves with the gripper while a segment holds it, and rests at putdown after set-down.
+/// The timeline of the complete motion of `legs` (each leg's scene, with the part's pickup and
+/// putdown of that leg, and its segments), one after the other: the robot, the gripper and the
+/// part animated. The robot, gripper and part are those of the first leg's scene (the legs of
+/// one plan share them).
 fn add_timeline(
     view: &mut View3d,
-    scene: &Scene,
     robot: &Robot,
-    segments: &[Segment],
+    legs: &[(&Scene, &[Segment])],
 ) -> Result<(), CliError> {
+    let Some(&(scene, _)) = legs.first() else {
+        return Ok(());
+    };
     let layer = view.layer(TIMELINE_LAYER, true);
     let names = robot.chain().link_names();
     let mut links = Vec::new();
@@ -270,7 +276,10 @@ fn add_timeline(
     }
     let body = animated(view, layer, "gripper body and flange", &body, BODY_COLOUR)?;
     // One finger mesh per opening used.
-    let mut openings: Vec<f64> = segments.iter().map(|s| s.gripper_opening_m).collect();
+    let mut openings: Vec<f64> = legs
+        .iter()
+        .flat_map(|(_, segments)| segments.iter().map(|s| s.gripper_opening_m))
+        .collect();
     openings.sort_by(f64::total_cmp);
     openings.dedup();
     let mut fingers = Vec::new();
@@ -288,75 +297,82 @@ fn add_timeline(
     }
     let part_mesh = polyhedron_mesh(&scene.part.solid, &DAffine3::IDENTITY)?;
     let part = animated(view, layer, &scene.part.name, &part_mesh, PART_COLOUR)?;
-    // gripper ← part, from the first configuration that holds the part (at pickup).
-    let pose_gripper_part = segments
-        .iter()
-        .find(|s| s.holding_part)
-        .and_then(|s| s.configurations.first())
-        .map(|q| pose_world_gripper(scene, robot, q).inverse() * scene.part.pickup.to_affine());
     let base = scene.robot.base.to_affine();
     let mut times = Vec::new();
     let mut keyframes = Vec::new();
     let mut t = 0.0;
-    let mut released = false;
-    let mut held_once = false;
-    for seg in segments {
-        if held_once && !seg.holding_part {
-            released = true;
-        }
-        held_once |= seg.holding_part;
-        let qs = match seg.kind {
-            SegmentKind::Gross => densified(&seg.configurations),
-            SegmentKind::Cartesian => seg.configurations.clone(),
-        };
-        let steps: Vec<f64> = qs
-            .windows(2)
-            .map(|w| {
-                (0..6)
-                    .map(|j| (w[1][j] - w[0][j]).abs())
-                    .fold(0.0, f64::max)
-            })
-            .map(|step| if step.is_finite() { step } else { 0.0 })
-            .collect();
-        let total: f64 = steps.iter().sum::<f64>() / TIMELINE_RAD_PER_S;
-        let stretch = if total > 0.0 && total < MIN_SEGMENT_S {
-            MIN_SEGMENT_S / total
-        } else {
-            1.0
-        };
-        let finger = fingers
+    for (k, &(leg, segments)) in legs.iter().enumerate() {
+        // gripper ← part, from the first configuration that holds the part (at pickup).
+        let pose_gripper_part = segments
             .iter()
-            .find(|(o, _)| o.total_cmp(&seg.gripper_opening_m).is_eq())
-            .map(|(_, id)| *id);
-        for (i, q) in qs.iter().enumerate() {
-            if !keyframes.is_empty() {
-                let dt = if i == 0 {
-                    SEGMENT_PAUSE_S
-                } else {
-                    steps.get(i - 1).copied().unwrap_or(0.0) / TIMELINE_RAD_PER_S * stretch
-                };
-                t += dt.max(1e-3);
+            .find(|s| s.holding_part)
+            .and_then(|s| s.configurations.first())
+            .map(|q| pose_world_gripper(leg, robot, q).inverse() * leg.part.pickup.to_affine());
+        let mut released = false;
+        let mut held_once = false;
+        for seg in segments {
+            if held_once && !seg.holding_part {
+                released = true;
             }
-            let poses = robot.link_poses_world(&base, q);
-            let mut key = Keyframe::labelled(seg.name.as_str());
-            for (id, pose) in links.iter().zip(poses.iter()) {
-                if let Some(id) = id {
-                    key.set_pose(*id, pose3d(pose));
-                }
-            }
-            let gripper = poses[6] * scene.gripper.pose_flange_gripper();
-            key.set_pose(body, pose3d(&gripper));
-            if let Some(f) = finger {
-                key.set_pose(f, pose3d(&gripper));
-            }
-            let part_pose = match (seg.holding_part, pose_gripper_part) {
-                (true, Some(g_p)) => gripper * g_p,
-                _ if released => scene.part.putdown.to_affine(),
-                _ => scene.part.pickup.to_affine(),
+            held_once |= seg.holding_part;
+            let qs = match seg.kind {
+                SegmentKind::Gross => densified(&seg.configurations),
+                SegmentKind::Cartesian => seg.configurations.clone(),
             };
-            key.set_pose(part, pose3d(&part_pose));
-            times.push(t);
-            keyframes.push(key);
+            let steps: Vec<f64> = qs
+                .windows(2)
+                .map(|w| {
+                    (0..6)
+                        .map(|j| (w[1][j] - w[0][j]).abs())
+                        .fold(0.0, f64::max)
+                })
+                .map(|step| if step.is_finite() { step } else { 0.0 })
+                .collect();
+            let total: f64 = steps.iter().sum::<f64>() / TIMELINE_RAD_PER_S;
+            let stretch = if total > 0.0 && total < MIN_SEGMENT_S {
+                MIN_SEGMENT_S / total
+            } else {
+                1.0
+            };
+            let finger = fingers
+                .iter()
+                .find(|(o, _)| o.total_cmp(&seg.gripper_opening_m).is_eq())
+                .map(|(_, id)| *id);
+            let label = if legs.len() > 1 {
+                format!("leg {}: {}", k + 1, seg.name.as_str())
+            } else {
+                seg.name.as_str().to_string()
+            };
+            for (i, q) in qs.iter().enumerate() {
+                if !keyframes.is_empty() {
+                    let dt = if i == 0 {
+                        SEGMENT_PAUSE_S
+                    } else {
+                        steps.get(i - 1).copied().unwrap_or(0.0) / TIMELINE_RAD_PER_S * stretch
+                    };
+                    t += dt.max(1e-3);
+                }
+                let poses = robot.link_poses_world(&base, q);
+                let mut key = Keyframe::labelled(&label);
+                for (id, pose) in links.iter().zip(poses.iter()) {
+                    if let Some(id) = id {
+                        key.set_pose(*id, pose3d(pose));
+                    }
+                }
+                let gripper = poses[6] * leg.gripper.pose_flange_gripper();
+                key.set_pose(body, pose3d(&gripper));
+                if let Some(f) = finger {
+                    key.set_pose(f, pose3d(&gripper));
+                }
+                let part_pose = match (seg.holding_part, pose_gripper_part) {
+                    (true, Some(g_p)) => gripper * g_p,
+                    _ if released => leg.part.putdown.to_affine(),
+                    _ => leg.part.pickup.to_affine(),
+                };
+                key.set_pose(part, pose3d(&part_pose));
+                times.push(t);
+                keyframes.push(key);
+            }
         }
     }
     if keyframes.is_empty() {
@@ -738,6 +754,26 @@ fn add_motion(
             )?;
         }
     }
+    let path = add_paths(view, scene, robot, segments, "")?;
+    for key in &keys {
+        let p = pose_world_gripper(scene, robot, &key.q)
+            .translation
+            .to_array();
+        view.marker(path, key.label, p, MARKER_COLOUR)
+            .map_err(view_error)?;
+    }
+    Ok(())
+}
+
+/// The gripper reference point's path along every segment (named `prefix` + the segment's
+/// name) in the "gripper path" layer, which it returns.
+fn add_paths(
+    view: &mut View3d,
+    scene: &Scene,
+    robot: &Robot,
+    segments: &[Segment],
+    prefix: &str,
+) -> Result<LayerId, CliError> {
     let path = view.layer("gripper path", true);
     for seg in segments {
         let configurations = match seg.kind {
@@ -750,18 +786,66 @@ fn add_motion(
             .map(|q| pose_world_gripper(scene, robot, q).translation.to_array())
             .collect();
         if !points.is_empty() {
-            view.polyline(path, seg.name.as_str(), &points, segment_colour(seg.name))
-                .map_err(view_error)?;
+            view.polyline(
+                path,
+                &format!("{prefix}{}", seg.name.as_str()),
+                &points,
+                segment_colour(seg.name),
+            )
+            .map_err(view_error)?;
         }
     }
-    for key in &keys {
-        let p = pose_world_gripper(scene, robot, &key.q)
-            .translation
-            .to_array();
-        view.marker(path, key.label, p, MARKER_COLOUR)
-            .map_err(view_error)?;
+    Ok(path)
+}
+
+/// The HTML page of a 3-D view of a plan with regrasps: the scene, the part at every
+/// intermediate placement, each leg's gripper paths (named `leg K: segment`), and one
+/// timeline through all legs in order. `legs`: each leg's scene (its part's pickup and
+/// putdown are the leg's placements) and its plan, in order.
+///
+/// # Errors
+/// As [`plan_view`].
+pub fn chain_view(
+    scene: &Scene,
+    robot: Option<&Robot>,
+    legs: &[(&Scene, &PlanOutcome)],
+) -> Result<String, CliError> {
+    let mut view = View3d::new(&format!(
+        "handey — {}: plan with {} regrasp{}",
+        scene.name,
+        legs.len().saturating_sub(1),
+        if legs.len() == 2 { "" } else { "s" }
+    ));
+    let layer = add_scene(&mut view, scene)?;
+    for (k, (leg, _)) in legs.iter().enumerate().skip(1) {
+        polyhedron_mesh(&scene.part.solid, &leg.part.pickup.to_affine())?.add_to(
+            &mut view,
+            layer,
+            &format!("{} at intermediate placement {k}", scene.part.name),
+            PART_COLOUR,
+            PUTDOWN_OPACITY,
+        )?;
     }
-    Ok(())
+    let Some(robot) = robot else {
+        return Ok(view.to_html());
+    };
+    view.default_view_from(scene.robot.base.translation)
+        .map_err(view_error)?;
+    let mut timeline: Vec<(&Scene, &[Segment])> = Vec::new();
+    for (k, (leg, outcome)) in legs.iter().enumerate() {
+        if let Some(plan) = &outcome.plan {
+            add_paths(
+                &mut view,
+                leg,
+                robot,
+                &plan.segments,
+                &format!("leg {}: ", k + 1),
+            )?;
+            timeline.push((leg, &plan.segments));
+        }
+    }
+    add_timeline(&mut view, robot, &timeline)?;
+    Ok(view.to_html())
 }
 
 /// Without a complete motion: the gripper (or, with joint angles and a robot, the robot) at

@@ -67,6 +67,10 @@ fn the_turn_over_block_plans_with_one_regrasp() {
     assert_eq!(legs[0]["feature_pair"]["face_b"], 1);
     assert_eq!(legs[1]["feature_pair"]["face_a"], 2);
     assert_eq!(legs[1]["feature_pair"]["face_b"], 3);
+    // The top-level 3-D view shows the chain: the part at the intermediate placement too.
+    let html = std::fs::read_to_string(out.join("plan.html")).unwrap();
+    assert!(html.contains("plan with 1 regrasp"), "not a chain view");
+    assert!(html.contains("block at intermediate placement 1"));
     for (k, leg) in legs.iter().enumerate() {
         assert_eq!(leg["verified"], true);
         let v = common::read_plan(&out.join(format!("leg-{}", k + 1)).join("plan.json"));
