@@ -208,7 +208,7 @@ pub fn intermediate_placements(
         footprint(&scene.part.putdown.to_affine()),
     ];
     let (start, goal) = (ends[0].0, ends[1].0);
-    let mut found: Vec<(f64, Pose)> = Vec::new();
+    let mut found: Vec<(usize, f64, Pose)> = Vec::new();
     for table in scene.obstacles.iter().filter(|o| o.role == Role::Table) {
         let pose_world_table = table.pose_world_object.to_affine();
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -218,8 +218,9 @@ pub fn intermediate_placements(
             hi = hi.max(w);
         }
         let top = hi.z;
-        for stable in &poses {
+        for (si, stable) in poses.iter().enumerate() {
             for k in 0..options.yaw_steps.max(1) {
+                let orientation = si * options.yaw_steps.max(1) + k;
                 let yaw = std::f64::consts::TAU * k as f64 / options.yaw_steps.max(1) as f64;
                 let rotation = DQuat::from_rotation_z(yaw) * stable.rotation;
                 // The part's footprint at this orientation (object origin at 0).
@@ -263,15 +264,31 @@ pub fn intermediate_placements(
                             continue;
                         }
                         let cost = (c - start).length() + (c - goal).length();
-                        found.push((cost, pose));
+                        found.push((orientation, cost, pose));
                     }
                 }
             }
         }
     }
-    found.sort_by(|a, b| a.0.total_cmp(&b.0));
-    found.truncate(options.max_placements);
-    Ok(found.into_iter().map(|(_, p)| p).collect())
+    // Every orientation's best spots first: rank each placement among those of its
+    // orientation (stable pose × yaw) by cost, then order by (rank, cost), so the first
+    // placements cover every orientation at its best spot before any orientation's second.
+    found.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut ranked: Vec<(usize, f64, Pose)> = Vec::with_capacity(found.len());
+    let mut previous: Option<usize> = None;
+    let mut rank = 0;
+    for (orientation, cost, pose) in found {
+        rank = if previous == Some(orientation) {
+            rank + 1
+        } else {
+            0
+        };
+        previous = Some(orientation);
+        ranked.push((rank, cost, pose));
+    }
+    ranked.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    ranked.truncate(options.max_placements);
+    Ok(ranked.into_iter().map(|(_, _, p)| p).collect())
 }
 
 /// One leg of a plan with regrasps: one grasp, from one placement to the next.
@@ -569,17 +586,35 @@ fn search_chains<T>(
         };
     let n = nodes.len();
     let mut frontier: Vec<Vec<usize>> = vec![vec![0]];
-    for _ in 0..regrasp.max_regrasps {
+    for level in 1..=regrasp.max_regrasps {
         let mut next = Vec::new();
         for chain in &frontier {
             let last = chain[chain.len() - 1];
             for m in 2..n {
-                if chain.contains(&m) || !leg_ok(last, m, counts)? {
+                if chain.contains(&m) {
+                    continue;
+                }
+                // At the last level a placement must also reach the putdown: that leg (one per
+                // placement, cached) is asked first, so the legs into it are planned only for
+                // the placements it leaves.
+                let to_goal = if level == regrasp.max_regrasps {
+                    if !leg_ok(m, 1, counts)? {
+                        continue;
+                    }
+                    Some(true)
+                } else {
+                    None
+                };
+                if !leg_ok(last, m, counts)? {
                     continue;
                 }
                 let mut extended = chain.clone();
                 extended.push(m);
-                if leg_ok(m, 1, counts)? {
+                let to_goal = match to_goal {
+                    Some(ok) => ok,
+                    None => leg_ok(m, 1, counts)?,
+                };
+                if to_goal {
                     let mut full = extended.clone();
                     full.push(1);
                     counts.chains_completed += 1;

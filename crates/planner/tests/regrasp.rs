@@ -204,7 +204,10 @@ fn no_regrasp_helps_when_the_only_grasp_faces_end_on_the_table() {
     assert!(!out.feasible());
     assert!(out.direct.plan.is_none());
     assert_eq!(out.counts.placements, 8);
-    assert!(out.counts.legs_planned >= 8, "{:?}", out.counts);
+    // The putdown leaves the only grasp faces on the table: every leg into it is ruled out
+    // without planning (asked first at the last level), so no leg is planned at all.
+    assert_eq!(out.counts.legs_planned, 0, "{:?}", out.counts);
+    assert!(out.counts.legs_ruled_out >= 8, "{:?}", out.counts);
 }
 
 /// `covered_faces` (faces a finger cannot reach, lying flat on a support): the block of
@@ -247,4 +250,41 @@ fn covered_faces_are_the_ones_flat_on_a_support() {
     assert!(covered_faces(&scene, &overhang).is_empty());
     overhang.translation[0] = 0.80;
     assert_eq!(covered_faces(&scene, &overhang).len(), 1);
+}
+
+/// regrasp-upside-down: no plan with one regrasp, a plan with two (the part turned upside down
+/// in two quarter turns), every leg verified; the legs meet.
+#[test]
+fn the_upside_down_block_needs_two_regrasps() {
+    use handey_planner::regrasp::{RegraspOptions, plan_with_regrasps};
+    use handey_planner::{ArmInputs, PlanOptions};
+    let scene = fixture("regrasp-upside-down");
+    let robot = handey_kinematics::Robot::from_urdf_file(&scene.robot.urdf).unwrap();
+    let arm = ArmInputs {
+        robot: &robot,
+        table: None,
+        arm_collisions: true,
+    };
+    let options = PlanOptions {
+        complete_motion: false,
+        ..PlanOptions::default()
+    };
+    let one = RegraspOptions {
+        max_regrasps: 1,
+        ..RegraspOptions::default()
+    };
+    let out = plan_with_regrasps(&scene, Some(arm), &options, &one).unwrap();
+    eprintln!("one regrasp: {:?}", out.counts);
+    assert!(!out.feasible(), "one regrasp suffices");
+    let out = plan_with_regrasps(&scene, Some(arm), &options, &RegraspOptions::default()).unwrap();
+    eprintln!("two regrasps: {:?}", out.counts);
+    assert_eq!(out.regrasps(), Some(2));
+    for w in out.legs.windows(2) {
+        assert_eq!(w[0].scene.part.putdown, w[1].scene.part.pickup);
+    }
+    assert_eq!(out.legs[0].scene.part.pickup, scene.part.pickup);
+    assert_eq!(out.legs[2].scene.part.putdown, scene.part.putdown);
+    for leg in &out.legs {
+        assert!(leg.outcome.plan.as_ref().unwrap().verification.passed);
+    }
 }

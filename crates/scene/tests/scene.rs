@@ -53,7 +53,7 @@ mod fixtures_load {
             .filter(|p| p.extension().is_some_and(|e| e == "ron"))
             .collect();
         names.sort();
-        assert_eq!(names.len(), 8);
+        assert_eq!(names.len(), 9);
         for p in names {
             let s = Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             assert!(!s.feature_pairs.is_empty());
