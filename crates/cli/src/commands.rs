@@ -326,8 +326,14 @@ fn write_summary(
     if let (Some(p), Some(g), Some(b)) = (&r.feature_pair, &r.grasp, &r.branch) {
         writeln!(
             w,
-            "  grasp: faces {}-{} (rank {}), x = {:.4} m, y = {:.4} m, θ = {:.4} rad; branch {} at pickup, {} at putdown",
-            p.face_a, p.face_b, p.rank, g.x, g.y, g.theta, b.pickup, b.putdown
+            "  grasp: {} (rank {}), x = {:.4} m, y = {:.4} m, θ = {:.4} rad; branch {} at pickup, {} at putdown",
+            p.second.label(p.face_a),
+            p.rank,
+            g.x,
+            g.y,
+            g.theta,
+            b.pickup,
+            b.putdown
         )?;
         let mm =
             |v: Option<f64>| v.map_or_else(|| "?".to_string(), |v| format!("{:.1} mm", v * 1e3));
@@ -406,8 +412,9 @@ fn write_summary(
     for rej in &r.rejected {
         writeln!(
             w,
-            "  rejected faces {}-{}: {}",
-            rej.face_a, rej.face_b, rej.reason
+            "  rejected {}: {}",
+            rej.second.label(rej.face_a),
+            rej.reason
         )?;
     }
     let t = &r.timing;

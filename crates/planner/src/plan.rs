@@ -592,10 +592,8 @@ impl GraspCheck<'_, '_> {
         self.verify_ms += ms(tv);
         self.verified += 1;
         if let Some(f) = v.paths.iter().find_map(|p| p.failure.clone()) {
-            self.verification_failures.push(format!(
-                "faces {}-{}: {f}",
-                self.pair.face_a, self.pair.face_b
-            ));
+            self.verification_failures
+                .push(format!("{}: {f}", self.pair.label()));
         }
         let mut ok = v.passed;
         let mut segments = Vec::new();

@@ -72,13 +72,52 @@ impl From<&Config> for ConfigOut {
     }
 }
 
+/// The second feature of a pair: `{"face": i}`, `{"edge": [i, j]}` (end vertices) or
+/// `{"vertex": i}`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SecondFeatureOut {
+    /// A face index (face-face pair).
+    Face(usize),
+    /// An edge's end vertex indices (face-edge pair).
+    Edge([usize; 2]),
+    /// A vertex index (face-vertex pair).
+    Vertex(usize),
+}
+
+impl SecondFeatureOut {
+    /// The pair of face `face_a` with this feature in words: `faces 0-1`, `face 3 and edge
+    /// 4-7`, `face 2 and vertex 5`.
+    pub fn label(&self, face_a: usize) -> String {
+        match self {
+            SecondFeatureOut::Face(b) => format!("faces {face_a}-{b}"),
+            SecondFeatureOut::Edge([a, b]) => format!("face {face_a} and edge {a}-{b}"),
+            SecondFeatureOut::Vertex(v) => format!("face {face_a} and vertex {v}"),
+        }
+    }
+}
+
+impl From<handey_scene::Feature> for SecondFeatureOut {
+    fn from(f: handey_scene::Feature) -> Self {
+        match f {
+            handey_scene::Feature::Face(i) => SecondFeatureOut::Face(i),
+            handey_scene::Feature::Edge(e) => SecondFeatureOut::Edge(e),
+            handey_scene::Feature::Vertex(v) => SecondFeatureOut::Vertex(v),
+        }
+    }
+}
+
 /// The chosen feature pair and its grasp frame, in the part's frame.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FeaturePairOut {
     /// First face index (its outward normal is the grasp frame's z axis).
     pub face_a: usize,
-    /// Second face index.
+    /// Second face index (`face_a` again for a face-edge or face-vertex pair: see `second`).
     pub face_b: usize,
+    /// `"face-face"`, `"face-edge"` or `"face-vertex"`.
+    pub kind: &'static str,
+    /// The second feature.
+    pub second: SecondFeatureOut,
     /// Distance between the faces (m).
     pub distance: f64,
     /// Overlap area of the two faces (m²).
@@ -127,8 +166,10 @@ pub struct BranchOut {
 pub struct Rejection {
     /// First face.
     pub face_a: usize,
-    /// Second face.
+    /// Second face (`face_a` again for a face-edge or face-vertex pair: see `second`).
     pub face_b: usize,
+    /// The second feature.
+    pub second: SecondFeatureOut,
     /// The stage that failed (see `Stage::name`).
     pub stage: &'static str,
     /// In words.
@@ -434,6 +475,7 @@ impl PlanReport {
                 .map(|d| Rejection {
                     face_a: d.pair.face_a,
                     face_b: d.pair.face_b,
+                    second: d.pair.second.into(),
                     stage: d.stage.name(),
                     reason: d.reason.clone(),
                 })
@@ -507,6 +549,8 @@ impl PlanReport {
         self.feature_pair = Some(FeaturePairOut {
             face_a: pair.face_a,
             face_b: pair.face_b,
+            kind: pair.kind(),
+            second: pair.second.into(),
             distance: round12(pair.distance),
             overlap_area: round12(pair.overlap_area),
             pose_part_grasp: PoseOut::from_affine(&frame.pose_object_grasp),

@@ -141,7 +141,9 @@ pub struct Verifier<'a> {
     pub frame: &'a GraspFrame,
     /// The distance between the grasp faces (m).
     pub feature_distance: f64,
-    /// The two grasp faces in grasp-plane coordinates (their rings: outer first, then holes).
+    /// The two grasp features in grasp-plane coordinates: the face's rings (outer first, then
+    /// holes), and the second face's rings or, for a face-edge or face-vertex pair, one ring of
+    /// two points (the edge) or one point (the vertex), as `FeaturePair::rings_b`.
     pub faces: [&'a [Vec<DVec2>]; 2],
     /// The scene's worlds (the verifier checks against pickup and putdown).
     pub worlds: &'a Worlds,
@@ -181,7 +183,9 @@ impl Verifier<'_> {
             (&mut d, Placement::Putdown, departure.first()),
         ] {
             if let (true, Some(g)) = (check.passed, grasp)
-                && let Some(msg) = self.closed_hit(phase, g)
+                && let Some(msg) = self
+                    .closed_hit(phase, g)
+                    .or_else(|| self.contact_miss(phase, g))
             {
                 check.passed = false;
                 check.failure = Some(msg);
@@ -203,7 +207,7 @@ impl Verifier<'_> {
             (
                 0usize,
                 margins.grasp_m,
-                "the grasp point's inscribed finger circle leaves a grasp face",
+                "the grasp point's inscribed finger circle leaves a grasp face (or misses the edge or vertex)",
                 "inscribed",
             ),
             (
@@ -234,6 +238,9 @@ impl Verifier<'_> {
             "fingers closed on the faces (1 µm off) at the grasp vs every solid",
             "candidate conditions in continuous geometry: the inscribed finger circle inside both faces at the grasp point, the circumscribed one clear of both faces at the approach and departure points",
         ];
+        if handey_projection::is_point_feature(self.faces[1]) {
+            checks.push("face-edge or face-vertex pair: the inscribed finger circle inside the face and meeting the edge or vertex at the grasp point; both fingers pressed 1 µm past their contact planes touch the part (parry3d-f64)");
+        }
         if self.arm.is_some() {
             checks.push("IK within joint limits in one branch, continuous between samples");
             checks.push("every moving robot link (URDF links 1-6: the arm up to the wrist centre and the wrist; URDF collision geometry) vs every solid");
@@ -248,14 +255,59 @@ impl Verifier<'_> {
     }
 
     /// The grasp condition's margin at `c`: the signed distance of the grasp point into the
-    /// nearer face minus the inscribed radius.
+    /// nearer face minus the inscribed radius; for an edge or a vertex as second feature, the
+    /// smaller of that (for the face) and of the inscribed radius minus the distance to the
+    /// edge or vertex (the circle must meet it).
     fn grasp_margin(&self, c: &Config) -> f64 {
         let p = DVec2::new(c.x, c.y);
+        let r = self.gripper.inscribed_radius();
         self.faces
             .iter()
-            .map(|f| signed_depth(f, p))
+            .map(|f| match handey_projection::point_feature_segment(f) {
+                Some((a, b)) => r - segment_distance(p, a, b),
+                None => signed_depth(f, p) - r,
+            })
             .fold(f64::INFINITY, f64::min)
-            - self.gripper.inscribed_radius()
+    }
+
+    /// For a face-edge or face-vertex pair, whether each finger closed `CLOSED_GAP_M` past its
+    /// contact plane overlaps the part at the grasp `c` (parry3d-f64, the part's own mesh):
+    /// the pads really touch the face and the edge or vertex. `None` when they do (and for
+    /// face-face pairs, whose pads cover the inscribed circle inside both planar faces), else
+    /// the failure.
+    fn contact_miss(&self, phase: Placement, c: &Config) -> Option<String> {
+        if !handey_projection::is_point_feature(self.faces[1]) {
+            return None;
+        }
+        let world = self.worlds.at(phase);
+        let (Some(pose), Some(part)) = (
+            self.pose_world_gripper(phase, c),
+            world.pose_world_part().and(world.solids().last()),
+        ) else {
+            return Some(format!("no resting part in the {phase} world"));
+        };
+        let pressed = self.feature_distance - 2.0 * CLOSED_GAP_M;
+        [GripperPart::FingerPos, GripperPart::FingerNeg]
+            .into_iter()
+            .find(|&finger| {
+                let b = self.gripper.part_box(finger, pressed);
+                let pose_box = handey_world::affine_to_parry(
+                    &(pose * DAffine3::from_translation(b.centre)),
+                );
+                let cuboid = parry3d_f64::shape::Cuboid::new(b.half_extents);
+                let aabb = parry3d_f64::shape::Shape::compute_aabb(&cuboid, &pose_box);
+                !part.overlaps(&cuboid, &pose_box, &aabb, &[pose_box.translation])
+            })
+            .map(|finger| {
+                format!(
+                    "gripper {} closed at the grasp does not touch the part (pressed {:.1} µm past its contact plane) at x = {:.4} m, y = {:.4} m, θ = {:.4} rad",
+                    finger.name(),
+                    CLOSED_GAP_M * 1e6,
+                    c.x,
+                    c.y,
+                    c.theta
+                )
+            })
     }
 
     /// The approach/departure condition's margin at `c`: the distance of the point outside the
@@ -420,6 +472,7 @@ impl Verifier<'_> {
             .gripper_hit(self.gripper, &GripperPart::ALL, &pose, opening)
             .is_some()
             || self.closed_hit(phase, c).is_some()
+            || self.contact_miss(phase, c).is_some()
         {
             return Vec::new();
         }
@@ -492,6 +545,17 @@ pub(crate) fn link_hit<'r, 'w>(
         }
     }
     None
+}
+
+/// Distance from `p` to the segment `a b` (a point when `a == b`).
+fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + t * ab)).length()
 }
 
 /// Signed depth of `p` in the face bounded by `rings`: the distance to its boundary, positive

@@ -212,6 +212,82 @@ pub fn grasp_candidates(
     out.build()
 }
 
+/// Whether `rings` describe an edge or a vertex rather than a face: one ring of two points (a
+/// segment, the projection of a face-edge pair's edge) or one point (a face-vertex pair's
+/// vertex). See `handey_scene::FeaturePair::rings_b`.
+pub fn is_point_feature<R: AsRef<[DVec2]>>(rings: &[R]) -> bool {
+    matches!(rings, [r] if r.as_ref().len() < 3)
+}
+
+/// The segment `(p, q)` of a point feature (`p == q` for a vertex), `None` for a face.
+pub fn point_feature_segment<R: AsRef<[DVec2]>>(rings: &[R]) -> Option<(DVec2, DVec2)> {
+    match rings {
+        [r] => match r.as_ref() {
+            [p] => Some((*p, *p)),
+            [p, q] => Some((*p, *q)),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// The cells whose closed boxes meet the segment `p q` (a point when `p == q`): an edge's or a
+/// vertex's projection as a region, for figures.
+pub fn segment_cells(frame: &Frame, p: DVec2, q: DVec2) -> Region {
+    let mut out = RegionBuilder::new(frame.width, frame.height);
+    let (i0, i1, j0, j1) = cells_over(frame, p.min(q), p.max(q));
+    for j in j0..j1 {
+        for i in i0..i1 {
+            let (blo, bhi) = cell_box(frame, i, j);
+            if segment_box_distance(p, q, blo, bhi) == 0.0 {
+                out.push_cell(i, j);
+            }
+        }
+    }
+    out.build()
+}
+
+/// Candidate grasp points of a face-edge or face-vertex pair: cells every point of which has
+/// its inscribed finger circle (radius `inscribed_radius`) inside the face `face_a` (rings, as
+/// in [`grasp_candidates`]) and meeting the feature, the segment `p q` (`p == q` for a vertex;
+/// grasp-plane coordinates). The circle then covers a piece of the edge (or the vertex) that
+/// lies inside the face's contact patch: the two fingers press against each other through
+/// both contacts. Exact: the face test as in [`grasp_candidates`]; the distance from a point of
+/// the cell to the segment is largest at a corner of the cell (a convex function on a box).
+pub fn grasp_candidates_touching(
+    frame: &Frame,
+    face_a: &[Vec<DVec2>],
+    p: DVec2,
+    q: DVec2,
+    inscribed_radius: f64,
+) -> Region {
+    let r = inscribed_radius;
+    let mut out = RegionBuilder::new(frame.width, frame.height);
+    if face_a.is_empty() {
+        return out.build();
+    }
+    let (la, ha) = bbox(&[face_a]);
+    let lo = (la + DVec2::splat(r)).max(p.min(q) - DVec2::splat(r));
+    let hi = (ha - DVec2::splat(r)).min(p.max(q) + DVec2::splat(r));
+    if lo.x > hi.x || lo.y > hi.y {
+        return out.build();
+    }
+    let (i0, i1, j0, j1) = cells_over(frame, lo, hi);
+    for j in j0..j1 {
+        for i in i0..i1 {
+            let (blo, bhi) = cell_box(frame, i, j);
+            let corners = [blo, DVec2::new(bhi.x, blo.y), bhi, DVec2::new(blo.x, bhi.y)];
+            let touching = corners
+                .iter()
+                .all(|c| point_segment_distance(*c, p, q) <= r);
+            if touching && box_deep_inside(face_a, blo, bhi, r) {
+                out.push_cell(i, j);
+            }
+        }
+    }
+    out.build()
+}
+
 /// Candidate approach (pickup) or departure (putdown) points: cells every point of which has
 /// its circumscribed finger circle (radius `circumscribed_radius`, metres) clear of both faces
 /// (rings, as in [`grasp_candidates`]) and of the finger obstacles of that phase (`finger_obstacles`: cells the solids in

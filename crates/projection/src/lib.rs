@@ -46,7 +46,8 @@ mod solid;
 mod window;
 
 pub use candidates::{
-    FeatureRegions, approach_candidates, grasp_candidates, point_in_ring, segment_box_distance,
+    FeatureRegions, approach_candidates, grasp_candidates, grasp_candidates_touching,
+    is_point_feature, point_feature_segment, point_in_ring, segment_box_distance, segment_cells,
 };
 pub use error::ProjectionError;
 pub use gripper::{part_polygon, part_slab};

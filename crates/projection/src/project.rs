@@ -5,7 +5,10 @@ use glam::{DAffine3, DVec2};
 use handey_scanline::{Coverage, Frame, Polygon, Region, rasterize};
 use handey_scene::{FeaturePair, Gripper, GripperPart, Polyhedron, Scene};
 
-use crate::candidates::{FeatureRegions, approach_candidates, grasp_candidates};
+use crate::candidates::{
+    FeatureRegions, approach_candidates, grasp_candidates, grasp_candidates_touching,
+    point_feature_segment, segment_cells,
+};
 use crate::error::ProjectionError;
 use crate::gripper::{part_index, part_slab};
 use crate::phase::{PlacedSolid, project_phase};
@@ -191,12 +194,19 @@ pub fn project_with(
             reason: e.to_string(),
         })
     };
-    let features = FeatureRegions::new(
-        face("face_a", &pair.rings_a)?,
-        face("face_b", &pair.rings_b)?,
-    );
+    // The second feature: a face, or an edge's segment or a vertex's point (face-edge and
+    // face-vertex pairs), which covers the cells it meets.
+    let point_feature = point_feature_segment(&pair.rings_b);
+    let face_b = match point_feature {
+        Some((p, q)) => segment_cells(&frame, p, q),
+        None => face("face_b", &pair.rings_b)?,
+    };
+    let features = FeatureRegions::new(face("face_a", &pair.rings_a)?, face_b);
     let (a, b) = (&pair.rings_a, &pair.rings_b);
-    let grasp = grasp_candidates(&frame, a, b, gripper.inscribed_radius());
+    let grasp = match point_feature {
+        Some((p, q)) => grasp_candidates_touching(&frame, a, p, q, gripper.inscribed_radius()),
+        None => grasp_candidates(&frame, a, b, gripper.inscribed_radius()),
+    };
     let approach = approach_candidates(&frame, a, b, &pickup.fingers(), r_circ);
     let departure = approach_candidates(&frame, a, b, &putdown.fingers(), r_circ);
 

@@ -309,6 +309,78 @@ fn candidates_hold_for_every_point_of_their_cells() {
     }
 }
 
+/// Distance from `p` to the segment `a b` (a point when `a == b`; reference).
+fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let l2 = (b - a).length_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(b - a) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + t * (b - a))).length()
+}
+
+// Face-edge (fig2's wedge) and face-vertex (the tetrahedron) pairs: every point of a claimed
+// grasp cell has its inscribed circle inside the face and meeting the edge or vertex, every
+// cell all of whose samples pass is claimed (the faces are convex: the sampled lattice, corners
+// included, decides), and every point of a claimed approach cell keeps the circumscribed
+// circle clear of the face and of the edge or vertex.
+#[test]
+fn point_feature_candidates_hold_for_every_point_of_their_cells() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/scenes/");
+    let mut seen = 0;
+    for name in ["fig2-kinematics.ron", "tetrahedron-vertex.ron"] {
+        let scene = scene_at(&format!("{root}{name}"), 0.002);
+        let r_in = scene.gripper.inscribed_radius();
+        let r_circ = scene.gripper.circumscribed_radius();
+        for pair in scene
+            .feature_pairs
+            .iter()
+            .filter(|p| p.kind() != "face-face")
+        {
+            let p = project(&scene, pair).unwrap();
+            let frame = p.frame;
+            let b = &pair.polygon_b;
+            let (s0, s1) = (b[0], b[b.len() - 1]);
+            let face = &pair.rings_a;
+            let grasp_ok = |q: DVec2| {
+                handey_projection::point_in_ring(face, q)
+                    && ring_distance(face, q) >= r_in
+                    && segment_distance(q, s0, s1) <= r_in
+            };
+            let clear_ok = |q: DVec2| {
+                !handey_projection::point_in_ring(face, q)
+                    && ring_distance(face, q) > r_circ
+                    && segment_distance(q, s0, s1) > r_circ
+            };
+            let (mut total, mut missed) = (0usize, 0usize);
+            for j in 0..i64::from(frame.height) {
+                for i in 0..i64::from(frame.width) {
+                    let g = all_samples(&frame, i, j, grasp_ok);
+                    if p.grasp_candidates.contains(i, j) {
+                        assert!(g, "{name} {}: grasp cell {i},{j}", pair.label());
+                    }
+                    total += usize::from(g);
+                    missed += usize::from(g && !p.grasp_candidates.contains(i, j));
+                    if p.approach_candidates.contains(i, j) && (i + j) % 3 == 0 {
+                        assert!(
+                            all_samples(&frame, i, j, clear_ok),
+                            "{name}: approach cell {i},{j}"
+                        );
+                    }
+                }
+            }
+            assert_eq!(missed, 0, "{name} {}: {total} cells pass", pair.label());
+            // The edge's or vertex's cells are the second feature's region.
+            assert!(!p.features.face_b.is_empty());
+            seen += usize::from(total > 0);
+        }
+    }
+    // The wedge's slope (its ridge and front edge project onto their faces' boundaries: no
+    // cell) and the tetrahedron's four faces.
+    assert_eq!(seen, 5);
+}
+
 // part_polygon and part_slab agree with the scene's gripper boxes placed by pose_grasp_gripper.
 #[test]
 fn footprints_and_slabs_match_the_gripper_boxes() {

@@ -261,14 +261,15 @@ pub enum SceneError {
     },
     /// No feature pair of the part fits between the gripper's fingers.
     #[error(
-        "{path}: part `{object}`: no pair of opposite faces fits the gripper: the narrowest opposite-face distance is {narrowest} m, but the gripper opens at most {max_opening} m and needs {clearance} m clearance on each side; use a wider gripper or a smaller part"
+        "{path}: part `{object}`: no pair of opposite faces fits the gripper (nor a face against an opposite edge or vertex): the narrowest feature pair is {narrowest} m across, but the gripper opens at most {max_opening} m and needs {clearance} m clearance on each side; use a wider gripper or a smaller part"
     )]
     PartTooWide {
         /// The scene file.
         path: PathBuf,
         /// The part's name.
         object: String,
-        /// The smallest distance between overlapping opposite faces (infinite when there is none).
+        /// The smallest distance of a feature pair: overlapping opposite faces, or a face large
+        /// enough for the finger pad against an opposite edge or vertex.
         narrowest: f64,
         /// The gripper's maximum opening.
         max_opening: f64,
@@ -276,10 +277,11 @@ pub enum SceneError {
         clearance: f64,
     },
     /// No two faces of the part are opposite and overlap by
-    /// [`MIN_OVERLAP_AREA`](crate::MIN_OVERLAP_AREA): nothing to
-    /// grasp whatever the gripper (a part too small, or without parallel faces).
+    /// [`MIN_OVERLAP_AREA`](crate::MIN_OVERLAP_AREA), and no face large enough for the finger
+    /// pad has an opposite edge or vertex: nothing to grasp whatever the gripper's opening (a
+    /// part too small, or without such features).
     #[error(
-        "{path}: part `{object}`: no pair of opposite faces overlaps by at least {min_overlap:e} m² (the part spans {:e} × {:e} × {:e} m), so there is nothing to grasp; the part must have two parallel faces on opposite sides (check the units: the scene is in metres)",
+        "{path}: part `{object}`: no pair of opposite faces overlaps by at least {min_overlap:e} m² (the part spans {:e} × {:e} × {:e} m), and no face large enough for the finger pad has an edge or a vertex opposite, so there is nothing to grasp; the part must have a face opposite another face, an edge or a vertex (check the units: the scene is in metres)",
         extent[0], extent[1], extent[2]
     )]
     NoOppositeFaces {

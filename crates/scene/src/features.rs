@@ -1,4 +1,5 @@
-//! Grasp features: pairs of opposite faces of the part, their grasp frames, and their ranking
+//! Grasp features: a face of the part against an opposite face, edge or vertex (the paper: "at
+//! least one of the features should be an object face"), their grasp frames, and their ranking
 //! (conventions in the crate docs, section "Grasp frames").
 
 use glam::{DAffine3, DVec2, DVec3};
@@ -85,13 +86,64 @@ impl GraspFrame {
     }
 }
 
-/// Two opposite faces of the part that a parallel-jaw gripper can close on.
+/// The second grasp feature of a pair, on the far side of `face_a` along `-normal` (the first
+/// feature is always the face `face_a`, whose plane is the grasp plane).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Feature {
+    /// A face (index) whose outward normal is opposite to `face_a`'s: a face-face pair.
+    Face(usize),
+    /// An edge of the part perpendicular to `normal`, as its end vertices (indices, lower
+    /// first): a face-edge pair. It is the part's whole extreme set along `-normal`.
+    Edge([usize; 2]),
+    /// A vertex (index), the part's unique extreme point along `-normal`: a face-vertex pair.
+    Vertex(usize),
+}
+
+impl Feature {
+    /// The kind of pair this feature makes with a face: `"face-face"`, `"face-edge"` or
+    /// `"face-vertex"`.
+    pub fn pair_kind(&self) -> &'static str {
+        match self {
+            Feature::Face(_) => "face-face",
+            Feature::Edge(_) => "face-edge",
+            Feature::Vertex(_) => "face-vertex",
+        }
+    }
+
+    /// Rank of the kind at equal score: face-face first, then face-edge, then face-vertex.
+    fn kind_rank(&self) -> u8 {
+        match self {
+            Feature::Face(_) => 0,
+            Feature::Edge(_) => 1,
+            Feature::Vertex(_) => 2,
+        }
+    }
+}
+
+impl std::fmt::Display for Feature {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Feature::Face(i) => write!(f, "face {i}"),
+            Feature::Edge([a, b]) => write!(f, "edge {a}-{b}"),
+            Feature::Vertex(v) => write!(f, "vertex {v}"),
+        }
+    }
+}
+
+/// A face of the part and an opposite feature (face, edge or vertex) that a parallel-jaw
+/// gripper can close on: the `+x` finger's pad on `face_a`, the `-x` finger's on `second`,
+/// the gripper closing along `normal`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeaturePair {
-    /// First face (lower index); its outward normal is `normal`.
+    /// The grasp face (for a face-face pair the lower index of the two); its outward normal is
+    /// `normal`.
     pub face_a: usize,
-    /// Second face; its outward normal is (within tolerance) `-normal`.
+    /// The second face of a face-face pair (its outward normal is, within tolerance,
+    /// `-normal`); for a face-edge or face-vertex pair it equals `face_a` (the pair has one
+    /// face; the other feature is `second`).
     pub face_b: usize,
+    /// The second feature: `Face(face_b)` for a face-face pair, else the edge or vertex.
+    pub second: Feature,
     /// Outward unit normal of `face_a`, object frame (= grasp z axis).
     pub normal: DVec3,
     /// Distance between the two faces along `normal` (m, positive): from the outermost vertex of
@@ -102,17 +154,21 @@ pub struct FeaturePair {
     pub frame: GraspFrame,
     /// `face_a` projected into grasp-plane coordinates, counter-clockwise.
     pub polygon_a: Vec<DVec2>,
-    /// `face_b` projected into grasp-plane coordinates, counter-clockwise.
+    /// `face_b` projected into grasp-plane coordinates, counter-clockwise; for a face-edge pair
+    /// the edge's two projected end points, for a face-vertex pair the projected vertex.
     pub polygon_b: Vec<DVec2>,
     /// Every ring of `face_a` in grasp-plane coordinates: the outer ring (`polygon_a`) first,
     /// then the holes; the face is their even-odd region.
     pub rings_a: Vec<Vec<DVec2>>,
-    /// Every ring of `face_b`, as `rings_a`.
+    /// Every ring of `face_b`, as `rings_a`; for a face-edge or face-vertex pair one ring,
+    /// `polygon_b` (a segment or a point).
     pub rings_b: Vec<Vec<DVec2>>,
     /// The overlap of the two projections as disjoint convex counter-clockwise pieces
-    /// (grasp-plane coordinates); their union is the intersection of the faces.
+    /// (grasp-plane coordinates); their union is the intersection of the features. For a
+    /// face-edge pair the pieces are segments (two points each) of the edge's projection inside
+    /// `face_a`, for a face-vertex pair the projected vertex (one point) when inside `face_a`.
     pub overlap: Vec<Vec<DVec2>>,
-    /// Total overlap area (m²).
+    /// Total overlap area (m²; 0 for face-edge and face-vertex pairs).
     pub overlap_area: f64,
     /// The projected centre of mass in grasp-plane coordinates (always `(0, 0)` by the frame's
     /// construction; kept explicit).
@@ -206,12 +262,29 @@ impl FeaturePair {
         -(p_grasp - self.p_grasp_com).length()
     }
 
-    /// Whether `p_grasp` lies in the overlap of the two faces (boundary included, `1e-12`
-    /// tolerance on twice the triangle areas).
+    /// Whether `p_grasp` lies in the overlap of the two features (boundary included, `1e-12`
+    /// tolerance on twice the triangle areas; within `1e-12` m of a segment or point piece).
     pub fn overlap_contains(&self, p_grasp: DVec2) -> bool {
-        self.overlap
-            .iter()
-            .any(|piece| geom2::convex_contains(piece, p_grasp, 1e-12))
+        self.overlap.iter().any(|piece| {
+            if piece.len() < 3 {
+                geom2::convex_distance(piece, p_grasp) <= 1e-12
+            } else {
+                geom2::convex_contains(piece, p_grasp, 1e-12)
+            }
+        })
+    }
+
+    /// `"face-face"`, `"face-edge"` or `"face-vertex"`.
+    pub fn kind(&self) -> &'static str {
+        self.second.pair_kind()
+    }
+
+    /// The pair in words: `faces 0-1`, `face 3 and edge 4-7`, `face 2 and vertex 5`.
+    pub fn label(&self) -> String {
+        match self.second {
+            Feature::Face(b) => format!("faces {}-{b}", self.face_a),
+            other => format!("face {} and {other}", self.face_a),
+        }
     }
 
     /// Distance from `p_grasp` to the overlap region (0 inside).
@@ -222,14 +295,16 @@ impl FeaturePair {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The ranking key: larger overlap first, then smaller centre-of-mass offset, then faces.
-    fn rank_key(&self) -> (i64, i64, usize, usize) {
+    /// The ranking key: larger overlap first, then smaller centre-of-mass offset, then the
+    /// kind (face-face, face-edge, face-vertex), then the features.
+    fn rank_key(&self) -> (i64, i64, u8, usize, Feature) {
         // `as` saturates; values are finite and small.
         (
             -((self.overlap_area / 1e-12).round() as i64),
             (self.com_offset / 1e-9).round() as i64,
+            self.second.kind_rank(),
             self.face_a,
-            self.face_b,
+            self.second,
         )
     }
 }
@@ -268,19 +343,8 @@ fn build_pair(
     if distance > max_distance {
         return Err(Reject::TooFar(distance));
     }
-    let u = in_plane_u(n);
-    let v = n.cross(u);
-    let com = poly.centre_of_mass();
-    let mid = 0.5 * (off_a + off_b);
-    let origin = com - (n.dot(com) - mid) * n;
-    let frame = GraspFrame {
-        pose_object_grasp: DAffine3::from_cols(u, v, n, origin),
-    };
-    let vertices = poly.vertices();
-    let to2 = |i: usize| {
-        let d = vertices.get(i).copied().unwrap_or(DVec3::NAN) - origin;
-        DVec2::new(u.dot(d), v.dot(d))
-    };
+    let frame = grasp_frame(poly, n, off_a, off_b);
+    let to2 = projector(poly, &frame);
     let rings_a: Vec<Vec<DVec2>> = fa
         .rings()
         .iter()
@@ -291,12 +355,12 @@ fn build_pair(
         .iter()
         .map(|r| r.iter().rev().map(|&i| to2(i)).collect())
         .collect();
-    let ta: Vec<[DVec2; 3]> = fa.triangles().iter().map(|t| t.map(to2)).collect();
+    let ta: Vec<[DVec2; 3]> = fa.triangles().iter().map(|t| t.map(&to2)).collect();
     let tb: Vec<[DVec2; 3]> = fb
         .triangles()
         .iter()
         .map(|t| {
-            let q = t.map(to2);
+            let q = t.map(&to2);
             [q[0], q[2], q[1]]
         })
         .collect();
@@ -333,6 +397,7 @@ fn build_pair(
     Ok(FeaturePair {
         face_a: a,
         face_b: b,
+        second: Feature::Face(b),
         normal: n,
         distance,
         frame,
@@ -345,6 +410,278 @@ fn build_pair(
         p_grasp_com,
         com_offset,
     })
+}
+
+/// The grasp frame of a pair with normal `n` whose features' support planes are at `off_a`
+/// (`face_a`) and `off_b` along `n` (see the crate docs, "Grasp frames").
+fn grasp_frame(poly: &Polyhedron, n: DVec3, off_a: f64, off_b: f64) -> GraspFrame {
+    let u = in_plane_u(n);
+    let v = n.cross(u);
+    let com = poly.centre_of_mass();
+    let mid = 0.5 * (off_a + off_b);
+    let origin = com - (n.dot(com) - mid) * n;
+    GraspFrame {
+        pose_object_grasp: DAffine3::from_cols(u, v, n, origin),
+    }
+}
+
+/// Vertex index → grasp-plane coordinates `(u, v)` in `frame` (NaN for a bad index).
+fn projector<'p>(poly: &'p Polyhedron, frame: &GraspFrame) -> impl Fn(usize) -> DVec2 + 'p {
+    let (u, v, origin) = (frame.u(), frame.v(), frame.origin());
+    let vertices = poly.vertices();
+    move |i: usize| {
+        let d = vertices.get(i).copied().unwrap_or(DVec3::NAN) - origin;
+        DVec2::new(u.dot(d), v.dot(d))
+    }
+}
+
+/// Tolerance (relative to the part's diameter) within which vertices count as the part's
+/// extreme set along a direction, and lie on the line of an extreme edge: 10⁻⁹, round-off of
+/// exactly modelled parts, far below the projection's 1 µm contact tolerance.
+const EXTREME_TOLERANCE_REL: f64 = 1e-9;
+
+/// Why a face has no edge or vertex pair (no allocation on the enumeration's hot path).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PointReject {
+    /// The part's extreme set along `-normal` is two-dimensional (a face: face-face pairs).
+    Planar,
+    /// Collinear extreme vertices not joined by edges of the mesh (separate contacts).
+    Disconnected,
+    /// No vertex.
+    Empty,
+}
+
+/// The undirected edges of the part's surface triangles, as `(lower, higher)` vertex indices.
+fn mesh_edges(poly: &Polyhedron) -> std::collections::HashSet<(usize, usize)> {
+    let mut edges = std::collections::HashSet::new();
+    for t in poly.surface_triangles() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.insert((a.min(b), a.max(b)));
+        }
+    }
+    edges
+}
+
+/// The part's extreme feature along `-n` (the vertices of smallest `n · p`, within `tol`): a
+/// vertex when it is unique, an edge when the extreme vertices are collinear and joined by
+/// mesh edges; with the extreme value `min n · p` and the feature's end points.
+fn extreme_feature(
+    vertices: &[DVec3],
+    used: &[usize],
+    edges: &std::collections::HashSet<(usize, usize)>,
+    n: DVec3,
+    tol: f64,
+) -> Result<(Feature, f64, Vec<DVec3>), PointReject> {
+    let m = used
+        .iter()
+        .filter_map(|&i| vertices.get(i))
+        .map(|p| n.dot(*p))
+        .fold(f64::INFINITY, f64::min);
+    if !m.is_finite() {
+        return Err(PointReject::Empty);
+    }
+    let set: Vec<usize> = used
+        .iter()
+        .copied()
+        .filter(|&i| vertices.get(i).is_some_and(|p| n.dot(*p) <= m + tol))
+        .collect();
+    let point = |i: usize| vertices.get(i).copied().unwrap_or(DVec3::NAN);
+    let (Some(&first), true) = (set.first(), set.len() > 1) else {
+        return match set.first() {
+            Some(&v) => Ok((Feature::Vertex(v), m, vec![point(v)])),
+            None => Err(PointReject::Empty),
+        };
+    };
+    let p0 = point(first);
+    let far = set
+        .iter()
+        .copied()
+        .max_by(|&x, &y| {
+            (point(x) - p0)
+                .length()
+                .total_cmp(&(point(y) - p0).length())
+        })
+        .unwrap_or(first);
+    let dir = (point(far) - p0).normalize_or_zero();
+    if dir == DVec3::ZERO {
+        return Err(PointReject::Disconnected);
+    }
+    let off_line = |i: usize| {
+        let d = point(i) - p0;
+        (d - dir * d.dot(dir)).length()
+    };
+    if set.iter().any(|&i| off_line(i) > tol) {
+        return Err(PointReject::Planar);
+    }
+    let mut along: Vec<(f64, usize)> = set.iter().map(|&i| ((point(i) - p0).dot(dir), i)).collect();
+    along.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let joined = along
+        .windows(2)
+        .all(|w| edges.contains(&(w[0].1.min(w[1].1), w[0].1.max(w[1].1))));
+    let (Some(&(_, s)), Some(&(_, e))) = (along.first(), along.last()) else {
+        return Err(PointReject::Empty);
+    };
+    if !joined {
+        return Err(PointReject::Disconnected);
+    }
+    Ok((
+        Feature::Edge([s.min(e), s.max(e)]),
+        m,
+        vec![point(s), point(e)],
+    ))
+}
+
+/// The part of segment `p q` inside the convex counter-clockwise polygon `poly` (boundary
+/// included within `eps` on twice the triangle areas), as a parameter interval of the segment.
+fn clip_segment(p: DVec2, q: DVec2, poly: &[DVec2], eps: f64) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    let k = poly.len();
+    for i in 0..k {
+        let (a, b) = (poly[i], poly[(i + 1) % k]);
+        // f(t) = cross(a, b, p + t (q - p)) ≥ -eps, linear in t.
+        let f0 = geom2::cross3(a, b, p) + eps;
+        let f1 = geom2::cross3(a, b, q) + eps;
+        if f0 < 0.0 && f1 < 0.0 {
+            return None;
+        }
+        if f0 < 0.0 {
+            t0 = t0.max(f0 / (f0 - f1));
+        } else if f1 < 0.0 {
+            t1 = t1.min(f0 / (f0 - f1));
+        }
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some((t0, t1))
+}
+
+/// The face-edge or face-vertex pair of face `a` with the part's extreme feature along `-n`.
+fn build_point_pair(
+    poly: &Polyhedron,
+    a: usize,
+    second: Feature,
+    off_b: f64,
+    points: &[DVec3],
+    max_distance: f64,
+) -> Result<FeaturePair, Reject> {
+    let Some(fa) = poly.face(a) else {
+        return Err(Reject::Indices(poly.face_count()));
+    };
+    let n = fa.normal();
+    let off_a = fa.plane().support;
+    let distance = off_a - off_b;
+    if distance <= 0.0 {
+        return Err(Reject::Inward(distance));
+    }
+    if distance > max_distance {
+        return Err(Reject::TooFar(distance));
+    }
+    let frame = grasp_frame(poly, n, off_a, off_b);
+    let to2 = projector(poly, &frame);
+    let origin = frame.origin();
+    let (u, v) = (frame.u(), frame.v());
+    let flat = |p: DVec3| DVec2::new(u.dot(p - origin), v.dot(p - origin));
+    let rings_a: Vec<Vec<DVec2>> = fa
+        .rings()
+        .iter()
+        .map(|r| r.iter().map(|&i| to2(i)).collect())
+        .collect();
+    let polygon_b: Vec<DVec2> = points.iter().map(|p| flat(*p)).collect();
+    let ta: Vec<[DVec2; 3]> = fa.triangles().iter().map(|t| t.map(&to2)).collect();
+    let eps = 1e-12 * fa.area();
+    let (p, q) = match polygon_b.as_slice() {
+        [p] => (*p, *p),
+        [p, q] => (*p, *q),
+        _ => return Err(Reject::NoOverlap(0.0)),
+    };
+    // The feature's projection inside the face: the union of its clips by the face's triangles.
+    let mut intervals: Vec<(f64, f64)> = ta
+        .iter()
+        .filter_map(|t| clip_segment(p, q, t, eps))
+        .collect();
+    intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut merged: Vec<(f64, f64)> = Vec::new();
+    for (t0, t1) in intervals {
+        match merged.last_mut() {
+            Some(last) if t0 <= last.1 => last.1 = last.1.max(t1),
+            _ => merged.push((t0, t1)),
+        }
+    }
+    let overlap: Vec<Vec<DVec2>> = merged
+        .iter()
+        .map(|&(t0, t1)| {
+            if p == q {
+                vec![p]
+            } else {
+                vec![p + (q - p) * t0, p + (q - p) * t1]
+            }
+        })
+        .collect();
+    if overlap.is_empty() {
+        return Err(Reject::NoOverlap(0.0));
+    }
+    let p_grasp_com = DVec2::ZERO;
+    let com_offset = overlap
+        .iter()
+        .map(|piece| geom2::convex_distance(piece, p_grasp_com))
+        .fold(f64::INFINITY, f64::min);
+    Ok(FeaturePair {
+        face_a: a,
+        face_b: a,
+        second,
+        normal: n,
+        distance,
+        frame,
+        polygon_a: rings_a.first().cloned().unwrap_or_default(),
+        polygon_b: polygon_b.clone(),
+        rings_a,
+        rings_b: vec![polygon_b],
+        overlap,
+        overlap_area: 0.0,
+        p_grasp_com,
+        com_offset,
+    })
+}
+
+/// The face-edge and face-vertex pairs of `poly` at most `max_distance` apart, unsorted: every
+/// face large enough for a pad circle of radius `pad_radius` (area at least `π r²`), that is in
+/// no face-face pair (`paired`), against the part's extreme feature along its reversed normal
+/// when that is an edge or a vertex.
+fn point_pairs_within(
+    poly: &Polyhedron,
+    pad_radius: f64,
+    max_distance: f64,
+    paired: &std::collections::HashSet<usize>,
+) -> Vec<FeaturePair> {
+    let min_area = std::f64::consts::PI * pad_radius * pad_radius;
+    let faces: Vec<usize> = (0..poly.face_count())
+        .filter(|f| !paired.contains(f))
+        .filter(|&f| poly.face(f).is_some_and(|x| x.area() >= min_area))
+        .collect();
+    if faces.is_empty() {
+        return Vec::new();
+    }
+    let mut used: Vec<usize> = poly.surface_triangles().iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    let edges = mesh_edges(poly);
+    let tol = EXTREME_TOLERANCE_REL * poly.diameter();
+    let mut pairs = Vec::new();
+    for a in faces {
+        let Some(n) = poly.face_normal(a) else {
+            continue;
+        };
+        let Ok((second, off_b, points)) = extreme_feature(poly.vertices(), &used, &edges, n, tol)
+        else {
+            continue;
+        };
+        if let Ok(p) = build_point_pair(poly, a, second, off_b, &points, max_distance) {
+            pairs.push(p);
+        }
+    }
+    pairs
 }
 
 /// `u` for normal `n`: the object axis most perpendicular to `n` (ties within 1e-9 go to the
@@ -414,22 +751,38 @@ pub fn opposite_face_pairs(poly: &Polyhedron) -> Vec<FeaturePair> {
     pairs
 }
 
-/// The smallest distance of a pair of opposite, overlapping faces (infinite when there is none).
-pub(crate) fn narrowest_opposite_distance(poly: &Polyhedron) -> f64 {
-    pairs_within(poly, f64::INFINITY)
+/// Every feature pair of `poly` (face-face, face-edge and face-vertex) at most
+/// `max_distance` apart, unsorted; `pad_radius` is the finger pad's inscribed radius.
+fn all_pairs_within(poly: &Polyhedron, pad_radius: f64, max_distance: f64) -> Vec<FeaturePair> {
+    let mut pairs = pairs_within(poly, max_distance);
+    let paired: std::collections::HashSet<usize> =
+        pairs.iter().flat_map(|p| [p.face_a, p.face_b]).collect();
+    pairs.extend(point_pairs_within(poly, pad_radius, max_distance, &paired));
+    pairs
+}
+
+/// The smallest distance of a feature pair whatever the gripper's opening (infinite when there
+/// is none): overlapping opposite faces, or a face large enough for `gripper`'s pad against an
+/// opposite edge or vertex.
+pub(crate) fn narrowest_pair_distance(poly: &Polyhedron, gripper: &Gripper) -> f64 {
+    all_pairs_within(poly, gripper.inscribed_radius(), f64::INFINITY)
         .iter()
         .map(|p| p.distance)
         .fold(f64::INFINITY, f64::min)
 }
 
 /// The candidate feature pairs of `poly` that fit `gripper` ([`Gripper::fits`]), ranked best
-/// first. Pairs wider than the gripper's opening are refused before their overlap is computed.
+/// first (see the [crate docs](crate#stability)): face-face pairs, then face-edge and
+/// face-vertex pairs (the part's extreme edge or vertex opposite a face that is in no
+/// face-face pair and whose area is at least that of the pad's inscribed circle). Pairs wider
+/// than the gripper's opening are refused before their overlap is computed.
 pub fn enumerate_feature_pairs(poly: &Polyhedron, gripper: &Gripper) -> Vec<FeaturePair> {
     let max_distance = gripper.max_opening - 2.0 * gripper.clearance;
-    let mut pairs: Vec<FeaturePair> = pairs_within(poly, max_distance)
-        .into_iter()
-        .filter(|p| gripper.fits(p.distance))
-        .collect();
+    let mut pairs: Vec<FeaturePair> =
+        all_pairs_within(poly, gripper.inscribed_radius(), max_distance)
+            .into_iter()
+            .filter(|p| gripper.fits(p.distance))
+            .collect();
     pairs.sort_by_key(FeaturePair::rank_key);
     pairs
 }

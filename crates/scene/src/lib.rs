@@ -84,8 +84,8 @@ mod scene;
 
 pub use error::{SceneError, bounded_number};
 pub use features::{
-    FeaturePair, GraspFrame, MAX_PARALLEL_TOLERANCE_RAD, MIN_OVERLAP_AREA, NORMAL_TOLERANCE_RAD,
-    enumerate_feature_pairs, opposite_face_pairs, pose_grasp_gripper,
+    Feature, FeaturePair, GraspFrame, MAX_PARALLEL_TOLERANCE_RAD, MIN_OVERLAP_AREA,
+    NORMAL_TOLERANCE_RAD, enumerate_feature_pairs, opposite_face_pairs, pose_grasp_gripper,
 };
 pub use gripper::{Finger, Gripper, GripperPart, MIN_GRIPPER_SIZE, PartBox};
 pub use intake::{

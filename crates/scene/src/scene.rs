@@ -10,7 +10,7 @@ use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::error::{SceneError, bounded_number};
-use crate::features::{FeaturePair, enumerate_feature_pairs, narrowest_opposite_distance};
+use crate::features::{FeaturePair, enumerate_feature_pairs, narrowest_pair_distance};
 use crate::gripper::Gripper;
 use crate::intake::{DEFAULT_FLATNESS, IntakeReport, MeshIntake, Progress, StepTime, intake_mesh};
 use crate::mesh;
@@ -992,7 +992,7 @@ impl Scene {
             None => {
                 let pairs = enumerate_feature_pairs(&part.solid, &gripper);
                 if pairs.is_empty() {
-                    let narrowest = narrowest_opposite_distance(&part.solid);
+                    let narrowest = narrowest_pair_distance(&part.solid, &gripper);
                     if !narrowest.is_finite() {
                         let (lo, hi) = crate::polyhedron::bounds(part.solid.vertices());
                         return Err(SceneError::NoOppositeFaces {

@@ -20,8 +20,22 @@ fn gripper() -> Gripper {
     Gripper::load(&fixtures().join("grippers/parallel-jaw.ron")).unwrap()
 }
 
+/// The face-face pairs, as `(face_a, face_b)`.
 fn pairs_of(pairs: &[FeaturePair]) -> Vec<(usize, usize)> {
-    pairs.iter().map(|p| (p.face_a, p.face_b)).collect()
+    pairs
+        .iter()
+        .filter(|p| p.kind() == "face-face")
+        .map(|p| (p.face_a, p.face_b))
+        .collect()
+}
+
+/// The face-edge and face-vertex pairs, in words (`face 3 and edge 0-3`).
+fn point_pairs_of(pairs: &[FeaturePair]) -> Vec<String> {
+    pairs
+        .iter()
+        .filter(|p| p.kind() != "face-face")
+        .map(FeaturePair::label)
+        .collect()
 }
 
 const T_PROFILE: [[f64; 2]; 8] = [
@@ -53,7 +67,7 @@ mod fixtures_load {
             .filter(|p| p.extension().is_some_and(|e| e == "ron"))
             .collect();
         names.sort();
-        assert_eq!(names.len(), 8);
+        assert_eq!(names.len(), 9);
         for p in names {
             let s = Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             assert!(!s.feature_pairs.is_empty());
@@ -102,8 +116,33 @@ mod fixtures_load {
         let s = load("fig1-stability.ron");
         assert_eq!(pairs_of(&s.feature_pairs), [(0, 1), (2, 4)]);
         assert!((s.feature_pairs[0].overlap_area - 0.5 * (0.06 + 0.03) * 0.05).abs() < 1e-12);
+        // The trapezoid's slanted sides against the opposite bottom edges, after the face pairs.
+        assert_eq!(
+            point_pairs_of(&s.feature_pairs),
+            ["face 3 and edge 0-4", "face 5 and edge 1-5"]
+        );
+        assert_eq!(s.feature_pairs[2].kind(), "face-edge");
         let s = load("fig2-kinematics.ron");
         assert_eq!(pairs_of(&s.feature_pairs), [(0, 1)]);
+        assert_eq!(
+            point_pairs_of(&s.feature_pairs),
+            [
+                "face 3 and edge 0-3",
+                "face 4 and edge 1-4",
+                "face 2 and edge 2-5"
+            ]
+        );
+        let s = load("tetrahedron-vertex.ron");
+        assert!(pairs_of(&s.feature_pairs).is_empty());
+        assert_eq!(
+            point_pairs_of(&s.feature_pairs),
+            [
+                "face 0 and vertex 3",
+                "face 1 and vertex 2",
+                "face 2 and vertex 0",
+                "face 3 and vertex 1"
+            ]
+        );
         let s = load("fig3-transit.ron");
         assert_eq!(pairs_of(&s.feature_pairs), [(0, 1), (2, 3), (4, 5)]);
         let s = load("fig4-departure.ron");
@@ -114,6 +153,20 @@ mod fixtures_load {
         let s = load("fig6-sample.ron");
         assert_eq!(s.feature_pairs.len(), 5);
         assert_eq!(pairs_of(&s.feature_pairs)[0], (0, 1));
+        // Boxes, Ts and Ls: every face is in a face-face pair or faces a face.
+        for name in [
+            "fig3-transit.ron",
+            "fig4-departure.ron",
+            "fig5-joint-limits.ron",
+            "fig6-sample.ron",
+            "low-table.ron",
+            "regrasp-turn-over.ron",
+        ] {
+            assert!(
+                point_pairs_of(&load(name).feature_pairs).is_empty(),
+                "{name}"
+            );
+        }
     }
 
     fn intersects(a: &Polyhedron, pa: &DAffine3, b: &Polyhedron, pb: &DAffine3) -> bool {
@@ -421,10 +474,20 @@ mod features {
     }
 
     #[test]
-    fn wedge_has_only_its_triangles() {
+    fn wedge_has_its_triangles_then_face_edge_pairs() {
         let w = Polyhedron::wedge([0.06, 0.04, 0.04], Path::new("t"), "w").unwrap();
         let pairs = enumerate_feature_pairs(&w, &gripper());
         assert_eq!(pairs_of(&pairs), [(0, 1)]);
+        // Slope, back and bottom against the edge opposite each (no two are parallel).
+        assert_eq!(
+            point_pairs_of(&pairs),
+            [
+                "face 3 and edge 0-3",
+                "face 4 and edge 1-4",
+                "face 2 and edge 2-5"
+            ]
+        );
+        assert_eq!(pairs[0].kind(), "face-face");
         let p = &pairs[0];
         assert!((p.overlap_area - 0.5 * 0.06 * 0.04).abs() < 1e-15);
         assert!((p.normal - DVec3::NEG_Y).length() < 1e-15);
@@ -791,7 +854,7 @@ mod validation {
         assert!(matches!(e, SceneError::PartTooWide { .. }), "{e:?}");
         let m = e.to_string();
         assert!(
-            m.contains("part `block`: no pair of opposite faces fits the gripper: the narrowest opposite-face distance is 0.08 m, but the gripper opens at most 0.085 m"),
+            m.contains("part `block`: no pair of opposite faces fits the gripper (nor a face against an opposite edge or vertex): the narrowest feature pair is 0.08 m across, but the gripper opens at most 0.085 m"),
             "{m}"
         );
     }
@@ -1200,7 +1263,13 @@ mod mesh_files {
         // 24 triangles merged back into 2 caps and 7 sides.
         assert_eq!(stl.face_count(), 9);
         same_solid(&stl, &prism);
-        assert_eq!(enumerate_feature_pairs(&stl, &gripper()).len(), 4);
+        let pairs = enumerate_feature_pairs(&stl, &gripper());
+        assert_eq!(pairs_of(&pairs).len(), 4);
+        // The groove's slopes against the block's bottom edges.
+        assert_eq!(
+            point_pairs_of(&pairs),
+            ["face 5 and edge 1-9", "face 6 and edge 0-7"]
+        );
     }
 
     #[test]
