@@ -494,6 +494,17 @@ impl<'p, 'a> Run<'p, 'a> {
             Some(_) => String::new(),
             None => {
                 let mut reason = self.reason(stage, last.as_ref());
+                if stage == Stage::NoGraspRegion && pair.kind() != "face-face" {
+                    reason = format!(
+                        "no grasp region: the inscribed finger circle fits inside face {} while meeting the {} nowhere",
+                        pair.face_a,
+                        if pair.kind() == "face-edge" {
+                            "edge's projection"
+                        } else {
+                            "vertex's projection"
+                        }
+                    );
+                }
                 if exact_exhausted {
                     reason = format!(
                         "{reason} (the exact probes of the configurations the rasters block stopped at SearchOptions::max_exact_probes = {})",

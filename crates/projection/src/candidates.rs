@@ -121,6 +121,8 @@ pub fn segment_box_distance(a: DVec2, b: DVec2, lo: DVec2, hi: DVec2) -> f64 {
         .min(from_corners)
 }
 
+// The reference of `FaceIndex` (all edges), for tests.
+#[cfg(test)]
 /// Distance from the box `[lo, hi]` to the boundary of the face bounded by `rings`.
 fn boundary_distance(rings: &[Vec<DVec2>], lo: DVec2, hi: DVec2) -> f64 {
     rings
@@ -132,15 +134,125 @@ fn boundary_distance(rings: &[Vec<DVec2>], lo: DVec2, hi: DVec2) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+// The reference of `FaceIndex` (all edges), for tests.
+#[cfg(test)]
 /// Whether every point of the box lies at least `r` inside the face (`r > 0`): the box's
 /// centre is inside and the box keeps `r` from every edge of every ring.
 fn box_deep_inside(rings: &[Vec<DVec2>], lo: DVec2, hi: DVec2, r: f64) -> bool {
     point_in_ring(rings, 0.5 * (lo + hi)) && boundary_distance(rings, lo, hi) >= r
 }
 
+// The reference of `FaceIndex` (all edges), for tests.
+#[cfg(test)]
 /// Whether every point of the box lies farther than `r` from the face (inside included).
 fn box_far_outside(rings: &[Vec<DVec2>], lo: DVec2, hi: DVec2, r: f64) -> bool {
     !point_in_ring(rings, 0.5 * (lo + hi)) && boundary_distance(rings, lo, hi) > r
+}
+
+/// A face's ring edges bucketed by the frame's cell rows, for the per-cell tests of the
+/// candidate regions: the bucket of row `j` holds every edge whose y-range comes within
+/// `reach` of the row (one row of slack each side), so a test at distance at most `reach` from
+/// a box in row `j`, and the crossing-number test at a point of row `j`, see every edge that
+/// can matter. The answers are those of the tests over all edges (`box_deep_inside`,
+/// `box_far_outside`, kept as the tests' reference); only edges farther than `reach` are
+/// skipped.
+struct FaceIndex<'a> {
+    rings: &'a [Vec<DVec2>],
+    edges: Vec<[DVec2; 2]>,
+    rows: Vec<Vec<u32>>,
+    reach: f64,
+}
+
+impl<'a> FaceIndex<'a> {
+    fn new(rings: &'a [Vec<DVec2>], frame: &Frame, reach: f64) -> Self {
+        let height = frame.height as usize;
+        let mut edges = Vec::new();
+        let mut rows: Vec<Vec<u32>> = vec![Vec::new(); height];
+        let row = |y: f64| ((y - frame.origin[1]) / frame.cell).floor();
+        for ring in rings {
+            let n = ring.len();
+            for k in 0..n {
+                let (a, b) = (ring[k], ring[(k + 1) % n]);
+                let index = u32::try_from(edges.len()).unwrap_or(u32::MAX);
+                edges.push([a, b]);
+                let lo = row(a.y.min(b.y) - reach) - 1.0;
+                let hi = row(a.y.max(b.y) + reach) + 1.0;
+                if !(lo.is_finite() && hi.is_finite()) {
+                    // Non-finite coordinates: the edge goes to every row (tests stay exact).
+                    rows.iter_mut().for_each(|r| r.push(index));
+                    continue;
+                }
+                let j0 = lo.clamp(0.0, height as f64) as usize;
+                let j1 = (hi + 1.0).clamp(0.0, height as f64) as usize;
+                for r in rows.get_mut(j0..j1).into_iter().flatten() {
+                    r.push(index);
+                }
+            }
+        }
+        FaceIndex {
+            rings,
+            edges,
+            rows,
+            reach,
+        }
+    }
+
+    fn row_edges(&self, j: i64) -> impl Iterator<Item = &[DVec2; 2]> {
+        usize::try_from(j)
+            .ok()
+            .and_then(|j| self.rows.get(j))
+            .into_iter()
+            .flatten()
+            .filter_map(|&e| self.edges.get(e as usize))
+    }
+
+    /// Whether `p`, a point of row `j`, lies inside the face (as [`point_in_ring`] over all
+    /// edges).
+    fn inside(&self, j: i64, p: DVec2) -> bool {
+        let mut inside = false;
+        for [a, b] in self.row_edges(j) {
+            if (a.y > p.y) != (b.y > p.y) {
+                let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+                if x > p.x {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
+    }
+
+    /// Whether some edge comes within `r ≤ reach` of the box `[lo, hi]` of row `j`: closer
+    /// than `r` (`strict`) or at most `r`.
+    fn near(&self, j: i64, lo: DVec2, hi: DVec2, r: f64, strict: bool) -> bool {
+        debug_assert!(r <= self.reach);
+        self.row_edges(j).any(|[a, b]| {
+            // The edge's box farther than r from the cell: the edge is too.
+            let elo = a.min(*b);
+            let ehi = a.max(*b);
+            let gap = (elo - hi).max(lo - ehi).max(DVec2::ZERO).length();
+            if gap > r {
+                return false;
+            }
+            let d = segment_box_distance(*a, *b, lo, hi);
+            if strict { d < r } else { d <= r }
+        })
+    }
+
+    /// Whether every point of the box `[lo, hi]` of row `j` lies at least `r ≤ reach` inside
+    /// the face.
+    fn deep_inside(&self, j: i64, lo: DVec2, hi: DVec2, r: f64) -> bool {
+        self.inside(j, 0.5 * (lo + hi)) && !self.near(j, lo, hi, r, true)
+    }
+
+    /// Whether every point of the box `[lo, hi]` of row `j` lies farther than `r ≤ reach`
+    /// from the face.
+    fn far_outside(&self, j: i64, lo: DVec2, hi: DVec2, r: f64) -> bool {
+        !self.inside(j, 0.5 * (lo + hi)) && !self.near(j, lo, hi, r, false)
+    }
+
+    fn is_empty(&self) -> bool {
+        self.rings.is_empty()
+    }
 }
 
 /// The cell `(i, j)` of `frame` as a box in grasp-plane metres.
@@ -199,11 +311,15 @@ pub fn grasp_candidates(
         return out.build();
     }
     let (i0, i1, j0, j1) = cells_over(frame, lo, hi);
+    let (ia, ib) = (
+        FaceIndex::new(face_a, frame, inscribed_radius),
+        FaceIndex::new(face_b, frame, inscribed_radius),
+    );
     for j in j0..j1 {
         for i in i0..i1 {
             let (blo, bhi) = cell_box(frame, i, j);
-            if box_deep_inside(face_a, blo, bhi, inscribed_radius)
-                && box_deep_inside(face_b, blo, bhi, inscribed_radius)
+            if ia.deep_inside(j, blo, bhi, inscribed_radius)
+                && ib.deep_inside(j, blo, bhi, inscribed_radius)
             {
                 out.push_cell(i, j);
             }
@@ -273,6 +389,7 @@ pub fn grasp_candidates_touching(
         return out.build();
     }
     let (i0, i1, j0, j1) = cells_over(frame, lo, hi);
+    let ia = FaceIndex::new(face_a, frame, r);
     for j in j0..j1 {
         for i in i0..i1 {
             let (blo, bhi) = cell_box(frame, i, j);
@@ -280,7 +397,7 @@ pub fn grasp_candidates_touching(
             let touching = corners
                 .iter()
                 .all(|c| point_segment_distance(*c, p, q) <= r);
-            if touching && box_deep_inside(face_a, blo, bhi, r) {
+            if touching && ia.deep_inside(j, blo, bhi, r) {
                 out.push_cell(i, j);
             }
         }
@@ -308,12 +425,16 @@ pub fn approach_candidates(
     if lo.x <= hi.x {
         let grow = DVec2::splat(r + frame.cell);
         let (i0, i1, j0, j1) = cells_over(frame, lo - grow, hi + grow);
+        let faces = [
+            FaceIndex::new(face_a, frame, r),
+            FaceIndex::new(face_b, frame, r),
+        ];
         for j in j0..j1 {
             for i in i0..i1 {
                 let (blo, bhi) = cell_box(frame, i, j);
-                let clear = [face_a, face_b]
+                let clear = faces
                     .iter()
-                    .all(|f| f.is_empty() || box_far_outside(f, blo, bhi, r));
+                    .all(|f| f.is_empty() || f.far_outside(j, blo, bhi, r));
                 if !clear {
                     near_faces.push_cell(i, j);
                 }
@@ -432,6 +553,55 @@ mod tests {
         assert!(kept > 800, "{kept}");
         // Next to the faces (2 mm beyond the radius at the cell's far side) cells are kept.
         assert!(c.contains(0, 0));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// The row-bucketed face tests equal the tests over every edge, cell by cell, on
+        /// random star-shaped faces (with a hole half the time), radii and frames.
+        #[test]
+        fn face_index_matches_all_edges(
+            radii in proptest::collection::vec(0.2f64..1.0, 3..40),
+            hole in proptest::bool::ANY,
+            r in 0.0f64..0.4,
+            cell in 0.03f64..0.3,
+            ox in -1.5f64..-1.0,
+        ) {
+            let n = radii.len();
+            let ring: Vec<DVec2> = radii
+                .iter()
+                .enumerate()
+                .map(|(k, rad)| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    DVec2::new(a.cos(), a.sin()) * *rad
+                })
+                .collect();
+            let mut rings = vec![ring];
+            if hole {
+                rings.push(vec![
+                    DVec2::new(-0.1, -0.1),
+                    DVec2::new(-0.1, 0.1),
+                    DVec2::new(0.1, 0.1),
+                    DVec2::new(0.1, -0.1),
+                ]);
+            }
+            let cells = (3.0 / cell).ceil() as u32;
+            let frame = Frame::new([ox, -1.4], cell, cells, cells).unwrap();
+            let index = FaceIndex::new(&rings, &frame, r);
+            for j in 0..i64::from(cells) {
+                for i in 0..i64::from(cells) {
+                    let (lo, hi) = cell_box(&frame, i, j);
+                    proptest::prop_assert_eq!(
+                        index.deep_inside(j, lo, hi, r),
+                        box_deep_inside(&rings, lo, hi, r)
+                    );
+                    proptest::prop_assert_eq!(
+                        index.far_outside(j, lo, hi, r),
+                        box_far_outside(&rings, lo, hi, r)
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -29,6 +29,16 @@
 //! whose projections along the normal overlap by at least [`MIN_OVERLAP_AREA`] (holes excluded). For a gripper, a pair fits when `distance + 2 · clearance ≤
 //! max_opening` ([`Gripper::fits`]).
 //!
+//! A face may also be paired with an edge or a vertex ([`Feature`]; the paper: "at least one of
+//! the features should be an object face"): for a face in no face-face pair whose area is at
+//! least that of the finger pad's inscribed circle, the part's extreme set along the face's
+//! reversed normal (vertices within `1e-9 ×` the diameter of the smallest `n · p`) when it is
+//! one vertex, or collinear vertices joined by mesh edges (an edge perpendicular to `n`). The
+//! `+x` finger's pad lies on the face, the `-x` finger's touches the edge or vertex, the gripper
+//! closes along the face's normal; `distance` runs from the face's support plane to the
+//! feature, `face_b == face_a`, `rings_b` is the projected segment or point and `overlap` its
+//! part inside the face.
+//!
 //! Its [`GraspFrame`] (object ← grasp):
 //! - `n` (grasp z) is the outward unit normal of `face_a`;
 //! - `u` (grasp x) is the object-frame axis (x, y, z, in that order of preference on ties within
@@ -46,9 +56,10 @@
 //! # Stability (the paper's constraint 2)
 //!
 //! Pairs are ranked best first by overlap area (larger resists twisting better; compared in
-//! units of `1e-12 m²`), then by the distance from the projected centre of mass to the overlap
+//! units of `1e-12 m²`; 0 for face-edge and face-vertex pairs, which therefore follow every
+//! face-face pair), then by the distance from the projected centre of mass to the overlap
 //! region (smaller means less gravity torque about the grasp axis; `1e-9 m` units), then by
-//! face indices. Within a pair, [`FeaturePair::stability`] of a grasp point is minus its
+//! kind (face-face, face-edge, face-vertex), then by face indices and the second feature. Within a pair, [`FeaturePair::stability`] of a grasp point is minus its
 //! distance to the projected centre of mass: 0 is best, more negative is worse.
 //!
 //! # Example
