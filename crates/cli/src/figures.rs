@@ -11,7 +11,6 @@ use handey_planner::{Config, PairDetail, PlanOutcome, Planner, SegmentName, slic
 use handey_render::{Fill, Panel, Sheet, Stroke};
 use handey_scanline::{Polygon, Region};
 use handey_scene::{GripperPart, Scene};
-use handey_world::Placement;
 
 use crate::style::{ARM, FACE, GRASP, OBSTACLE, segment_colour};
 
@@ -417,21 +416,14 @@ pub fn constraints_everywhere(
     }
     let c = &plan.candidate;
     let k = slice_of(c.grasp.theta, d.resolution.theta_slices as usize);
-    for (pi, (phase, b)) in [
-        (Placement::Pickup, c.branch_pickup),
-        (Placement::Putdown, c.branch_putdown),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if let Ok((kinematic, arm)) = planner.constraints_over_window(&d.pair, phase, k, b) {
+    let slices = [(k, c.branch_pickup), (k, c.branch_putdown)];
+    if let Ok(both) = planner.constraints_over_window_both(&d.pair, &d.projection, slices) {
+        for (slot, (kinematic, arm)) in out.iter_mut().zip(both) {
             let mut r = Region::empty(d.projection.frame.width, d.projection.frame.height);
             for part in [kinematic, arm].into_iter().flatten() {
                 r.union_with(&part);
             }
-            if let Some(slot) = out.get_mut(pi) {
-                *slot = Some(r);
-            }
+            *slot = Some(r);
         }
     }
     out

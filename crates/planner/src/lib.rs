@@ -60,7 +60,7 @@ pub use kinematic::KinematicStats;
 pub use motion::{MotionFailure, MotionOptions, Segment, SegmentCheck, SegmentKind, SegmentName};
 pub use plan::{
     ArmInputs, CspaceDump, GraspMotionFailure, PairDetail, PlanOptions, PlanOutcome, Planned,
-    Planner, tool_spec,
+    Planner, WindowConstraints, tool_spec,
 };
 pub use report::{PlanReport, to_json};
 pub use search::{Candidate, Config, GraspOrder, SearchOptions, Stage};

@@ -747,6 +747,52 @@ impl Planner<'_> {
         Ok((kinematic, arm))
     }
 
+    /// [`Planner::constraints_over_window`] at both phases at once (`slices`: the θ slice and
+    /// branch at pickup, then at putdown) with the pair's projection as the planner built it
+    /// (`PairDetail::projection`): the worlds and the arm's joint regions are built once.
+    ///
+    /// # Errors
+    /// As [`Planner::constraints_over_window`].
+    pub fn constraints_over_window_both(
+        &self,
+        pair: &FeaturePair,
+        projection: &GraspPlaneProjection,
+        slices: [(usize, usize); 2],
+    ) -> Result<[WindowConstraints; 2], PlannerError> {
+        let scene = self.scene;
+        let n = scene.resolution.theta_slices as usize;
+        let Some(arm) = &self.arm else {
+            return Ok([(None, None), (None, None)]);
+        };
+        if slices.iter().any(|&(k, _)| k >= n) {
+            return Err(PlannerError::Internal {
+                what: "slice index out of range",
+            });
+        }
+        let worlds = Worlds::new(scene)?;
+        let mut arm_spaces = self.arm_spaces(&worlds)?;
+        let poses = [
+            scene.part.pickup.to_affine() * pair.frame.pose_object_grasp,
+            scene.part.putdown.to_affine() * pair.frame.pose_object_grasp,
+        ];
+        let mut constraints =
+            RobotConstraints::new(scene, arm, projection, poses, n, arm_spaces.as_mut());
+        if slices.iter().any(|&(_, b)| b >= constraints.branches()) {
+            return Err(PlannerError::Internal {
+                what: "branch index out of range",
+            });
+        }
+        let (w, h) = (projection.frame.width, projection.frame.height);
+        let everywhere = handey_scanline::Region::empty(w, h).complement();
+        let mut out = [(None, None), (None, None)];
+        for (slot, (phase, (k, b))) in out.iter_mut().zip(Placement::ENDS.into_iter().zip(slices)) {
+            let kinematic = constraints.kinematic_within(phase, k, b, &everywhere)?;
+            let arm = constraints.arm_within(phase, k, b, &everywhere)?;
+            *slot = (kinematic, arm);
+        }
+        Ok(out)
+    }
+
     fn build_cspace(
         &self,
         pair: &FeaturePair,
@@ -818,6 +864,13 @@ impl Planner<'_> {
         })
     }
 }
+
+/// The kinematic and the arm-collision constraint of one slice and branch over the whole
+/// window (see [`Planner::constraints_over_window`]).
+pub type WindowConstraints = (
+    Option<handey_scanline::Region>,
+    Option<handey_scanline::Region>,
+);
 
 /// The stages of one pair's C-space (see [`Planner::cspace_dump`]).
 #[derive(Debug, Clone)]
