@@ -9,7 +9,7 @@
 use glam::{DAffine3, DVec2, DVec3};
 use handey_planner::{PlanOptions, PlanOutcome, Planner, VerifyOptions};
 use handey_scene::{Feature, FeaturePair, GripperPart, Scene, pose_grasp_gripper};
-use handey_world::{Placement, Worlds};
+use handey_world::Worlds;
 use parry3d_f64::query::intersection_test;
 use parry3d_f64::shape::Cuboid;
 
@@ -290,7 +290,6 @@ fn a_tetrahedron_plans_with_the_robot() {
     assert_eq!(pair.kind(), "face-vertex");
     let g = plan.candidate.grasp;
     check_point_grasp(&scene, pair, [g.x, g.y, g.theta]);
-    let _ = Placement::Pickup;
 }
 
 /// The verifier refuses a face-vertex grasp moved off the vertex: the pad no longer touches
