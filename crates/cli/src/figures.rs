@@ -11,7 +11,6 @@ use handey_planner::{Config, PairDetail, PlanOutcome, Planner, SegmentName, slic
 use handey_render::{Fill, Panel, Sheet, Stroke};
 use handey_scanline::{Polygon, Region};
 use handey_scene::{GripperPart, Scene};
-use handey_world::Placement;
 
 use crate::style::{ARM, FACE, GRASP, OBSTACLE, segment_colour};
 
@@ -405,31 +404,29 @@ pub fn constraints_everywhere(
     scene: &Scene,
     outcome: &PlanOutcome,
 ) -> [Option<Region>; 2] {
+    let mut out = [None, None];
     let Some(plan) = &outcome.plan else {
-        return [None, None];
+        return out;
     };
     let Some(d) = outcome.pairs.get(plan.pair) else {
-        return [None, None];
+        return out;
     };
     if d.resolution != scene.resolution {
-        return [None, None];
+        return out;
     }
     let c = &plan.candidate;
     let k = slice_of(c.grasp.theta, d.resolution.theta_slices as usize);
-    // The two phases are independent: one per core.
-    let phase = |phase: Placement, b: usize| {
-        let (kinematic, arm) = planner.constraints_over_window(&d.pair, phase, k, b).ok()?;
-        let mut r = Region::empty(d.projection.frame.width, d.projection.frame.height);
-        for part in [kinematic, arm].into_iter().flatten() {
-            r.union_with(&part);
+    let slices = [(k, c.branch_pickup), (k, c.branch_putdown)];
+    if let Ok(both) = planner.constraints_over_window_both(&d.pair, &d.projection, slices) {
+        for (slot, (kinematic, arm)) in out.iter_mut().zip(both) {
+            let mut r = Region::empty(d.projection.frame.width, d.projection.frame.height);
+            for part in [kinematic, arm].into_iter().flatten() {
+                r.union_with(&part);
+            }
+            *slot = Some(r);
         }
-        Some(r)
-    };
-    let (pickup, putdown) = rayon::join(
-        || phase(Placement::Pickup, c.branch_pickup),
-        || phase(Placement::Putdown, c.branch_putdown),
-    );
-    [pickup, putdown]
+    }
+    out
 }
 
 /// The gripper's outline at the grasp and, dashed, at the approach point (`pickup`) or the

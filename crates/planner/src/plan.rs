@@ -494,6 +494,17 @@ impl<'p, 'a> Run<'p, 'a> {
             Some(_) => String::new(),
             None => {
                 let mut reason = self.reason(stage, last.as_ref());
+                if stage == Stage::NoGraspRegion && pair.kind() != "face-face" {
+                    reason = format!(
+                        "no grasp region: the inscribed finger circle fits inside face {} while meeting the {} nowhere",
+                        pair.face_a,
+                        if pair.kind() == "face-edge" {
+                            "edge's projection"
+                        } else {
+                            "vertex's projection"
+                        }
+                    );
+                }
                 if exact_exhausted {
                     reason = format!(
                         "{reason} (the exact probes of the configurations the rasters block stopped at SearchOptions::max_exact_probes = {})",
@@ -592,10 +603,8 @@ impl GraspCheck<'_, '_> {
         self.verify_ms += ms(tv);
         self.verified += 1;
         if let Some(f) = v.paths.iter().find_map(|p| p.failure.clone()) {
-            self.verification_failures.push(format!(
-                "faces {}-{}: {f}",
-                self.pair.face_a, self.pair.face_b
-            ));
+            self.verification_failures
+                .push(format!("{}: {f}", self.pair.label()));
         }
         let mut ok = v.passed;
         let mut segments = Vec::new();
@@ -738,6 +747,53 @@ impl Planner<'_> {
         Ok((kinematic, arm))
     }
 
+    /// [`Planner::constraints_over_window`] at both phases at once (`slices`: the θ slice and
+    /// branch at pickup, then at putdown) with the pair's projection as the planner built it
+    /// (`PairDetail::projection`): the worlds and the arm's joint regions are built once.
+    ///
+    /// # Errors
+    /// As [`Planner::constraints_over_window`].
+    pub fn constraints_over_window_both(
+        &self,
+        pair: &FeaturePair,
+        projection: &GraspPlaneProjection,
+        slices: [(usize, usize); 2],
+    ) -> Result<[WindowConstraints; 2], PlannerError> {
+        let scene = self.scene;
+        let n = scene.resolution.theta_slices as usize;
+        let Some(arm) = &self.arm else {
+            return Ok([(None, None), (None, None)]);
+        };
+        if slices.iter().any(|&(k, _)| k >= n) {
+            return Err(PlannerError::Internal {
+                what: "slice index out of range",
+            });
+        }
+        let worlds = Worlds::new(scene)?;
+        let mut arm_spaces = self.arm_spaces(&worlds)?;
+        let poses = [
+            scene.part.pickup.to_affine() * pair.frame.pose_object_grasp,
+            scene.part.putdown.to_affine() * pair.frame.pose_object_grasp,
+        ];
+        let mut constraints =
+            RobotConstraints::new(scene, arm, projection, poses, n, arm_spaces.as_mut());
+        if slices.iter().any(|&(_, b)| b >= constraints.branches()) {
+            return Err(PlannerError::Internal {
+                what: "branch index out of range",
+            });
+        }
+        let (w, h) = (projection.frame.width, projection.frame.height);
+        let everywhere = handey_scanline::Region::empty(w, h).complement();
+        let mut out = [(None, None), (None, None)];
+        for (slot, (phase, (k, b))) in out.iter_mut().zip(Placement::ENDS.into_iter().zip(slices)) {
+            // One branch only: only its interval IK (see `kinematic_branch_within`).
+            let kinematic = Some(constraints.kinematic_branch_within(phase, k, b, &everywhere)?);
+            let arm = constraints.arm_within(phase, k, b, &everywhere)?;
+            *slot = (kinematic, arm);
+        }
+        Ok(out)
+    }
+
     fn build_cspace(
         &self,
         pair: &FeaturePair,
@@ -809,6 +865,13 @@ impl Planner<'_> {
         })
     }
 }
+
+/// The kinematic and the arm-collision constraint of one slice and branch over the whole
+/// window (see [`Planner::constraints_over_window`]).
+pub type WindowConstraints = (
+    Option<handey_scanline::Region>,
+    Option<handey_scanline::Region>,
+);
 
 /// The stages of one pair's C-space (see [`Planner::cspace_dump`]).
 #[derive(Debug, Clone)]
