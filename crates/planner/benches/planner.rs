@@ -8,7 +8,7 @@
 use std::sync::OnceLock;
 
 use handey_kinematics::{Robot, Table, TableSettings};
-use handey_planner::baseline::sampling_baseline;
+use handey_planner::baseline::{Sampling, sampling_baseline};
 use handey_planner::{ArmInputs, ArmModel, PlanOptions, Planner, tool_spec};
 use handey_scene::Scene;
 use handey_world::{Placement, World};
@@ -116,6 +116,7 @@ fn main() {
         n,
         1,
         0.05,
+        Sampling::Exhaustive,
     );
     println!(
         "fig6-sample, pair {}-{}: planner feasible = {}, grasp (cell, slice) free at both ends: {grasps}; \
@@ -222,9 +223,21 @@ fn full_cspace_gripper_only() -> usize {
 }
 
 /// The sampling baseline on the same grid and slices (IK and parry at both ends, straight
-/// approach and departure of 5 cm checked every millimetre).
+/// approach and departure of 5 cm checked every millimetre): every sample, as certifying
+/// "no plan" needs.
 #[divan::bench(sample_count = 3)]
 fn sampling_baseline_same_grid() -> usize {
+    sampler(Sampling::Exhaustive)
+}
+
+/// The same sampler stopping at its first feasible grasp (no stability order, no verification
+/// of the path between samples): the fastest a sampler can say "a plan exists".
+#[divan::bench(sample_count = 10)]
+fn first_hit_sampler_same_grid() -> usize {
+    sampler(Sampling::FirstHit)
+}
+
+fn sampler(sampling: Sampling) -> usize {
     let f = fixture();
     let planner = Planner::new(&f.scene, None, PlanOptions::default());
     let pair = planner.feature_pairs().unwrap().remove(0);
@@ -248,6 +261,7 @@ fn sampling_baseline_same_grid() -> usize {
         n,
         1,
         0.05,
+        sampling,
     )
     .feasible
 }

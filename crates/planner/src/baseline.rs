@@ -13,7 +13,7 @@ use crate::verify::ArmModel;
 use handey_world::World;
 
 /// What the baseline found.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct BaselineResult {
     /// Grasps sampled (grasp-candidate cells × θ slices).
     pub sampled: usize,
@@ -21,10 +21,22 @@ pub struct BaselineResult {
     pub grasp_ok: usize,
     /// Of those, grasps with a collision-free straight approach and departure.
     pub feasible: usize,
+    /// The first feasible grasp in sampling order (cells row by row, then θ slices).
+    pub first: Option<Config>,
+}
+
+/// How far the baseline samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sampling {
+    /// Every sample (what certifying "no plan" takes).
+    Exhaustive,
+    /// Stops at the first feasible grasp (the fastest a sampler can answer "a plan exists").
+    FirstHit,
 }
 
 /// Runs the baseline on the grasp-candidate cells of `projection` (every `stride`-th cell in
-/// x and y) at the centres of `num_slices` θ slices. The straight approach and departure
+/// x and y) at the centres of `num_slices` θ slices, every sample or up to the first feasible
+/// one (`sampling`). The straight approach and departure
 /// retreat `retreat` metres along the gripper's −z (towards the flange), checked every 1 mm.
 #[allow(clippy::too_many_arguments)]
 pub fn sampling_baseline(
@@ -36,6 +48,7 @@ pub fn sampling_baseline(
     num_slices: usize,
     stride: usize,
     retreat: f64,
+    sampling: Sampling,
 ) -> BaselineResult {
     let mut out = BaselineResult::default();
     let frame = projection.frame;
@@ -103,9 +116,43 @@ pub fn sampling_baseline(
                 });
                 if line_free {
                     out.feasible += 1;
+                    out.first.get_or_insert(g);
+                    if sampling == Sampling::FirstHit {
+                        return out;
+                    }
                 }
             }
         }
     }
     out
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// The first-hit sampler stops at the exhaustive sampler's first feasible grasp, having
+    /// sampled no more.
+    #[test]
+    fn first_hit_stops_at_the_exhaustive_samplers_first_grasp() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig6-sample.ron"
+        );
+        let scene = Scene::load(std::path::Path::new(path)).unwrap();
+        let pair = &scene.feature_pairs[0];
+        let projection = handey_projection::project(&scene, pair).unwrap();
+        let worlds = [
+            World::new(&scene, handey_world::Placement::Pickup).unwrap(),
+            World::new(&scene, handey_world::Placement::Putdown).unwrap(),
+        ];
+        let run = |s| sampling_baseline(&scene, pair, &projection, &worlds, None, 8, 3, 0.03, s);
+        let all = run(Sampling::Exhaustive);
+        let first = run(Sampling::FirstHit);
+        assert!(all.feasible > 1, "{all:?}");
+        assert_eq!(first.feasible, 1);
+        assert_eq!(first.first, all.first);
+        assert!(first.sampled < all.sampled, "{first:?} {all:?}");
+    }
 }
