@@ -1,4 +1,4 @@
-//! Benchmarks: FK, IK over all branches, and the orientation-range table query.
+//! Benchmarks: FK, IK over all branches, the orientation-range table query and load.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use divan::black_box;
@@ -161,4 +161,30 @@ fn table_query(bencher: divan::Bencher) {
         let (p, x, y, t) = &planes[i];
         table.reach(p, black_box(*x), black_box(*y), black_box(*t))
     });
+}
+
+/// `Table::load` of a default-settings PUMA table (built once and saved to a temporary folder):
+/// what a plan pays before its first table query (read, checks, hash, decode, index).
+#[divan::bench(sample_count = 40, sample_size = 1)]
+fn table_load(bencher: divan::Bencher) {
+    use handey_kinematics::{Table, TableSettings, ToolSpec};
+    let robot = puma();
+    let tool = ToolSpec {
+        name: "bench".into(),
+        fingerprint: "bench".into(),
+        source: "bench".into(),
+        pose_flange_gripper: bench_tool(),
+    };
+    let settings = TableSettings::default();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("default.table");
+    Table::build(&robot, &tool, &settings, |_| {})
+        .unwrap()
+        .save(&path)
+        .unwrap();
+    eprintln!(
+        "table_load: {} bytes",
+        std::fs::metadata(&path).unwrap().len()
+    );
+    bencher.bench_local(|| Table::load(black_box(&path), &robot, &tool, Some(&settings)).unwrap());
 }
