@@ -46,6 +46,13 @@ impl NormalIndex {
 
     /// Builds the index with a known [`covering_estimate`] of `normals` (skips the estimate,
     /// the costly part).
+    ///
+    /// A bucket's candidates are the normals within its radius plus the padded covering radius
+    /// of its centre. Two shortcuts give the same lists as testing every normal against every
+    /// bucket (what a table load paid, 0.7 ms for 256 normals): the buckets of one z band are
+    /// the band's first bucket turned about z, so they share its radius; and a normal within
+    /// angle ρ of the centre has its polar angle within ρ of the centre's, so only the normals
+    /// in that band of heights (a binary search in the normals sorted by z) are tested.
     pub fn with_covering(normals: Vec<DVec3>, covering: f64) -> Self {
         let count = normals.len().max(1);
         let z_bins = ((count as f64).sqrt().ceil() as usize).max(2);
@@ -53,18 +60,40 @@ impl NormalIndex {
         // A direction's nearest normal is within bucket radius + covering radius of the bucket
         // centre; the estimate is padded.
         let covering = covering * 1.5 + 1e-6;
+        // Non-finite normals never pass the test below; left out, the heights sort totally.
+        let mut by_z: Vec<(f64, u32)> = normals
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.is_finite())
+            .map(|(k, n)| (n.z, k as u32))
+            .collect();
+        by_z.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut starts = Vec::with_capacity(z_bins * phi_bins + 1);
         let mut candidates = Vec::new();
         starts.push(0);
         for iz in 0..z_bins {
+            let (_, radius) = bucket_centre_radius(iz, 0, z_bins, phi_bins);
+            let reach = (radius + covering).min(std::f64::consts::PI);
+            let cos_reach = reach.cos();
             for ip in 0..phi_bins {
-                let (centre, radius) = bucket_centre_radius(iz, ip, z_bins, phi_bins);
-                let reach = (radius + covering).min(std::f64::consts::PI);
-                let cos_reach = reach.cos();
-                for (k, n) in normals.iter().enumerate() {
-                    if n.dot(centre) >= cos_reach {
-                        candidates.push(k as u32);
+                let centre = bucket_centre(iz, ip, z_bins, phi_bins);
+                let polar = centre.z.clamp(-1.0, 1.0).acos();
+                // Heights of the polar band (padded for rounding).
+                let z_lo = (polar + reach).min(std::f64::consts::PI).cos() - 1e-9;
+                let z_hi = (polar - reach).max(0.0).cos() + 1e-9;
+                let lo = by_z.partition_point(|p| p.0 < z_lo);
+                let hi = by_z.partition_point(|p| p.0 <= z_hi).max(lo);
+                let first = candidates.len();
+                for &(_, k) in by_z.get(lo..hi).unwrap_or(&[]) {
+                    if normals
+                        .get(k as usize)
+                        .is_some_and(|n| n.dot(centre) >= cos_reach)
+                    {
+                        candidates.push(k);
                     }
+                }
+                if let Some(bucket) = candidates.get_mut(first..) {
+                    bucket.sort_unstable();
                 }
                 starts.push(candidates.len() as u32);
             }
@@ -143,17 +172,34 @@ fn bucket_of(n: DVec3, z_bins: usize, phi_bins: usize) -> usize {
     iz * phi_bins + ip
 }
 
+/// Height of the bucket edge `t` (in bucket units) of a grid of `z_bins` bands.
+fn z_at(t: f64, z_bins: usize) -> f64 {
+    1.0 - 2.0 * t / z_bins as f64
+}
+
+/// Azimuth of the bucket edge `t` (in bucket units) of a grid of `phi_bins` sectors.
+fn phi_at(t: f64, phi_bins: usize) -> f64 {
+    t / phi_bins as f64 * std::f64::consts::TAU
+}
+
+/// The unit vector at height `z` and azimuth `phi`.
+fn dir(z: f64, phi: f64) -> DVec3 {
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    DVec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+/// A bucket's centre direction.
+fn bucket_centre(iz: usize, ip: usize, z_bins: usize, phi_bins: usize) -> DVec3 {
+    let (z0, z1) = (z_at(iz as f64, z_bins), z_at(iz as f64 + 1.0, z_bins));
+    let (p0, p1) = (phi_at(ip as f64, phi_bins), phi_at(ip as f64 + 1.0, phi_bins));
+    dir(0.5 * (z0 + z1), 0.5 * (p0 + p1)).normalize()
+}
+
 /// A bucket's centre direction and an upper bound of the angle to any direction in it.
 fn bucket_centre_radius(iz: usize, ip: usize, z_bins: usize, phi_bins: usize) -> (DVec3, f64) {
-    let z_at = |t: f64| 1.0 - 2.0 * t / z_bins as f64;
-    let phi_at = |t: f64| t / phi_bins as f64 * std::f64::consts::TAU;
-    let dir = |z: f64, phi: f64| {
-        let r = (1.0 - z * z).max(0.0).sqrt();
-        DVec3::new(r * phi.cos(), r * phi.sin(), z)
-    };
-    let (z0, z1) = (z_at(iz as f64), z_at(iz as f64 + 1.0));
-    let (p0, p1) = (phi_at(ip as f64), phi_at(ip as f64 + 1.0));
-    let centre = dir(0.5 * (z0 + z1), 0.5 * (p0 + p1)).normalize();
+    let (z0, z1) = (z_at(iz as f64, z_bins), z_at(iz as f64 + 1.0, z_bins));
+    let (p0, p1) = (phi_at(ip as f64, phi_bins), phi_at(ip as f64 + 1.0, phi_bins));
+    let centre = bucket_centre(iz, ip, z_bins, phi_bins);
     // Sample the bucket's boundary densely; add a margin for the arcs between samples.
     let mut radius: f64 = 0.0;
     let steps = 16;
@@ -182,6 +228,35 @@ mod tests {
             let r = reference_axis(n);
             assert!((r.length() - 1.0).abs() < 1e-12);
             assert!(r.dot(n).abs() < 1e-12);
+        }
+    }
+
+    /// The bucket lists of the shortcuts equal those of testing every normal against every
+    /// bucket with the bucket's own radius (the index as it was built before).
+    #[test]
+    fn bucket_lists_equal_the_exhaustive_ones() {
+        for count in [1usize, 7, 50, 256, 512, 1000] {
+            let normals = fibonacci_normals(count);
+            let covering = covering_estimate(&normals);
+            let index = NormalIndex::with_covering(normals.clone(), covering);
+            let padded = covering * 1.5 + 1e-6;
+            let mut want = Vec::new();
+            let mut bounds = vec![0u32];
+            for iz in 0..index.z_bins {
+                for ip in 0..index.phi_bins {
+                    let (centre, radius) =
+                        bucket_centre_radius(iz, ip, index.z_bins, index.phi_bins);
+                    let cos_reach = (radius + padded).min(std::f64::consts::PI).cos();
+                    for (k, n) in normals.iter().enumerate() {
+                        if n.dot(centre) >= cos_reach {
+                            want.push(k as u32);
+                        }
+                    }
+                    bounds.push(want.len() as u32);
+                }
+            }
+            assert_eq!(index.starts, bounds, "{count}");
+            assert_eq!(index.candidates, want, "{count}");
         }
     }
 
