@@ -22,7 +22,8 @@ pub const MAX_TABLE_BUILD_BYTES: u64 = 4 << 30;
 
 /// Table file format version; bump when the layout or the meaning of the entries changes.
 /// Version 2: three-valued entries over the robot's whole reach in cylindrical cells.
-pub const TABLE_FORMAT_VERSION: u32 = 2;
+/// Version 3: the same entries, the body hashed with XXH3-64 (was a word-wise FNV-1a).
+pub const TABLE_FORMAT_VERSION: u32 = 3;
 
 const MAGIC: &[u8] = b"HANDEY-ORIENTATION-RANGE-TABLE\n";
 const BODY_SEPARATOR: &[u8] = b"\n%%BODY%%\n";
@@ -53,10 +54,10 @@ pub struct TableSettings {
 impl Default for TableSettings {
     /// 0.1 m cells, 256 normals, 32 θ bins, one level of subdivision: for the PUMA 560 with the
     /// fixtures' gripper, 11 × 21 cells, about 1.1 MB, built in about 15 s on one core, loaded
-    /// in a few milliseconds. The entries are coarse (0.2 % of the entry × branch answers sure,
-    /// 49 % never, the rest unsure): the planner proves the rest at its own resolution, and a
-    /// finer table (`--cell 0.05 --normals 512`: 11 MB, 40 s, 0.8 % sure) does not plan the
-    /// fixtures faster while it loads in tens of milliseconds.
+    /// in about 1 ms (the `table_load` bench). The entries are coarse (0.2 % of the entry ×
+    /// branch answers sure, 49 % never, the rest unsure): the planner proves the rest at its own
+    /// resolution, and a finer table (`--cell 0.05 --normals 512`: 11 MB, 40 s, 0.8 % sure) does
+    /// not plan the fixtures faster while it is ten times as much to read and check.
     fn default() -> Self {
         Self {
             cell: 0.1,
@@ -301,25 +302,9 @@ fn identity_hash(robot: &Robot, tool: &ToolSpec, settings: &TableSettings) -> St
     format!("{:016x}", fnv1a(text.as_bytes()))
 }
 
-/// 64-bit FNV-1a over little-endian 8-byte words (the tail zero-padded): the body hash, 8
-/// times faster than byte-wise.
+/// The body hash: XXH3-64 (detects truncation and corruption; 1 MB in about 0.05 ms).
 fn body_hash(bytes: &[u8]) -> u64 {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut chunks = bytes.chunks_exact(8);
-    for c in &mut chunks {
-        let mut w = [0u8; 8];
-        w.copy_from_slice(c);
-        hash ^= u64::from_le_bytes(w);
-        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    let rest = chunks.remainder();
-    if !rest.is_empty() {
-        let mut w = [0u8; 8];
-        w[..rest.len()].copy_from_slice(rest);
-        hash ^= u64::from_le_bytes(w);
-        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    hash ^ bytes.len() as u64
+    xxhash_rust::xxh3::xxh3_64(bytes)
 }
 
 /// The file name under `dir` of the default table for this robot, tool and settings (the
@@ -908,7 +893,7 @@ impl Table {
             return Err(mismatch(
                 format!("table format version {v}"),
                 format!(
-                    "version {TABLE_FORMAT_VERSION} (three-valued entries over the robot's whole reach)"
+                    "version {TABLE_FORMAT_VERSION} (three-valued entries over the robot's whole reach, XXH3 body hash)"
                 ),
                 None,
             ));

@@ -682,14 +682,16 @@ mod tables {
         s.normals = 60;
         let err = Table::load(&path, &robot, &tool(), Some(&s)).unwrap_err();
         assert!(err.to_string().contains("settings"), "{err}");
-        // An older format: named as such.
+        // An older format (version 2: the same layout, another body hash): named as such,
+        // with the command that rebuilds it.
         let text = std::fs::read(&path).unwrap();
         let old =
-            String::from_utf8_lossy(&text).replacen("format_version: 2", "format_version: 1", 1);
+            String::from_utf8_lossy(&text).replacen("format_version: 3", "format_version: 2", 1);
         let old_path = dir.path().join("old.table");
         std::fs::write(&old_path, old.as_bytes()).unwrap();
         let err = Table::load(&old_path, &robot, &tool(), None).unwrap_err();
-        assert!(err.to_string().contains("table format version 1"), "{err}");
+        assert!(err.to_string().contains("table format version 2"), "{err}");
+        assert!(err.to_string().contains("handey tables --robot"), "{err}");
         // Truncated body.
         std::fs::write(&path, &text[..text.len() - 10]).unwrap();
         let err = Table::load(&path, &robot, &tool(), None).unwrap_err();
