@@ -191,14 +191,20 @@ fn dir(z: f64, phi: f64) -> DVec3 {
 /// A bucket's centre direction.
 fn bucket_centre(iz: usize, ip: usize, z_bins: usize, phi_bins: usize) -> DVec3 {
     let (z0, z1) = (z_at(iz as f64, z_bins), z_at(iz as f64 + 1.0, z_bins));
-    let (p0, p1) = (phi_at(ip as f64, phi_bins), phi_at(ip as f64 + 1.0, phi_bins));
+    let (p0, p1) = (
+        phi_at(ip as f64, phi_bins),
+        phi_at(ip as f64 + 1.0, phi_bins),
+    );
     dir(0.5 * (z0 + z1), 0.5 * (p0 + p1)).normalize()
 }
 
 /// A bucket's centre direction and an upper bound of the angle to any direction in it.
 fn bucket_centre_radius(iz: usize, ip: usize, z_bins: usize, phi_bins: usize) -> (DVec3, f64) {
     let (z0, z1) = (z_at(iz as f64, z_bins), z_at(iz as f64 + 1.0, z_bins));
-    let (p0, p1) = (phi_at(ip as f64, phi_bins), phi_at(ip as f64 + 1.0, phi_bins));
+    let (p0, p1) = (
+        phi_at(ip as f64, phi_bins),
+        phi_at(ip as f64 + 1.0, phi_bins),
+    );
     let centre = bucket_centre(iz, ip, z_bins, phi_bins);
     // Sample the bucket's boundary densely; add a margin for the arcs between samples.
     let mut radius: f64 = 0.0;
