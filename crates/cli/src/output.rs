@@ -384,8 +384,8 @@ mod tests {
         );
     }
 
-    /// Issue 22: a rename failing after the first (here a folder where a figure goes)
-    /// replaced plan.json; now nothing changes.
+    /// A rename failing after the first (here a folder where a figure goes) once replaced
+    /// plan.json; now nothing changes.
     #[test]
     fn a_folder_in_the_way_replaces_nothing() {
         let tmp = tempfile::tempdir().unwrap();

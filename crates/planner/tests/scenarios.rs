@@ -699,7 +699,7 @@ fn fig2_and_fig5_plan_at_32_slices() {
     }
 }
 
-/// A new user's scene (issue 13): the PUMA at the world origin, the parts on a low table
+/// A new user's scene: the PUMA at the world origin, the parts on a low table
 /// (base-frame heights 0–0.1 m). The tables cover the arm's whole reach, so it plans — with
 /// any table (this test's is small; `handey plan fixtures/scenes/low-table.ron` uses the
 /// default one).

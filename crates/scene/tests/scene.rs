@@ -952,7 +952,7 @@ mod validation {
     }
 }
 
-/// Hostile inputs (issue 22): special files, oversized files, overflowing numbers, absurd
+/// Hostile inputs: special files, oversized files, overflowing numbers, absurd
 /// counts. Each is refused quickly with a message naming the file, or read correctly.
 mod hostile {
     use super::*;
@@ -1123,7 +1123,7 @@ mod hostile {
         assert!(m.len() < 400, "{m}");
     }
 
-    /// Issue 22: a tiny cube got "narrowest distance is inf m"; it is now its own reason.
+    /// A tiny cube once got "narrowest distance is inf m"; it is now its own reason.
     #[test]
     fn a_part_without_graspable_face_pairs_says_so() {
         let dir = tempfile::tempdir().unwrap();

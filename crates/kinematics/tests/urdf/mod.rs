@@ -548,7 +548,7 @@ mod tree {
         assert_eq!(chain.tip_link(), "flange");
     }
 
-    /// Issue 22: limits of ±1e300 rad panicked downstream ("capacity overflow"), ±100 rad ran
+    /// Limits of ±1e300 rad once panicked downstream ("capacity overflow"), ±100 rad ran
     /// for minutes; both are refused on load, naming the joint, with a short number.
     #[test]
     fn absurd_revolute_limits_are_refused_naming_the_joint() {
@@ -580,7 +580,7 @@ mod tree {
         mesh_arm_variant(&text, &searching(&[robots_dir()])).unwrap();
     }
 
-    /// Issue 22: a FIFO as the URDF hung, /dev/zero ate memory; both are refused at once, and
+    /// A FIFO as the URDF once hung, /dev/zero ate memory; both are refused at once, and
     /// a file over the cap is refused from its size.
     #[cfg(unix)]
     #[test]
