@@ -333,9 +333,10 @@ fn plot_svg(grids: &[Value]) -> String {
     s
 }
 
-/// Target rows: (issue, what, measured seconds or bytes, limit, "≤"/"≥", display of measured).
+/// Target rows: (area, what, measured seconds or bytes, limit, "≤"/"≥", display of measured).
 struct Target {
-    issue: &'static str,
+    /// The part of the system measured (a crate or a stage).
+    area: &'static str,
     what: String,
     measured: Option<f64>,
     limit: f64,
@@ -479,11 +480,11 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
     let grid = |n: u64| grids.iter().find(|g| g["n"].as_u64() == Some(n));
     let g_f = |n: u64, k: &str| grid(n).and_then(|g| g[k].as_f64());
 
-    // Targets of issues 2-7.
+    // Targets by area.
     let ratio = |n: u64, k: &str| Some(g_f(n, k)? / g_f(n, "run_length_s")?);
     let targets = vec![
         Target {
-            issue: "2 scanline",
+            area: "scanline",
             what: "C-space slice at 256² ≤ 50 µs (one core)".into(),
             measured: g_f(256, "run_length_s"),
             limit: 50e-6,
@@ -492,7 +493,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: g_f(256, "run_length_s").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "2 scanline",
+            area: "scanline",
             what: "≥ 10× faster than the FFT baseline at 256²".into(),
             measured: ratio(256, "fft_s"),
             limit: 10.0,
@@ -501,7 +502,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: ratio(256, "fft_s").map_or("—".into(), |r| format!("{r:.0}×")),
         },
         Target {
-            issue: "2 scanline",
+            area: "scanline",
             what: "≥ 100× faster than the dense reference at 256²".into(),
             measured: ratio(256, "dense_s"),
             limit: 100.0,
@@ -510,7 +511,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: ratio(256, "dense_s").map_or("—".into(), |r| format!("{r:.0}×")),
         },
         Target {
-            issue: "2 scanline",
+            area: "scanline",
             what: "C-space slice at 1024² ≤ 1 ms".into(),
             measured: g_f(1024, "run_length_s"),
             limit: 1e-3,
@@ -519,7 +520,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: g_f(1024, "run_length_s").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "3 projection",
+            area: "projection",
             what: "whole projection step, fig6-sample at 2 mm ≤ 1 ms".into(),
             measured: median("projection", "whole_projection_step"),
             limit: 1e-3,
@@ -528,7 +529,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: median("projection", "whole_projection_step").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "4 kinematics",
+            area: "kinematics",
             what: "IK, all branches, one pose ≤ 5 µs".into(),
             measured: median("kinematics", "ik_all_branches"),
             limit: 5e-6,
@@ -537,7 +538,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: median("kinematics", "ik_all_branches").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "4 kinematics",
+            area: "kinematics",
             what: "table query ≤ 1 µs".into(),
             measured: median("kinematics", "table_query"),
             limit: 1e-6,
@@ -546,7 +547,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: median("kinematics", "table_query").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "4 kinematics",
+            area: "kinematics",
             what: "default table build ≤ 60 s on this machine".into(),
             measured: table.map(|t| t.0),
             limit: 60.0,
@@ -555,7 +556,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: table.map_or("not run (--no-table)".into(), |t| format!("{:.1} s", t.0)),
         },
         Target {
-            issue: "4 kinematics",
+            area: "kinematics",
             what: "default table file ≤ 20 MB".into(),
             measured: table.map(|t| t.1 as f64),
             limit: 20e6,
@@ -566,7 +567,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             }),
         },
         Target {
-            issue: "5 armspace",
+            area: "armspace",
             what: "arm constraint, one phase of fig6-sample, 64 slices ≤ 50 ms".into(),
             measured: median("armspace", "fig6_pickup_64_slices"),
             limit: 50e-3,
@@ -575,7 +576,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: median("armspace", "fig6_pickup_64_slices").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "6 planner",
+            area: "planner",
             what: "fig6-sample end to end, table loaded, 2 mm, 64 slices ≤ 10 ms".into(),
             measured: median("planner", "plan_end_to_end"),
             limit: 10e-3,
@@ -584,7 +585,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: median("planner", "plan_end_to_end").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "6 planner",
+            area: "planner",
             what: "full C-space (all slices, both phases, arm collisions) ≤ 20 ms".into(),
             measured: median("planner", "full_cspace/true"),
             limit: 20e-3,
@@ -593,7 +594,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
             shown: median("planner", "full_cspace/true").map_or("—".into(), fmt_s),
         },
         Target {
-            issue: "7 gross",
+            area: "gross motion",
             what: "complete pick-and-place, fig6-sample (all five segments, with lift-off and set-down) ≤ 200 ms".into(),
             measured: complete.as_ref().map(|e| e.median),
             limit: 200e-3,
@@ -606,7 +607,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
                 }),
         },
         Target {
-            issue: "17 execution",
+            area: "execution",
             what: "time parameterisation of fig6-sample's complete plan (7 segments) ≤ 5 ms".into(),
             measured: median("execution", "fig6_parameterize_7_segments"),
             limit: 5e-3,
@@ -618,7 +619,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
     let targets_json: Vec<Value> = targets
         .iter()
         .map(|t| {
-            json!({"issue": t.issue, "target": t.what, "measured": t.measured, "limit": t.limit,
+            json!({"area": t.area, "target": t.what, "measured": t.measured, "limit": t.limit,
                    "fastest": t.fastest, "status": t.status().replace('*', "")})
         })
         .collect();
@@ -719,7 +720,7 @@ fn report_md(
         "**Machine:** {} logical CPUs ({}), {} GiB, {}, {}. Run {} at commit `{}`{}. Load average \
          {} at the start, {} at the end (the machine is shared: absolute times are pessimistic; \
          every ratio below is measured side by side in the same run). Benches run single-threaded \
-         (`RAYON_NUM_THREADS=1`, the issues' \"one core\"); only the table build uses all cores.\n",
+         (`RAYON_NUM_THREADS=1`, the targets' \"one core\"); only the table build uses all cores.\n",
         m("nproc"),
         m("cpu"),
         m("memory_gib"),
@@ -737,14 +738,14 @@ fn report_md(
     let _ = writeln!(s, "## Targets at a glance\n");
     let _ = writeln!(
         s,
-        "| issue | target | measured (median unless said) | status |"
+        "| area | target | measured (median unless said) | status |"
     );
     let _ = writeln!(s, "|---|---|---|---|");
     for t in targets {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} |",
-            t.issue,
+            t.area,
             t.what,
             t.shown(),
             t.status()
@@ -754,7 +755,7 @@ fn report_md(
     // Scanline.
     let _ = writeln!(
         s,
-        "\n## 1. C-space slices: run-length scan-line vs FFT vs dense array (issue 2)\n"
+        "\n## 1. C-space slices: run-length scan-line vs FFT vs dense array\n"
     );
     let _ = writeln!(
         s,
@@ -825,7 +826,7 @@ fn report_md(
     );
 
     // Projection, kinematics.
-    let _ = writeln!(s, "\n## 2. Projection, IK and table query (issues 3, 4)\n");
+    let _ = writeln!(s, "\n## 2. Projection, IK and table query\n");
     let _ = writeln!(
         s,
         "`cargo bench -p handey-projection --bench projection`, `cargo bench -p handey-kinematics \
@@ -878,7 +879,7 @@ fn report_md(
     }
 
     // Armspace, planner.
-    let _ = writeln!(s, "\n## 3. Arm constraint (issue 5)\n");
+    let _ = writeln!(s, "\n## 3. Arm constraint\n");
     let _ = writeln!(
         s,
         "`cargo bench -p handey-armspace --bench armspace`, fig6-sample pickup, 2 mm cells.\n"
@@ -903,10 +904,7 @@ fn report_md(
         "lazy, 3 slices × 1 arm branch",
     );
 
-    let _ = writeln!(
-        s,
-        "\n## 4. Planner end to end vs the sampling baseline (issue 6)\n"
-    );
+    let _ = writeln!(s, "\n## 4. Planner end to end vs the sampling baseline\n");
     let _ = writeln!(
         s,
         "`cargo bench -p handey-planner --bench planner`: fig6-sample, 2 mm cells, 64 θ slices, PUMA 560 \
@@ -978,22 +976,19 @@ fn report_md(
         );
     }
 
-    let _ = writeln!(
-        s,
-        "\n## 5. Complete pick-and-place and gross motion (issue 7)\n"
-    );
+    let _ = writeln!(s, "\n## 5. Complete pick-and-place and gross motion\n");
     let _ = writeln!(s, "| what | fastest | median |\n|---|---|---|");
     match complete {
         Some(e) => {
             let _ = writeln!(
                 s,
-                "| complete pick-and-place, fig6-sample (the five segments of the issue plus lift-off and set-down, each checked; issue 7 target ≤ 200 ms) | {} | {} |",
+                "| complete pick-and-place, fig6-sample (the five segments plus lift-off and set-down, each checked; target ≤ 200 ms) | {} | {} |",
                 fmt_s(e.fastest),
                 fmt_s(e.median)
             );
         }
         None => {
-            s += "| complete pick-and-place, fig6-sample (the five segments of the issue plus lift-off and set-down, each checked; issue 7 target ≤ 200 ms) | — | no `complete_plan` entry in `crates/planner/benches/planner.rs` yet; `cargo xtask perf` picks it up when it exists |\n";
+            s += "| complete pick-and-place, fig6-sample (the five segments plus lift-off and set-down, each checked; target ≤ 200 ms) | — | no `complete_plan` entry in `crates/planner/benches/planner.rs` yet; `cargo xtask perf` picks it up when it exists |\n";
         }
     }
     s += &row(
@@ -1073,7 +1068,7 @@ planner                         fastest       │ slowest       │ median      
     #[test]
     fn target_status_uses_the_median_and_shows_the_fastest() {
         let t = |median: f64, fastest: Option<f64>| Target {
-            issue: "6",
+            area: "planner",
             what: "x".into(),
             measured: Some(median),
             limit: 20e-3,
