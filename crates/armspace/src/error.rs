@@ -58,9 +58,11 @@ pub enum ArmspaceError {
         /// End angle, radians.
         theta1: f64,
     },
-    /// The wrist plane (the grasp-plane frame grown by the wrist reach) has too many cells.
+    /// The wrist plane (the grasp-plane frame grown by the wrist reach) has too many cells to
+    /// evaluate whole ([`ArmSpace::wrist_plane`](crate::ArmSpace::wrist_plane),
+    /// [`ArmSpace::arm_constraint`](crate::ArmSpace::arm_constraint)).
     #[error(
-        "the wrist plane of {width} x {height} cells of {cell} m is too large (at most about 4000 x 4000): use a smaller window or a coarser cell"
+        "the wrist plane of {width} x {height} cells of {cell} m is too large to evaluate whole (at most about 4000 x 4000): use a smaller window, a coarser cell, or the lazy wrist plane (ArmSpace::lazy_wrist_plane, which the planner uses)"
     )]
     WristPlaneTooLarge {
         /// Extended frame width, cells.
@@ -69,6 +71,25 @@ pub enum ArmspaceError {
         height: u32,
         /// Cell size, metres.
         cell: f64,
+    },
+    /// The wrist cells of a grasp frame (all refinement levels) would need more memo than the
+    /// limit, even evaluated lazily.
+    #[error(
+        "the wrist plane of {width} x {height} cells of {cell} m needs {bytes} bytes to remember its wrist cells (finest {finest_cell} m), over the limit of {limit} bytes: use a smaller window, a coarser cell or a larger wrist cell"
+    )]
+    WristMemoTooLarge {
+        /// Extended frame width, cells.
+        width: u32,
+        /// Extended frame height, cells.
+        height: u32,
+        /// Cell size, metres.
+        cell: f64,
+        /// Side of the finest wrist cells, metres.
+        finest_cell: f64,
+        /// Bytes needed.
+        bytes: u64,
+        /// The limit, bytes.
+        limit: u64,
     },
     /// A [`LazyWristPlane`](crate::LazyWristPlane) was asked with an [`ArmSpace`](crate::ArmSpace)
     /// other than the one that made it.

@@ -548,7 +548,7 @@ fn wrist_circles_cross_the_wrist_plane_where_the_ik_says() {
 // --- Joint regions against exact collision tests -------------------------------------------
 
 /// A joint resolution that would make an absurd grid is refused, quickly and without a huge
-/// allocation (issue 22: "capacity overflow" or gigabytes before).
+/// allocation (it once gave "capacity overflow" or took gigabytes).
 #[test]
 fn an_absurd_joint_grid_is_refused() {
     let world = World::from_solids(Placement::Pickup, code_obstacles());
@@ -721,6 +721,70 @@ fn lazy_fill_touches_only_needed_cells() {
         n1 * n2
     );
     assert_eq!(r.filled_cells(), 0);
+}
+
+/// The scenes' finest cell (0.1 mm) with the robot: a 0.2 m window is too large for the eager
+/// wrist plane (about 4800 cells a side, evaluated whole), but the lazy one, which the planner
+/// uses, builds it and answers masks; every reference cell it leaves legal is exactly legal
+/// (exact IK and collision tests at random θ of the slice), and it leaves some legal.
+#[test]
+fn the_finest_scene_cell_works_with_the_lazy_wrist_plane() {
+    let fx = code_horizontal();
+    let robot = puma();
+    let mut space = ArmSpace::new(
+        &robot,
+        fx.pose_world_base,
+        &fx.world(),
+        ArmResolution::default(),
+    )
+    .unwrap();
+    let wrist = gripper_wrist_offset(&robot, &fx.pose_flange_gripper);
+    let frame = Frame::new([-0.1, -0.1], 1e-4, 2000, 2000).unwrap();
+    let e = space
+        .wrist_plane(&fx.pose_world_grasp, &frame, wrist)
+        .unwrap_err();
+    assert!(e.to_string().contains("too large"), "{e}");
+    assert!(e.to_string().contains("lazy"), "{e}");
+    let mut lazy = space
+        .lazy_wrist_plane(&fx.pose_world_grasp, &frame, wrist)
+        .unwrap();
+    let slices = uniform_theta_slices(64);
+    let mut rng = SplitMix(0xf1e);
+    let (mut marked_legal, mut forbidden) = (0u64, 0u64);
+    for k in [0usize, 16, 40] {
+        // A 30 × 30 block of reference cells near the part (the fixture's frame centre).
+        let (i0, j0) = (985 + 10 * (k % 3) as i64, 985i64);
+        let mask = Region::rect(frame.width, frame.height, i0, j0, i0 + 30, j0 + 30);
+        for arm in ArmBranch::ALL {
+            let got = lazy
+                .forbidden_arm(&mut space, slices[k], arm, &mask)
+                .unwrap();
+            for _ in 0..25 {
+                let i = i0 + (rng.next() * 30.0) as i64;
+                let j = j0 + (rng.next() * 30.0) as i64;
+                if got.contains(i, j) {
+                    forbidden += 1;
+                    continue;
+                }
+                let (t0, t1) = slices[k];
+                let theta = t0 + rng.next() * (t1 - t0);
+                let [x, y] = frame.cell_center(i, j);
+                marked_legal += 1;
+                assert!(
+                    exact_placement(fx, x, y, theta)[arm.index()],
+                    "cell ({i}, {j}) slice {k} θ {theta} branch {arm} marked legal, exact test fails"
+                );
+            }
+        }
+    }
+    assert!(
+        marked_legal > 0,
+        "nothing marked legal, the test is vacuous"
+    );
+    eprintln!(
+        "0.1 mm cells: {marked_legal} samples marked legal (all exact), {forbidden} forbidden; {:?}",
+        lazy.stats()
+    );
 }
 
 // --- The lazy arm constraint against the eager one -----------------------------------------

@@ -73,14 +73,6 @@ impl ArmSpace {
             during: "building the extended wrist frame",
             source,
         })?;
-        let nodes = (2 * u64::from(ext.width) + 1) * (2 * u64::from(ext.height) + 1);
-        if nodes > MAX_LATTICE_NODES {
-            return Err(ArmspaceError::WristPlaneTooLarge {
-                width: ext.width,
-                height: ext.height,
-                cell: h,
-            });
-        }
         let pose_base_grasp = self.pose_base_world * *pose_world_grasp;
         let lattice = Lattice {
             pose_base_grasp,
@@ -103,6 +95,24 @@ impl ArmSpace {
             })
             .collect();
         let below = dims.get(..levels).unwrap_or(&[]);
+        // The memo is all a wrist plane holds per cell (the lattice only computes squares):
+        // one byte per wrist cell of every level, three below the finest.
+        let cells_of = |d: &[(usize, usize)]| -> u64 {
+            d.iter()
+                .map(|&(gw, gh)| (gw as u64).saturating_mul(gh as u64))
+                .fold(0u64, u64::saturating_add)
+        };
+        let memo_bytes = cells_of(&dims).saturating_add(cells_of(below).saturating_mul(2));
+        if memo_bytes > MAX_WRIST_MEMO_BYTES {
+            return Err(ArmspaceError::WristMemoTooLarge {
+                width: ext.width,
+                height: ext.height,
+                cell: h,
+                finest_cell: h * ((k as usize) >> levels) as f64,
+                bytes: memo_bytes,
+                limit: MAX_WRIST_MEMO_BYTES,
+            });
+        }
         Ok(WristCells {
             frame: ext,
             margin,
@@ -485,8 +495,16 @@ impl Lattice {
     }
 }
 
-/// Largest extended wrist frame, in half-cell lattice nodes `(2w + 1)(2h + 1)`: 2^26.
-const MAX_LATTICE_NODES: u64 = 1 << 26;
+/// Largest wrist-cell memo of one grasp frame (all levels and caches), bytes: 128 MiB. At the
+/// default [`ArmResolution`] and the finest scene cell (0.1 mm: 1.6 mm finest wrist cells) a
+/// 1 m × 1 m window needs under 2 MB.
+pub(super) const MAX_WRIST_MEMO_BYTES: u64 = 1 << 27;
+
+/// Largest extended wrist frame that [`ArmSpace::wrist_plane`] evaluates whole, in half-cell
+/// lattice nodes `(2w + 1)(2h + 1)`: 2^26 (about 4000 × 4000 cells). The lazy form
+/// ([`ArmSpace::lazy_wrist_plane`]) evaluates only what its masks need and has no such
+/// limit, only [`MAX_WRIST_MEMO_BYTES`].
+pub(super) const MAX_EAGER_LATTICE_NODES: u64 = 1 << 26;
 
 /// The legality test of one wrist cell.
 #[derive(Clone)]

@@ -17,8 +17,14 @@ impl ArmSpace {
     /// arguments as [`wrist_plane`](Self::wrist_plane)): cheap, no wrist cell is evaluated
     /// until [`LazyWristPlane::forbidden`] asks for the reference cells of a mask.
     ///
+    /// Any frame the scan-line rasters accept works here at any cell, down to the scenes'
+    /// finest (0.1 mm): nothing is held per frame cell, only a memo per wrist cell
+    /// ([`ArmspaceError::WristMemoTooLarge`] past 128 MiB of it).
+    ///
     /// # Errors
-    /// As [`wrist_plane`](Self::wrist_plane).
+    /// [`ArmspaceError::NonFinite`], [`ArmspaceError::Scanline`],
+    /// [`ArmspaceError::WristMemoTooLarge`] (as [`wrist_plane`](Self::wrist_plane), without
+    /// its limit on evaluating the whole plane).
     pub fn lazy_wrist_plane(
         &self,
         pose_world_grasp: &DAffine3,

@@ -263,7 +263,10 @@ impl ArmSpace {
     ///
     /// # Errors
     /// [`ArmspaceError::NonFinite`] for a non-finite pose or offset,
-    /// [`ArmspaceError::Scanline`] if the extended frame is too large.
+    /// [`ArmspaceError::Scanline`] if the extended frame is too large,
+    /// [`ArmspaceError::WristPlaneTooLarge`] if it is too large to evaluate whole (about 4000
+    /// cells a side; [`lazy_wrist_plane`](Self::lazy_wrist_plane) has no such limit),
+    /// [`ArmspaceError::WristMemoTooLarge`].
     pub fn wrist_plane(
         &mut self,
         pose_world_grasp: &DAffine3,
@@ -271,6 +274,15 @@ impl ArmSpace {
         p_gripper_wrist: DVec3,
     ) -> Result<WristPlane> {
         let mut cells = self.wrist_cells(pose_world_grasp, frame, p_gripper_wrist)?;
+        let ext = cells.frame;
+        let nodes = (2 * u64::from(ext.width) + 1) * (2 * u64::from(ext.height) + 1);
+        if nodes > cells::MAX_EAGER_LATTICE_NODES {
+            return Err(ArmspaceError::WristPlaneTooLarge {
+                width: ext.width,
+                height: ext.height,
+                cell: frame.cell,
+            });
+        }
         let full = Region::full(cells.frame.width, cells.frame.height);
         cells.ensure(&mut self.regions, 0b1111, &full);
         self.stats = cells.stats();
