@@ -77,6 +77,16 @@ fn bench_tool() -> DAffine3 {
     DAffine3::from_translation(glam::DVec3::new(0.0, 0.0, 0.08))
 }
 
+/// The bench tool as the tables see it.
+fn bench_tool_spec() -> handey_kinematics::ToolSpec {
+    handey_kinematics::ToolSpec {
+        name: "bench".into(),
+        fingerprint: "bench".into(),
+        source: "bench".into(),
+        pose_flange_gripper: bench_tool(),
+    }
+}
+
 /// A grasp frame and a patch of it: x, y and θ ranges.
 type Patch = (DAffine3, [f64; 2], [f64; 2], [f64; 2]);
 
@@ -129,14 +139,9 @@ fn interval_ik_patch(bencher: divan::Bencher) {
 /// the query's cost does not depend on the table's size).
 #[divan::bench]
 fn table_query(bencher: divan::Bencher) {
-    use handey_kinematics::{GraspPlaneReach, Table, TableSettings, ToolSpec};
+    use handey_kinematics::{GraspPlaneReach, Table, TableSettings};
     let robot = puma();
-    let tool = ToolSpec {
-        name: "bench".into(),
-        fingerprint: "bench".into(),
-        source: "bench".into(),
-        pose_flange_gripper: bench_tool(),
-    };
+    let tool = bench_tool_spec();
     let settings = TableSettings {
         cell: 0.1,
         normals: 128,
@@ -167,14 +172,9 @@ fn table_query(bencher: divan::Bencher) {
 /// what a plan pays before its first table query (read, checks, hash, decode, index).
 #[divan::bench(sample_count = 40, sample_size = 1)]
 fn table_load(bencher: divan::Bencher) {
-    use handey_kinematics::{Table, TableSettings, ToolSpec};
+    use handey_kinematics::{Table, TableSettings};
     let robot = puma();
-    let tool = ToolSpec {
-        name: "bench".into(),
-        fingerprint: "bench".into(),
-        source: "bench".into(),
-        pose_flange_gripper: bench_tool(),
-    };
+    let tool = bench_tool_spec();
     let settings = TableSettings::default();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("default.table");

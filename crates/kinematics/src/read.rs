@@ -1,12 +1,11 @@
 //! Reading input files defensively: regular files only, a size cap checked before reading.
 //!
 //! Every file this crate reads (URDF, OPW parameters, collision meshes, tables) goes through
-//! [`read_capped`]: the path (symbolic links followed) must name a regular file — a FIFO,
-//! device, socket or folder is refused before it is opened, so a FIFO never blocks and
-//! `/dev/zero` is never read —, its size must be within the cap for its kind, and the read
-//! itself stops one byte past the cap (a file that grows while being read is refused).
+//! [`read_capped`], the shared reader of [`handey_read`] (regular files only, the size cap
+//! checked before and during the read) with this crate's caps and wording.
 
-use std::io::{Error, ErrorKind, Read};
+use handey_read::ReadError;
+use std::io::{Error, ErrorKind};
 use std::path::Path;
 
 /// Largest URDF file read (bytes): 32 MiB (xacro-expanded industrial URDFs are a few MB).
@@ -23,28 +22,6 @@ fn invalid(message: String) -> Error {
     Error::new(ErrorKind::InvalidInput, message)
 }
 
-/// Why `meta` is not a readable input file.
-fn kind_problem(meta: &std::fs::Metadata) -> Option<&'static str> {
-    let t = meta.file_type();
-    if t.is_file() {
-        return None;
-    }
-    if t.is_dir() {
-        return Some("it is a folder, not a file");
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return Some("it is a named pipe (FIFO), not a regular file; give the path of a file");
-        }
-        if t.is_char_device() || t.is_block_device() {
-            return Some("it is a device, not a regular file; give the path of a file");
-        }
-    }
-    Some("it is not a regular file; give the path of a file")
-}
-
 fn too_large(size: u64, cap: u64, what: &str) -> Error {
     invalid(format!(
         "the file is {size} bytes, over the limit of {cap} bytes ({} MiB) for a {what}",
@@ -52,31 +29,24 @@ fn too_large(size: u64, cap: u64, what: &str) -> Error {
     ))
 }
 
-/// Reads the whole of `path`, a regular file of at most `cap` bytes; `what` names the kind
-/// of file in the message ("URDF file").
+/// The shared reader's refusal as an I/O error of this crate's wording.
+fn io_error(e: ReadError, what: &str) -> Error {
+    match e {
+        ReadError::Io(e) => e,
+        ReadError::TooLarge { size, cap } => too_large(size, cap, what),
+        ReadError::NotUtf8 { .. } => Error::new(ErrorKind::InvalidData, e.to_string()),
+        other => invalid(other.to_string()),
+    }
+}
+
+/// Reads the whole of `path`, a regular file of at most `cap` bytes ([`handey_read`]); `what`
+/// names the kind of file in the message ("URDF file").
 ///
 /// # Errors
 /// The OS error, or [`ErrorKind::InvalidInput`] with a sentence: not a regular file, or over
 /// the cap with both sizes.
 pub(crate) fn read_capped(path: &Path, cap: u64, what: &str) -> std::io::Result<Vec<u8>> {
-    let meta = std::fs::metadata(path)?;
-    if let Some(problem) = kind_problem(&meta) {
-        return Err(invalid(problem.to_string()));
-    }
-    if meta.len() > cap {
-        return Err(too_large(meta.len(), cap, what));
-    }
-    let file = std::fs::File::open(path)?;
-    let meta = file.metadata()?;
-    if let Some(problem) = kind_problem(&meta) {
-        return Err(invalid(problem.to_string()));
-    }
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len().min(cap)).unwrap_or(0));
-    file.take(cap.saturating_add(1)).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > cap {
-        return Err(too_large(bytes.len() as u64, cap, what));
-    }
-    Ok(bytes)
+    handey_read::read_capped(path, cap).map_err(|e| io_error(e, what))
 }
 
 /// [`read_capped`] as UTF-8 text, a leading byte-order mark removed.
@@ -84,18 +54,5 @@ pub(crate) fn read_capped(path: &Path, cap: u64, what: &str) -> std::io::Result<
 /// # Errors
 /// As [`read_capped`], or [`ErrorKind::InvalidData`] when the file is not UTF-8.
 pub(crate) fn read_text_capped(path: &Path, cap: u64, what: &str) -> std::io::Result<String> {
-    let bytes = read_capped(path, cap, what)?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        Error::new(
-            ErrorKind::InvalidData,
-            format!(
-                "the file is not UTF-8 text (invalid byte at offset {}); save it as UTF-8",
-                e.utf8_error().valid_up_to()
-            ),
-        )
-    })?;
-    Ok(match text.strip_prefix('\u{feff}') {
-        Some(rest) => rest.to_string(),
-        None => text,
-    })
+    handey_read::read_text_capped(path, cap).map_err(|e| io_error(e, what))
 }

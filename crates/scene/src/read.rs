@@ -1,13 +1,12 @@
 //! Reading input files defensively: regular files only, a size cap checked before reading.
 //!
-//! Every file this crate reads (scene, gripper, mesh) goes through [`read_capped`]: the path
-//! must name a regular file (a FIFO, device, socket or folder is refused without blocking:
-//! the type is checked before opening, the file is opened non-blocking and checked again on
-//! the open handle), its size must be within the cap for its kind, and the read itself is
-//! bounded by the cap (a file that grows while being read is refused, not read on).
+//! Every file this crate reads (scene, gripper, mesh) goes through [`read_capped`], the shared
+//! reader of [`handey_read`] (regular files only, refused without blocking; the size cap
+//! checked before and during the read) with this crate's caps and wording.
 
-use std::io::Read;
 use std::path::Path;
+
+use handey_read::ReadError;
 
 /// Largest scene file read (bytes): 16 MiB, a thousand times a typical scene; inline meshes
 /// are limited to [`MAX_FACES`](crate::MAX_FACES) faces per object anyway.
@@ -17,31 +16,6 @@ pub const MAX_GRIPPER_FILE_BYTES: u64 = 1 << 20;
 /// Largest mesh file read (bytes): 256 MiB, an ASCII STL of about the
 /// [`MAX_MESH_TRIANGLES`](crate::MAX_MESH_TRIANGLES) limit.
 pub const MAX_MESH_FILE_BYTES: u64 = 256 << 20;
-
-/// Why a path is not a readable input file: the sentence after the path.
-fn kind_problem(meta: &std::fs::Metadata) -> Option<&'static str> {
-    let t = meta.file_type();
-    if t.is_file() {
-        return None;
-    }
-    if t.is_dir() {
-        return Some("it is a folder, not a file");
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return Some("it is a named pipe (FIFO), not a regular file; give the path of a file");
-        }
-        if t.is_char_device() || t.is_block_device() {
-            return Some("it is a device, not a regular file; give the path of a file");
-        }
-        if t.is_socket() {
-            return Some("it is a socket, not a regular file; give the path of a file");
-        }
-    }
-    Some("it is not a regular file; give the path of a file")
-}
 
 /// A byte count for messages: `17.3 MB`, `512 kB`, `12 bytes`.
 pub(crate) fn human_bytes(n: u64) -> String {
@@ -57,60 +31,26 @@ pub(crate) fn human_bytes(n: u64) -> String {
     }
 }
 
-fn too_large(size: u64, cap: u64, what: &str) -> String {
-    format!(
-        "the file is {} ({size} bytes), over the limit of {} for a {what}",
-        human_bytes(size),
-        human_bytes(cap)
-    )
+/// The shared reader's refusal as this crate's sentence (without the path).
+fn message(e: ReadError, what: &str) -> String {
+    match e {
+        ReadError::TooLarge { size, cap } => format!(
+            "the file is {} ({size} bytes), over the limit of {} for a {what}",
+            human_bytes(size),
+            human_bytes(cap)
+        ),
+        other => other.to_string(),
+    }
 }
 
-#[cfg(unix)]
-fn open_nonblocking(path: &Path) -> std::io::Result<std::fs::File> {
-    use std::os::unix::fs::OpenOptionsExt;
-    std::fs::OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NONBLOCK)
-        .open(path)
-}
-
-#[cfg(not(unix))]
-fn open_nonblocking(path: &Path) -> std::io::Result<std::fs::File> {
-    std::fs::File::open(path)
-}
-
-/// Reads the whole of `path`, a regular file of at most `cap` bytes; `what` names the kind of
-/// file in the message ("scene file", "mesh file").
+/// Reads the whole of `path`, a regular file of at most `cap` bytes ([`handey_read`]); `what`
+/// names the kind of file in the message ("scene file", "mesh file").
 ///
 /// # Errors
 /// A sentence (without the path) saying why: the OS error, not a regular file, or over the
 /// cap with both sizes.
 pub fn read_capped(path: &Path, cap: u64, what: &str) -> Result<Vec<u8>, String> {
-    // The type first, following symbolic links, so that a FIFO is never opened.
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-    if let Some(problem) = kind_problem(&meta) {
-        return Err(problem.to_string());
-    }
-    if meta.len() > cap {
-        return Err(too_large(meta.len(), cap, what));
-    }
-    let file = open_nonblocking(path).map_err(|e| e.to_string())?;
-    // Again on the open handle: the path may have been replaced in between.
-    let meta = file.metadata().map_err(|e| e.to_string())?;
-    if let Some(problem) = kind_problem(&meta) {
-        return Err(problem.to_string());
-    }
-    if meta.len() > cap {
-        return Err(too_large(meta.len(), cap, what));
-    }
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
-    file.take(cap.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > cap {
-        return Err(too_large(bytes.len() as u64, cap, what));
-    }
-    Ok(bytes)
+    handey_read::read_capped(path, cap).map_err(|e| message(e, what))
 }
 
 /// [`read_capped`] as UTF-8 text, a leading byte-order mark removed.
@@ -118,17 +58,7 @@ pub fn read_capped(path: &Path, cap: u64, what: &str) -> Result<Vec<u8>, String>
 /// # Errors
 /// As [`read_capped`], or a sentence naming the first byte that is not UTF-8.
 pub(crate) fn read_text_capped(path: &Path, cap: u64, what: &str) -> Result<String, String> {
-    let bytes = read_capped(path, cap, what)?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        format!(
-            "the file is not UTF-8 text (invalid byte at offset {}); save it as UTF-8",
-            e.utf8_error().valid_up_to()
-        )
-    })?;
-    Ok(match text.strip_prefix('\u{feff}') {
-        Some(rest) => rest.to_string(),
-        None => text,
-    })
+    handey_read::read_text_capped(path, cap).map_err(|e| message(e, what))
 }
 
 #[cfg(test)]
