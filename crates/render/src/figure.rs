@@ -1,5 +1,6 @@
 //! Panels, sheets and their SVG output.
 
+use crate::axes::{FONT, multiples, text_at};
 use crate::joint_map::Stroke;
 use crate::text::{trimmed, trimmed_px as fmt};
 use handey_scanline::{Frame, Polygon, Region};
@@ -106,7 +107,6 @@ const AXIS_LEFT_PX: f64 = 50.0;
 const AXIS_BOTTOM_PX: f64 = 34.0;
 const TICK_PX: f64 = 4.0;
 const UP_RADIUS_PX: f64 = 16.0;
-const FONT: &str = "sans-serif";
 const HALO: &str = "#ffffff";
 
 impl Panel {
@@ -845,25 +845,18 @@ impl Panel {
                             .set("stroke", "#444")
                             .set("stroke-width", 1),
                     )
-                    .add(
-                        Text::new(label)
-                            .set("class", "tick-label")
-                            .set("x", fmt(tx))
-                            .set("y", fmt(ty))
-                            .set("font-size", 10)
-                            .set("font-family", FONT)
-                            .set("text-anchor", anchor),
-                    );
+                    .add(text_at(label, tx, ty, 10, anchor).set("class", "tick-label"));
             }
         }
         g.add(
-            Text::new(x_label.to_string())
-                .set("class", "axis-label")
-                .set("x", fmt(w / 2.0))
-                .set("y", fmt(h + AXIS_BOTTOM_PX - 6.0))
-                .set("font-size", 11)
-                .set("font-family", FONT)
-                .set("text-anchor", "middle"),
+            text_at(
+                x_label.to_string(),
+                w / 2.0,
+                h + AXIS_BOTTOM_PX - 6.0,
+                11,
+                "middle",
+            )
+            .set("class", "axis-label"),
         )
         .add(
             Text::new(y_label.to_string())
@@ -948,14 +941,7 @@ fn render_up_arrow(up: &UpArrow, cx: f64, cy: f64) -> Group {
             );
         up.label.clone()
     };
-    g.add(
-        Text::new(label)
-            .set("x", fmt(cx - UP_RADIUS_PX - 5.0))
-            .set("y", fmt(cy + 4.0))
-            .set("font-size", 11)
-            .set("font-family", FONT)
-            .set("text-anchor", "end"),
-    )
+    g.add(text_at(label, cx - UP_RADIUS_PX - 5.0, cy + 4.0, 11, "end"))
 }
 
 /// A titled grid of panels, rendered as one SVG document.
@@ -1195,11 +1181,7 @@ fn nice_length(x: f64) -> f64 {
 /// Tick step (a round length giving 4 to 10 ticks) and the multiples of it in `[lo, hi]`.
 fn ticks(lo: f64, hi: f64) -> (f64, Vec<f64>) {
     let step = nice_length((hi - lo) / 4.0);
-    let first = (lo / step - 1e-9).ceil() as i64;
-    let last = (hi / step + 1e-9).floor() as i64;
-    // A figure has a handful of ticks; the bound only guards absurd input.
-    let values = (first..=last).take(100).map(|k| k as f64 * step).collect();
-    (step, values)
+    (step, multiples(lo, hi, step))
 }
 
 /// A tick value with as many decimals as its step needs, never "-0".

@@ -3,6 +3,7 @@
 use svg::Document;
 use svg::node::element::{Circle, Group, Line, Polyline, Rectangle, Text, Title};
 
+use crate::axes::{FONT, multiples, text_at};
 use crate::error::RenderError;
 use crate::text::check_colour;
 use crate::text::trimmed_px as fmt;
@@ -85,7 +86,6 @@ const MARKER_R_PX: f64 = 6.0;
 const MARKER_RING_PX: f64 = 4.0;
 const MARKER_NEAR_PX: f64 = 4.0;
 const BAR_STEPS: usize = 20;
-const FONT: &str = "sans-serif";
 
 /// Largest grid the map takes (cells), so that a figure stays a figure.
 const MAX_CELLS: usize = 1 << 22;
@@ -325,31 +325,20 @@ impl JointMap {
                             .set("stroke-opacity", 0.6),
                     )
                     .add(if joint == 1 {
-                        Text::new(format!("{deg:.0}"))
-                            .set("x", fmt(x))
-                            .set("y", fmt(y + 15.0))
-                            .set("font-size", 11)
-                            .set("font-family", FONT)
-                            .set("text-anchor", "middle")
+                        text_at(format!("{deg:.0}"), x, y + 15.0, 11, "middle")
                     } else {
-                        Text::new(format!("{deg:.0}"))
-                            .set("x", fmt(x - 5.0))
-                            .set("y", fmt(y + 4.0))
-                            .set("font-size", 11)
-                            .set("font-family", FONT)
-                            .set("text-anchor", "end")
+                        text_at(format!("{deg:.0}"), x - 5.0, y + 4.0, 11, "end")
                     });
             }
         }
         axes = axes
-            .add(
-                Text::new("joint 1 (°)")
-                    .set("x", fmt(LEFT_PX + w / 2.0))
-                    .set("y", fmt(TOP_PX + h + 36.0))
-                    .set("font-size", 13)
-                    .set("font-family", FONT)
-                    .set("text-anchor", "middle"),
-            )
+            .add(text_at(
+                "joint 1 (°)",
+                LEFT_PX + w / 2.0,
+                TOP_PX + h + 36.0,
+                13,
+                "middle",
+            ))
             .add(
                 Text::new("joint 2 (°)")
                     .set("x", 0)
@@ -457,14 +446,13 @@ impl JointMap {
                     .set("stroke-width", 0.75),
             );
             for (v, anchor) in [(0.0, "start"), (0.5, "middle"), (1.0, "end")] {
-                legend = legend.add(
-                    Text::new(fmt(v))
-                        .set("x", fmt(legend_x + v * BAR_W_PX))
-                        .set("y", fmt(yl + 25.0))
-                        .set("font-size", 10)
-                        .set("font-family", FONT)
-                        .set("text-anchor", anchor),
-                );
+                legend = legend.add(text_at(
+                    fmt(v),
+                    legend_x + v * BAR_W_PX,
+                    yl + 25.0,
+                    10,
+                    anchor,
+                ));
             }
             yl += 38.0;
         }
@@ -574,10 +562,7 @@ fn tick_degrees(lo: f64, hi: f64) -> Vec<f64> {
     } else {
         90.0 * (span / 720.0).ceil()
     };
-    let (lo_d, hi_d) = (lo.to_degrees(), hi.to_degrees());
-    let first = (lo_d / step - 1e-9).ceil() as i64;
-    let last = (hi_d / step + 1e-9).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
+    multiples(lo.to_degrees(), hi.to_degrees(), step)
 }
 
 fn check_points(kind: &'static str, name: &str, points: &[[f64; 2]]) -> Result<(), RenderError> {

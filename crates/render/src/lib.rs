@@ -66,6 +66,7 @@
 //! ```
 
 mod animation;
+mod axes;
 mod error;
 mod figure;
 mod joint_map;

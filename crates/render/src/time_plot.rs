@@ -4,6 +4,7 @@
 use svg::Document;
 use svg::node::element::{Group, Line, Polyline, Rectangle, Text, Title};
 
+use crate::axes::{FONT, text_at};
 use crate::error::RenderError;
 use crate::text::trimmed_px as fmt;
 
@@ -73,7 +74,6 @@ const LEGEND_GAP_PX: f64 = 24.0;
 const LEGEND_W_PX: f64 = 200.0;
 const LEGEND_LINE_PX: f64 = 18.0;
 const CAPTION_LINE_PX: f64 = 15.0;
-const FONT: &str = "sans-serif";
 /// Colours of the joints, in order (repeated past six).
 const JOINT_COLOURS: [&str; 6] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
@@ -402,28 +402,17 @@ impl TimePlot {
                             .set("stroke", if v == 0.0 { "#606060" } else { "#c0c8d0" })
                             .set("stroke-width", 0.6),
                     )
-                    .add(
-                        Text::new(tick_label(v))
-                            .set("x", fmt(LEFT_PX - 6.0))
-                            .set("y", fmt(y + 4.0))
-                            .set("font-size", 11)
-                            .set("font-family", FONT)
-                            .set("text-anchor", "end"),
-                    );
+                    .add(text_at(tick_label(v), LEFT_PX - 6.0, y + 4.0, 11, "end"));
             }
             for t in nice_ticks(t0, t1) {
                 let x = x_of(t);
-                axes = axes.add(
-                    Text::new(tick_label(t))
-                        .set("x", fmt(x))
-                        .set(
-                            "y",
-                            fmt(top + PANEL_H_PX + if panel == 0 { 28.0 } else { 15.0 }),
-                        )
-                        .set("font-size", 11)
-                        .set("font-family", FONT)
-                        .set("text-anchor", "middle"),
-                );
+                axes = axes.add(text_at(
+                    tick_label(t),
+                    x,
+                    top + PANEL_H_PX + if panel == 0 { 28.0 } else { 15.0 },
+                    11,
+                    "middle",
+                ));
             }
             let label = if velocity {
                 "joint velocity (rad/s)"
@@ -443,14 +432,13 @@ impl TimePlot {
                     .set("text-anchor", "middle"),
             );
             if velocity {
-                axes = axes.add(
-                    Text::new("time (s)")
-                        .set("x", fmt(LEFT_PX + PLOT_W_PX / 2.0))
-                        .set("y", fmt(top + PANEL_H_PX + 34.0))
-                        .set("font-size", 13)
-                        .set("font-family", FONT)
-                        .set("text-anchor", "middle"),
-                );
+                axes = axes.add(text_at(
+                    "time (s)",
+                    LEFT_PX + PLOT_W_PX / 2.0,
+                    top + PANEL_H_PX + 34.0,
+                    13,
+                    "middle",
+                ));
             }
             g = g.add(axes);
             // Velocity limits, dashed.
