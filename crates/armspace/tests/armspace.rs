@@ -697,18 +697,24 @@ fn boundary_boxes_are_free_inside() {
     assert!(checked > 100, "{checked}");
 }
 
-#[test]
-fn lazy_fill_touches_only_needed_cells() {
-    let fx = code_vertical();
+/// The arm space of the PUMA at the default resolution among `fx`'s obstacles, and the
+/// wrist offset of `fx`'s gripper.
+fn default_space(fx: &Fixture) -> (ArmSpace, DVec3) {
     let robot = puma();
-    let mut space = ArmSpace::new(
+    let space = ArmSpace::new(
         &robot,
         fx.pose_world_base,
         &fx.world(),
         ArmResolution::default(),
     )
     .unwrap();
-    let wrist = gripper_wrist_offset(&robot, &fx.pose_flange_gripper);
+    (space, gripper_wrist_offset(&robot, &fx.pose_flange_gripper))
+}
+
+#[test]
+fn lazy_fill_touches_only_needed_cells() {
+    let fx = code_vertical();
+    let (mut space, wrist) = default_space(fx);
     space
         .wrist_plane(&fx.pose_world_grasp, &fx.frame, wrist)
         .unwrap();
@@ -730,15 +736,7 @@ fn lazy_fill_touches_only_needed_cells() {
 #[test]
 fn the_finest_scene_cell_works_with_the_lazy_wrist_plane() {
     let fx = code_horizontal();
-    let robot = puma();
-    let mut space = ArmSpace::new(
-        &robot,
-        fx.pose_world_base,
-        &fx.world(),
-        ArmResolution::default(),
-    )
-    .unwrap();
-    let wrist = gripper_wrist_offset(&robot, &fx.pose_flange_gripper);
+    let (mut space, wrist) = default_space(fx);
     let frame = Frame::new([-0.1, -0.1], 1e-4, 2000, 2000).unwrap();
     let e = space
         .wrist_plane(&fx.pose_world_grasp, &frame, wrist)

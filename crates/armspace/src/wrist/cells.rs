@@ -182,7 +182,7 @@ impl WristCells {
             let (c0, c1) = (x0 / s, x1.div_ceil(s));
             if l == 0 {
                 for ci in c0..c1 {
-                    self.state(regions, l, ci, cj, bits);
+                    self.state(regions, (l, ci, cj), bits);
                 }
                 continue;
             }
@@ -190,18 +190,18 @@ impl WristCells {
             // children take its state without a test of their own (as `state_slow` would).
             let pj = cj / 2;
             for pi in c0 / 2..c1.div_ceil(2) {
-                let own = self.state(regions, l - 1, pi, pj, bits);
+                let own = self.state(regions, (l - 1, pi, pj), bits);
                 let need = bits & !own;
                 let candidates = if need == 0 {
                     0
                 } else {
-                    self.candidates(regions, l - 1, pi, pj, need)
+                    self.candidates(regions, (l - 1, pi, pj), need)
                 };
                 for ci in (2 * pi).max(c0)..(2 * pi + 2).min(c1) {
                     if candidates == 0 {
                         self.legal.record(l, cj * gw + ci, bits, own);
                     } else {
-                        self.state(regions, l, ci, cj, bits);
+                        self.state(regions, (l, ci, cj), bits);
                     }
                 }
             }
@@ -241,68 +241,36 @@ impl WristCells {
     /// Legal bits among `bits` of cell `(ci, cj)` of level `l` (0 for a cell outside the
     /// level's grid), evaluating what is missing (recursion depth at most `levels` ≤ 12).
     #[inline]
-    fn state(
-        &mut self,
-        regions: &mut JointRegions,
-        l: usize,
-        ci: usize,
-        cj: usize,
-        bits: u8,
-    ) -> u8 {
-        self.memoized(Memo::Legal, regions, l, ci, cj, bits, Self::compute_state)
+    fn state(&mut self, regions: &mut JointRegions, at: At, bits: u8) -> u8 {
+        self.memoized(Memo::Legal, regions, at, bits, Self::compute_state)
     }
 
     /// Refinement candidates among `bits` of cell `(ci, cj)` of level `l < levels`: the
     /// branches illegal in the cell with a legal same-level cell within [`RING`] cells (its
     /// four children are then tested).
     #[inline]
-    fn candidates(
-        &mut self,
-        regions: &mut JointRegions,
-        l: usize,
-        ci: usize,
-        cj: usize,
-        bits: u8,
-    ) -> u8 {
-        self.memoized(
-            Memo::Candidate,
-            regions,
-            l,
-            ci,
-            cj,
-            bits,
-            Self::compute_candidates,
-        )
+    fn candidates(&mut self, regions: &mut JointRegions, at: At, bits: u8) -> u8 {
+        self.memoized(Memo::Candidate, regions, at, bits, Self::compute_candidates)
     }
 
     /// OR of the legal bits among `bits` of the level-`l` cells `ci − RING ..= ci + RING` of
     /// row `cj` (cells outside the grid count as illegal).
     #[inline]
-    fn row_or(
-        &mut self,
-        regions: &mut JointRegions,
-        l: usize,
-        ci: usize,
-        cj: usize,
-        bits: u8,
-    ) -> u8 {
-        self.memoized(Memo::RowOr, regions, l, ci, cj, bits, Self::compute_row_or)
+    fn row_or(&mut self, regions: &mut JointRegions, at: At, bits: u8) -> u8 {
+        self.memoized(Memo::RowOr, regions, at, bits, Self::compute_row_or)
     }
 
     /// The one memo lookup of the three caches: the bits among `bits` of cell `(ci, cj)` of
     /// level `l` in `memo` (0 for a cell outside the level's grid), `compute` called (and its
     /// answer recorded) for the branches not known yet.
     #[inline]
-    #[allow(clippy::too_many_arguments)] // the cell's address and what to compute there
     fn memoized(
         &mut self,
         memo: Memo,
         regions: &mut JointRegions,
-        l: usize,
-        ci: usize,
-        cj: usize,
+        (l, ci, cj): At,
         bits: u8,
-        compute: fn(&mut Self, &mut JointRegions, usize, usize, usize, u8) -> u8,
+        compute: fn(&mut Self, &mut JointRegions, At, u8) -> u8,
     ) -> u8 {
         let Some(&(gw, gh)) = self.dims.get(l) else {
             return 0;
@@ -316,7 +284,7 @@ impl WristCells {
         if missing == 0 {
             return (entry >> 4) & bits;
         }
-        let fresh = compute(self, regions, l, ci, cj, missing) & missing;
+        let fresh = compute(self, regions, (l, ci, cj), missing) & missing;
         self.memo_mut(memo).record(l, idx, missing, fresh);
         ((entry >> 4) | fresh) & bits
     }
@@ -341,14 +309,7 @@ impl WristCells {
     /// 0; below, the parent's state, and the cell's own test for the parent's refinement
     /// candidates.
     #[inline(never)]
-    fn compute_state(
-        &mut self,
-        regions: &mut JointRegions,
-        l: usize,
-        ci: usize,
-        cj: usize,
-        missing: u8,
-    ) -> u8 {
+    fn compute_state(&mut self, regions: &mut JointRegions, (l, ci, cj): At, missing: u8) -> u8 {
         let size = (self.k as usize) >> l;
         let (i0, j0) = (ci * size, cj * size);
         if l == 0 {
@@ -357,12 +318,12 @@ impl WristCells {
                 .cell(regions, &self.lattice, i0, j0, size, missing);
         }
         let (pi, pj) = (ci / 2, cj / 2);
-        let own = self.state(regions, l - 1, pi, pj, missing);
+        let own = self.state(regions, (l - 1, pi, pj), missing);
         let need = missing & !own;
         let candidates = if need == 0 {
             0
         } else {
-            self.candidates(regions, l - 1, pi, pj, need)
+            self.candidates(regions, (l - 1, pi, pj), need)
         };
         let fresh = if candidates == 0 {
             0
@@ -378,12 +339,10 @@ impl WristCells {
     fn compute_candidates(
         &mut self,
         regions: &mut JointRegions,
-        l: usize,
-        ci: usize,
-        cj: usize,
+        (l, ci, cj): At,
         missing: u8,
     ) -> u8 {
-        let own = self.state(regions, l, ci, cj, missing);
+        let own = self.state(regions, (l, ci, cj), missing);
         let need = missing & !own;
         // The (2·RING + 1)² window as RING-wide row ORs (the cell itself is illegal for
         // `need`, so including it changes nothing).
@@ -392,30 +351,26 @@ impl WristCells {
             if ring & need == need {
                 break;
             }
-            ring |= self.row_or(regions, l, ci, nj, need & !ring);
+            ring |= self.row_or(regions, (l, ci, nj), need & !ring);
         }
         ring & need
     }
 
     /// [`row_or`](Self::row_or) of the branches `missing`, not known yet.
-    fn compute_row_or(
-        &mut self,
-        regions: &mut JointRegions,
-        l: usize,
-        ci: usize,
-        cj: usize,
-        missing: u8,
-    ) -> u8 {
+    fn compute_row_or(&mut self, regions: &mut JointRegions, (l, ci, cj): At, missing: u8) -> u8 {
         let mut or = 0u8;
         for ni in ci.saturating_sub(RING)..=ci + RING {
             if or & missing == missing {
                 break;
             }
-            or |= self.state(regions, l, ni, cj, missing & !or);
+            or |= self.state(regions, (l, ni, cj), missing & !or);
         }
         or & missing
     }
 }
+
+/// A wrist cell: level, column, row (of that level's grid).
+type At = (usize, usize, usize);
 
 /// Which cache of the wrist cells.
 #[derive(Clone, Copy)]
