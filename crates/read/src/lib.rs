@@ -175,26 +175,26 @@ mod tests {
     use super::*;
 
     #[test]
-    fn regular_files_within_the_cap_are_read() {
+    fn each_refusal_is_its_own_variant() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("a.ron");
         std::fs::write(&p, "\u{feff}Gripper()").unwrap();
-        assert_eq!(read_text_capped(&p, 100).unwrap(), "Gripper()");
+        assert_eq!(read_capped(&p, 12).unwrap().len(), 12);
+        assert_eq!(read_text_capped(&p, 12).unwrap(), "Gripper()");
+        let too_large = read_capped(&p, 11);
         assert!(matches!(
-            read_capped(&p, 4),
-            Err(ReadError::TooLarge { size: 12, cap: 4 })
+            too_large,
+            Err(ReadError::TooLarge { size: 12, cap: 11 })
         ));
-        let e = read_capped(dir.path(), 100).unwrap_err();
-        assert!(e.to_string().contains("is a folder"), "{e}");
-        let e = read_capped(&dir.path().join("missing"), 100).unwrap_err();
-        assert!(matches!(&e, ReadError::Io(io) if io.kind() == std::io::ErrorKind::NotFound));
-        std::fs::write(&p, [b'a', 0xff, b'b']).unwrap();
-        let e = read_text_capped(&p, 100).unwrap_err();
+        let folder = read_capped(dir.path(), 100);
+        assert!(matches!(folder, Err(ReadError::NotRegular(m)) if m.contains("folder")));
+        let missing = read_capped(&dir.path().join("missing"), 100);
         assert!(
-            e.to_string()
-                .contains("not UTF-8 text (invalid byte at offset 1)"),
-            "{e}"
+            matches!(missing, Err(ReadError::Io(e)) if e.kind() == std::io::ErrorKind::NotFound)
         );
+        std::fs::write(&p, [b'a', 0xff, b'b']).unwrap();
+        let bad = read_text_capped(&p, 100);
+        assert!(matches!(bad, Err(ReadError::NotUtf8 { offset: 1 })));
     }
 
     #[cfg(unix)]
