@@ -548,6 +548,15 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
         },
         Target {
             area: "kinematics",
+            what: "default-settings table load (PUMA, 1 MB) ≤ 3 ms".into(),
+            measured: median("kinematics", "table_load"),
+            limit: 3e-3,
+            fastest: fastest("kinematics", "table_load"),
+            at_least: false,
+            shown: median("kinematics", "table_load").map_or("—".into(), fmt_s),
+        },
+        Target {
+            area: "kinematics",
             what: "default table build ≤ 60 s on this machine".into(),
             measured: table.map(|t| t.0),
             limit: 60.0,
@@ -862,6 +871,12 @@ fn report_md(
         "kinematics",
         "table_query",
         "table query (512 normals)",
+    );
+    s += &row(
+        entries,
+        "kinematics",
+        "table_load",
+        "table load, default settings (read, checks, hash, decode, index)",
     );
     s += &row(entries, "kinematics", "fk_flange", "FK, flange");
     s += &row(entries, "kinematics", "link_poses", "FK, all link poses");
