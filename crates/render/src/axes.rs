@@ -1,12 +1,20 @@
-//! What the figures' axes are drawn with: the one font, text placed at a point, and the round
-//! multiples that ticks stand at.
+//! What the figures and their axes are drawn with: the white page, the one font, text placed
+//! at a point, and the round multiples that ticks stand at.
 
-use svg::node::element::Text;
+use svg::node::element::{Rectangle, Text};
 
 use crate::text::trimmed_px as fmt;
 
 /// The figures' font.
 pub(crate) const FONT: &str = "sans-serif";
+
+/// A white rectangle over the whole page (the figures' background).
+pub(crate) fn white_background() -> Rectangle {
+    Rectangle::new()
+        .set("width", "100%")
+        .set("height", "100%")
+        .set("fill", "white")
+}
 
 /// `content` at `(x, y)` px in the figures' font, `size` px high, anchored at its `anchor`
 /// (`"start"`, `"middle"` or `"end"`): a tick label, an axis caption, a legend entry.

@@ -1,6 +1,6 @@
 //! Panels, sheets and their SVG output.
 
-use crate::axes::{FONT, multiples, text_at};
+use crate::axes::{FONT, multiples, text_at, white_background};
 use crate::joint_map::Stroke;
 use crate::text::{trimmed, trimmed_px as fmt};
 use handey_scanline::{Frame, Polygon, Region};
@@ -1022,12 +1022,7 @@ impl Sheet {
             .set("viewBox", (0, 0, fmt(width), fmt(y)))
             .set("width", fmt(width))
             .set("height", fmt(y))
-            .add(
-                Rectangle::new()
-                    .set("width", "100%")
-                    .set("height", "100%")
-                    .set("fill", "white"),
-            )
+            .add(white_background())
             .add(
                 Text::new(self.title.clone())
                     .set("x", GAP_PX)

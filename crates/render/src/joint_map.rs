@@ -3,7 +3,7 @@
 use svg::Document;
 use svg::node::element::{Circle, Group, Line, Polyline, Rectangle, Text, Title};
 
-use crate::axes::{FONT, multiples, text_at};
+use crate::axes::{FONT, multiples, text_at, white_background};
 use crate::error::RenderError;
 use crate::text::check_colour;
 use crate::text::trimmed_px as fmt;
@@ -504,12 +504,7 @@ impl JointMap {
             .set("viewBox", (0, 0, fmt(width), fmt(height)))
             .set("width", fmt(width))
             .set("height", fmt(height))
-            .add(
-                Rectangle::new()
-                    .set("width", "100%")
-                    .set("height", "100%")
-                    .set("fill", "white"),
-            )
+            .add(white_background())
             .add(
                 Text::new(self.title.clone())
                     .set("x", fmt(LEFT_PX))

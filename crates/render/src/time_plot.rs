@@ -4,7 +4,7 @@
 use svg::Document;
 use svg::node::element::{Group, Line, Polyline, Rectangle, Text, Title};
 
-use crate::axes::{FONT, text_at};
+use crate::axes::{FONT, text_at, white_background};
 use crate::error::RenderError;
 use crate::text::trimmed_px as fmt;
 
@@ -285,12 +285,7 @@ impl TimePlot {
             .set("width", fmt(width))
             .set("height", fmt(height))
             .set("viewBox", format!("0 0 {} {}", fmt(width), fmt(height)))
-            .add(
-                Rectangle::new()
-                    .set("width", "100%")
-                    .set("height", "100%")
-                    .set("fill", "white"),
-            )
+            .add(white_background())
             .add(
                 Text::new(self.title.clone())
                     .set("x", fmt(LEFT_PX))
