@@ -13,7 +13,7 @@ use crate::error::Result;
 use crate::interval::Interval;
 use crate::reach::{BranchReach, PlaneMap, reach_local};
 use crate::robot::Robot;
-use crate::sphere::{NormalIndex, covering_estimate, fibonacci_normals, reference_axis};
+use crate::sphere::{covering_estimate, fibonacci_normals, reference_axis};
 
 /// Normal neighbourhood radius of the entries: the estimated covering radius of the normals
 /// times this factor, plus [`NORMAL_RADIUS_SLACK`] (room for the azimuth spread of a query).
@@ -181,15 +181,7 @@ impl Table {
             hash: identity_hash(robot, tool, settings),
             body_hash: String::new(),
         };
-        Ok(Self {
-            header,
-            dims,
-            index: NormalIndex::with_covering(normals, covering),
-            reference_axes,
-            starts,
-            runs,
-            bin,
-        })
+        Ok(Self::assemble(header, starts, runs))
     }
 }
 

@@ -12,7 +12,6 @@ use super::{REFERENCE_AXIS_RULE, Table, unpack};
 use crate::chain::fnv1a;
 use crate::error::{KinematicsError, Result};
 use crate::robot::Robot;
-use crate::sphere::{NormalIndex, fibonacci_normals, reference_axis};
 
 /// Table file format version; bump when the layout or the meaning of the entries changes.
 /// Version 2: three-valued entries over the robot's whole reach in cylindrical cells.
@@ -375,19 +374,7 @@ impl Table {
         if !consistent {
             return Err(layout());
         }
-        let normals = fibonacci_normals(k_count);
-        let reference_axes = normals.iter().map(|n| reference_axis(*n)).collect();
-        let bin = std::f64::consts::TAU / f64::from(bins);
-        let covering = header.normal_covering;
-        Ok(Self {
-            header,
-            dims,
-            index: NormalIndex::with_covering(normals, covering),
-            reference_axes,
-            starts,
-            runs,
-            bin,
-        })
+        Ok(Self::assemble(header, starts, runs))
     }
 
     /// Loads the table at `path`, or builds and saves it when it is missing, corrupt or was

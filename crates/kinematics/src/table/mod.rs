@@ -9,9 +9,7 @@
 use glam::{DAffine3, DMat3, DVec3};
 
 use crate::reach::BranchReach;
-use crate::sphere::NormalIndex;
-#[cfg(doc)]
-use crate::sphere::reference_axis;
+use crate::sphere::{NormalIndex, fibonacci_normals, reference_axis};
 
 mod build;
 mod file;
@@ -69,6 +67,23 @@ pub struct Table {
 }
 
 impl Table {
+    /// A table from its header and runs (shared by the build and the load): the normals,
+    /// their reference axes and index, the cell counts and the bin width follow from the
+    /// header.
+    fn assemble(header: TableHeader, starts: Vec<u32>, runs: Vec<u32>) -> Table {
+        let normals = fibonacci_normals(header.settings.normals as usize);
+        let reference_axes = normals.iter().map(|n| reference_axis(*n)).collect();
+        Table {
+            dims: header.settings.dims(&header.region),
+            bin: std::f64::consts::TAU / f64::from(header.settings.theta_bins),
+            index: NormalIndex::with_covering(normals, header.normal_covering),
+            reference_axes,
+            starts,
+            runs,
+            header,
+        }
+    }
+
     /// The header (robot, gripper, settings, region, hashes).
     pub fn header(&self) -> &TableHeader {
         &self.header
