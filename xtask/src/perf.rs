@@ -595,6 +595,15 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
         },
         Target {
             area: "planner",
+            what: "one-regrasp plan of regrasp-turn-over, complete motion ≤ 1 s".into(),
+            measured: median("planner", "regrasp_turn_over"),
+            limit: 1.0,
+            fastest: fastest("planner", "regrasp_turn_over"),
+            at_least: false,
+            shown: median("planner", "regrasp_turn_over").map_or("—".into(), fmt_s),
+        },
+        Target {
+            area: "planner",
             what: "full C-space (all slices, both phases, arm collisions) ≤ 20 ms".into(),
             measured: median("planner", "full_cspace/true"),
             limit: 20e-3,
@@ -973,6 +982,18 @@ fn report_md(
         "sampling_baseline_same_grid",
         "sampling baseline on the same grid (IK + parry at both ends, straight approach/departure)",
     );
+    s += &row(
+        entries,
+        "planner",
+        "first_hit_sampler_same_grid",
+        "the same sampler stopping at its first feasible grasp",
+    );
+    s += &row(
+        entries,
+        "planner",
+        "regrasp_turn_over",
+        "one-regrasp plan of regrasp-turn-over, complete motion of both legs (target ≤ 1 s)",
+    );
     if let (Some(p), Some(b), Some(q)) = (
         med("planner", "plan_end_to_end"),
         med("planner", "sampling_baseline_same_grid"),
@@ -988,6 +1009,20 @@ fn report_md(
             fmt_s(b),
             b / q,
             fmt_s(q)
+        );
+    }
+
+    if let (Some(p), Some(f)) = (
+        med("planner", "plan_end_to_end"),
+        med("planner", "first_hit_sampler_same_grid"),
+    ) {
+        let _ = writeln!(
+            s,
+            "\nPlanner vs the first-hit sampler, same run: the sampler takes {:.2}× the planner's time \
+             ({} vs {}; above 1 the planner is faster).",
+            f / p,
+            fmt_s(f),
+            fmt_s(p)
         );
     }
 
