@@ -270,13 +270,299 @@ pub fn plan_gripper_only(data: &[u8]) {
     };
     let planner =
         handey_planner::Planner::new(&scene, None, handey_planner::PlanOptions::default());
-    if let Ok(outcome) = planner.plan() {
-        let r = &outcome.report;
-        if r.feasible {
+    if let Ok(outcome) = planner.plan()
+        && let Some(planned) = &outcome.plan
+    {
+        assert!(
+            planned.verification.passed,
+            "plan found but not verified:\n{text}"
+        );
+    }
+}
+
+/// The repository's `fixtures/` folder (absolute, so the targets run from any folder).
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
+}
+
+/// The gripper parser and validator on arbitrary text (`Gripper::from_str_at`, the reader of
+/// `gripper: File(...)` and `--gripper`): never panics; a gripper it accepts passes its own
+/// validation again and has finite, ordered part boxes at every opening, a finite tool
+/// transform and a fingerprint.
+pub fn gripper_from_str(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let path = Path::new("fuzz-gripper.ron");
+    let Ok(g) = handey_scene::Gripper::from_str_at(text, path) else {
+        return;
+    };
+    assert!(g.validate(path).is_ok(), "accepted, then refused: {text}");
+    for opening in [0.0, g.max_opening * 0.5, g.max_opening] {
+        for part in [
+            handey_scene::GripperPart::FingerPos,
+            handey_scene::GripperPart::FingerNeg,
+            handey_scene::GripperPart::Body,
+            handey_scene::GripperPart::Flange,
+        ] {
+            let b = g.part_box(part, opening);
+            let (lo, hi) = (b.min(), b.max());
             assert!(
-                r.verification.as_ref().is_some_and(|v| v.passed),
-                "plan found but not verified:\n{text}"
+                lo.is_finite() && hi.is_finite() && lo.cmple(hi).all(),
+                "{part:?} at {opening}: {lo:?} .. {hi:?} for {text}"
             );
         }
+    }
+    assert!(g.inscribed_radius().is_finite() && g.circumscribed_radius().is_finite());
+    assert!(g.pose_flange_gripper().is_finite());
+    let _ = g.fits(g.max_opening * 0.5);
+    assert!(!g.fingerprint().is_empty());
+}
+
+/// The URDF reader on arbitrary text (`Chain::from_urdf_str_with`, then `derive_opw` and
+/// `Robot::new` on what it accepts, as `Robot::load` does; meshes resolve under
+/// `fixtures/robots/`, `package://` through that folder, no `ROS_PACKAGE_PATH`): never panics;
+/// an accepted chain has six joints with finite limits, lower below upper.
+pub fn urdf_from_str(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let robots = fixtures().join("robots");
+    let options = handey_kinematics::UrdfOptions {
+        package_path: vec![robots.clone()],
+        ros_package_path: None,
+        tip_link: None,
+    };
+    let Ok(chain) =
+        handey_kinematics::Chain::from_urdf_str_with(text, "fuzz.urdf", Some(&robots), &options)
+    else {
+        return;
+    };
+    let limits = chain.joint_limits();
+    for i in 0..6 {
+        let (lo, hi) = (limits.lower[i], limits.upper[i]);
+        assert!(
+            lo.is_finite() && hi.is_finite() && lo < hi,
+            "joint {i}: [{lo}, {hi}]"
+        );
+    }
+    let _ = chain.fk(&[0.0; 6]);
+    let _ = chain.fk(&limits.upper);
+    let Ok(derived) = handey_kinematics::derive_opw(&chain) else {
+        return;
+    };
+    let Ok(robot) = handey_kinematics::Robot::new(chain, derived.parameters, "derived") else {
+        return;
+    };
+    let pose = robot.chain().fk(&[0.1, -0.2, 0.3, 0.4, 0.5, 0.6]);
+    let _ = robot.ik(&pose);
+    let _ = handey_kinematics::TableRegion::of(&robot, &glam::DAffine3::IDENTITY);
+}
+
+/// What the table target loads against: the PUMA 560, a tool, and the bytes of a small table
+/// built for them.
+struct TableReference {
+    robot: handey_kinematics::Robot,
+    tool: handey_kinematics::ToolSpec,
+    header: handey_kinematics::TableHeader,
+    file: Vec<u8>,
+}
+
+fn table_reference() -> &'static TableReference {
+    static REFERENCE: std::sync::OnceLock<TableReference> = std::sync::OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let robot =
+            handey_kinematics::Robot::from_urdf_file(fixtures().join("robots/puma560.urdf"))
+                .unwrap();
+        let tool = handey_kinematics::ToolSpec {
+            name: "fuzz-gripper".into(),
+            fingerprint: "0123456789abcdef".into(),
+            source: "fuzz".into(),
+            pose_flange_gripper: glam::DAffine3::from_translation(glam::DVec3::new(
+                0.0, 0.0, 0.08,
+            )),
+        };
+        let settings = handey_kinematics::TableSettings {
+            cell: 0.5,
+            normals: 6,
+            theta_bins: 8,
+            refine: 0,
+        };
+        let table = handey_kinematics::Table::build(&robot, &tool, &settings, |_| {}).unwrap();
+        let path = mesh_dir().join("reference.table");
+        table.save(&path).unwrap();
+        let file = std::fs::read(&path).unwrap();
+        TableReference {
+            robot,
+            tool,
+            header: table.header().clone(),
+            file,
+        }
+    })
+}
+
+const TABLE_MAGIC: &[u8] = b"HANDEY-ORIENTATION-RANGE-TABLE\n";
+const TABLE_BODY_SEPARATOR: &[u8] = b"\n%%BODY%%\n";
+
+/// The table body hash (as `crates/kinematics/src/table.rs` computes it: FNV-1a over
+/// little-endian 8-byte words, the tail zero-padded, xor the length), so that a forged body
+/// gets past the hash check to the layout checks.
+pub fn table_body_hash(bytes: &[u8]) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for c in bytes.chunks(8) {
+        let mut w = [0u8; 8];
+        w[..c.len()].copy_from_slice(c);
+        hash ^= u64::from_le_bytes(w);
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    hash ^ bytes.len() as u64
+}
+
+/// The table header's identity hash (as `table.rs` computes it) for other settings, so that
+/// forged settings get past the identity check to the settings and layout checks.
+pub fn table_identity_hash(
+    header: &handey_kinematics::TableHeader,
+    robot: &handey_kinematics::Robot,
+    tool: &handey_kinematics::ToolSpec,
+    settings: &handey_kinematics::TableSettings,
+) -> String {
+    let t = tool.pose_flange_gripper;
+    let text = format!(
+        "v{}|{:016x}|{}|{:?}|{:?}|{:?}|{:?}|{}",
+        handey_kinematics::TABLE_FORMAT_VERSION,
+        robot.fingerprint(),
+        tool.fingerprint,
+        t.matrix3.to_cols_array(),
+        t.translation.to_array(),
+        settings,
+        header.region,
+        header.reference_axis_rule
+    );
+    format!("{:016x}", handey_kinematics::fnv1a(text.as_bytes()))
+}
+
+/// A table file from a header and a body, the body hash set.
+fn table_file_bytes(header: &handey_kinematics::TableHeader, body: &[u8]) -> Vec<u8> {
+    let mut header = header.clone();
+    header.body_hash = format!("{:016x}", table_body_hash(body));
+    let text = ron::to_string(&header).unwrap();
+    [TABLE_MAGIC, text.as_bytes(), TABLE_BODY_SEPARATOR, body].concat()
+}
+
+/// The reference table's header and body as they are in its file.
+pub fn table_reference_parts() -> (String, Vec<u8>) {
+    let file = &table_reference().file;
+    let rest = &file[TABLE_MAGIC.len()..];
+    let sep = rest
+        .windows(TABLE_BODY_SEPARATOR.len())
+        .position(|w| w == TABLE_BODY_SEPARATOR)
+        .unwrap();
+    (
+        String::from_utf8(rest[..sep].to_vec()).unwrap(),
+        rest[sep + TABLE_BODY_SEPARATOR.len()..].to_vec(),
+    )
+}
+
+/// Checks that this crate's copies of the table hashes still agree with `table.rs` (the
+/// reference table's own header): a forged table must be refused for its layout, not its
+/// hashes.
+pub fn table_hashes_agree() -> bool {
+    let r = table_reference();
+    let (_, body) = table_reference_parts();
+    r.header.body_hash == format!("{:016x}", table_body_hash(&body))
+        && r.header.hash == table_identity_hash(&r.header, &r.robot, &r.tool, &r.header.settings)
+}
+
+/// The table-file loader (`Table::load` against the PUMA 560 and a fixed tool) on files made
+/// from the bytes; the first byte chooses:
+/// - 0: the bytes as the whole file;
+/// - 1: the reference table with bytes xor-ed in at chosen offsets (header or body);
+/// - 2: the reference header, the bytes as the body, the body hash fixed;
+/// - 3: settings from the bytes (identity hash fixed) and a body built from the bytes with a
+///   consistent layout (per entry, runs over the θ bins with arbitrary sure/never masks).
+///
+/// Never panics; a table it accepts answers queries over the reach without panicking.
+pub fn table_file(data: &[u8]) {
+    let Some((&mode, rest)) = data.split_first() else {
+        return;
+    };
+    let r = table_reference();
+    let bytes = match mode % 4 {
+        0 => rest.to_vec(),
+        1 => {
+            let mut file = r.file.clone();
+            let mut b = Bytes { data: rest };
+            while !b.is_empty() {
+                let at = usize::from(b.u16()) % file.len();
+                file[at] ^= b.u8();
+            }
+            file
+        }
+        2 => table_file_bytes(&r.header, rest),
+        _ => {
+            let mut b = Bytes { data: rest };
+            let cells = [0.5, 0.3, 2.0, 0.005, 0.0049, 1e-300, f64::NAN, 0.75];
+            let settings = handey_kinematics::TableSettings {
+                cell: cells[usize::from(b.u8() % 8)],
+                normals: u32::from(b.u8() % 16),
+                theta_bins: [8, 4, 3, 16, 1025, 0, 12, 1][usize::from(b.u8() % 8)],
+                refine: u32::from(b.u8() % 6),
+            };
+            let mut header = r.header.clone();
+            header.hash = table_identity_hash(&header, &r.robot, &r.tool, &settings);
+            header.settings = settings.clone();
+            let region = header.region;
+            let [nr, nz] = settings.dims(&region);
+            let entries = nr.saturating_mul(nz).saturating_mul(settings.normals as usize);
+            let bins = settings.theta_bins;
+            let mut body = Vec::new();
+            if entries <= 4096 && bins > 0 {
+                let mut starts = vec![0u32];
+                let mut runs = Vec::new();
+                for _ in 0..entries {
+                    let mut left = bins;
+                    while left > 0 {
+                        let len = (u32::from(b.u8()) % left.min(8)) + 1;
+                        let len = if b.is_empty() { left } else { len };
+                        let sure = u32::from(b.u8());
+                        let never = u32::from(b.u8());
+                        runs.push(sure | (never << 8) | ((len - 1) << 16));
+                        left -= len;
+                    }
+                    starts.push(runs.len() as u32);
+                }
+                let words = [starts.len() as u32, runs.len() as u32]
+                    .into_iter()
+                    .chain(starts)
+                    .chain(runs);
+                for w in words {
+                    body.extend_from_slice(&w.to_le_bytes());
+                }
+            } else {
+                body = b.data.to_vec();
+            }
+            table_file_bytes(&header, &body)
+        }
+    };
+    let path = mesh_dir().join("fuzz.table");
+    if std::fs::write(&path, &bytes).is_err() {
+        return;
+    }
+    let Ok(table) = handey_kinematics::Table::load(&path, &r.robot, &r.tool, None) else {
+        return;
+    };
+    // Queries over the reach: grasp planes through points at a few radii and heights, turned
+    // about a few axes.
+    for (k, (radius, z)) in [(0.4, 0.2), (0.7, -0.1), (0.2, 0.9), (1.5, 0.0)]
+        .into_iter()
+        .enumerate()
+    {
+        let axis = glam::DVec3::new(1.0, k as f64, 0.5).normalize();
+        let rot = glam::DMat3::from_axis_angle(axis, 0.7 * k as f64);
+        let frame = glam::DAffine3::from_mat3_translation(rot, glam::DVec3::new(radius, 0.1, z));
+        let plane =
+            handey_kinematics::GraspPlaneReach::new(&r.robot, frame, &r.tool.pose_flange_gripper);
+        let _ = table.reach(&plane, [-0.02, 0.02], [-0.01, 0.01], [0.0, 0.5]);
+        let _ = table.reach(&plane, [0.0, 0.0], [0.0, 0.0], [-7.0, 7.0]);
     }
 }

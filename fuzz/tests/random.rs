@@ -92,3 +92,55 @@ fn cspace_slice() {
 fn plan_gripper_only() {
     run("plan_gripper_only", &[], 64, handey_fuzz::plan_gripper_only);
 }
+
+const GRIPPER: &[u8] = include_bytes!("../../fixtures/grippers/parallel-jaw.ron");
+const PUMA: &[u8] = include_bytes!("../../fixtures/robots/puma560.urdf");
+const IRB: &[u8] = include_bytes!("../../fixtures/robots/irb120.urdf");
+const MESH_ARM: &[u8] = include_bytes!("../../fixtures/robots/mesh-arm/urdf/mesh_arm.urdf");
+
+#[test]
+fn gripper_from_str() {
+    run(
+        "gripper_from_str",
+        &[GRIPPER],
+        600,
+        handey_fuzz::gripper_from_str,
+    );
+}
+
+#[test]
+fn urdf_from_str() {
+    run(
+        "urdf_from_str",
+        &[PUMA, IRB, MESH_ARM],
+        4000,
+        handey_fuzz::urdf_from_str,
+    );
+}
+
+/// The fuzz crate's copies of the table hashes agree with the kinematics crate's, so the
+/// forged tables of modes 2 and 3 reach the layout checks.
+#[test]
+fn table_hashes_agree() {
+    assert!(handey_fuzz::table_hashes_agree());
+}
+
+#[test]
+fn table_file() {
+    let (header, body) = handey_fuzz::table_reference_parts();
+    let whole: Vec<u8> = [
+        &[0u8][..],
+        b"HANDEY-ORIENTATION-RANGE-TABLE\n",
+        header.as_bytes(),
+        b"\n%%BODY%%\n",
+        &body,
+    ]
+    .concat();
+    let as_body: Vec<u8> = [&[2u8][..], &body].concat();
+    run(
+        "table_file",
+        &[&whole, &as_body, &[1, 0, 0, 7], &[3, 0, 0, 0, 0]],
+        400,
+        handey_fuzz::table_file,
+    );
+}

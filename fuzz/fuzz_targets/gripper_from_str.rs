@@ -1,0 +1,4 @@
+//! cargo-fuzz target: see handey_fuzz::gripper_from_str.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| handey_fuzz::gripper_from_str(data));
