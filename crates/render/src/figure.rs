@@ -1063,7 +1063,7 @@ impl Sheet {
         for g in doc_groups {
             doc = doc.add(g);
         }
-        doc.to_string()
+        crate::text::printable(doc.to_string())
     }
 }
 

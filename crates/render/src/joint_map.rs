@@ -533,7 +533,7 @@ impl JointMap {
             .add(plot)
             .add(legend)
             .add(captions);
-        doc.to_string()
+        crate::text::printable(doc.to_string())
     }
 }
 

@@ -8,7 +8,8 @@ use std::io;
 
 /// `value` as compact JSON that is safe as the text of an HTML `<script>` element: `<`, `>`
 /// and `&` inside strings are written as `\u003c`, `\u003e`, `\u0026` (so no `</script`,
-/// `<!--` or markup can appear in the text), and so are U+2028 and U+2029.
+/// `<!--` or markup can appear in the text), and so are U+2028, U+2029, DEL, the C1 controls
+/// and U+FFFE/U+FFFF (serde_json escapes the C0 controls).
 ///
 /// The values given here are plain structs, sequences and finite numbers, which serde_json
 /// always serializes; should it fail anyway, the result is `null` (the page then reports that
@@ -35,11 +36,12 @@ impl Formatter for ScriptSafe {
         let mut start = 0;
         for (i, c) in fragment.char_indices() {
             let escaped = match c {
-                '<' => "\\u003c",
-                '>' => "\\u003e",
-                '&' => "\\u0026",
-                '\u{2028}' => "\\u2028",
-                '\u{2029}' => "\\u2029",
+                '<' | '>' | '&' | '\u{2028}' | '\u{2029}' => format!("\\u{:04x}", u32::from(c)),
+                // DEL, the C1 controls and the non-characters U+FFFE/U+FFFF, which an HTML
+                // page may not hold raw (serde_json escapes the C0 controls itself).
+                '\u{7f}'..='\u{9f}' | '\u{fffe}' | '\u{ffff}' => {
+                    format!("\\u{:04x}", u32::from(c))
+                }
                 _ => continue,
             };
             writer.write_all(&fragment.as_bytes()[start..i])?;
@@ -97,6 +99,19 @@ mod tests {
         );
         let back: String = serde_json::from_str(&s).unwrap();
         assert_eq!(back, "a</script>\"\\\n\u{1}<!-- & \u{2028}");
+    }
+
+    #[test]
+    fn del_c1_controls_and_non_characters_are_escaped() {
+        let text = "a\u{7f}\u{80}\u{9b}\u{9f}\u{a0}\u{fffe}\u{ffff}\u{1b}";
+        let s = script_json(&text);
+        // U+00A0 (no-break space) is not a control: it stays.
+        assert_eq!(
+            s,
+            "\"a\\u007f\\u0080\\u009b\\u009f\u{a0}\\ufffe\\uffff\\u001b\""
+        );
+        let back: String = serde_json::from_str(&s).unwrap();
+        assert_eq!(back, text);
     }
 
     #[test]

@@ -51,9 +51,43 @@ pub(crate) fn check_colour(
     }
 }
 
+/// Whether `c` may not appear raw in the SVG and HTML outputs: the control characters other
+/// than tab, line feed and carriage return (C0, which XML 1.0 forbids even as character
+/// references, DEL and C1), and the non-characters U+FFFE and U+FFFF.
+fn unprintable(c: char) -> bool {
+    (c.is_control() && !matches!(c, '\t' | '\n' | '\r')) || matches!(c, '\u{fffe}' | '\u{ffff}')
+}
+
+/// `text` (a whole SVG document, or escaped HTML text) with every [`unprintable`] character
+/// written as its visible Rust escape (`\u{1b}` for ESC), as the terminal messages show it: a
+/// name or path from a file cannot make the output ill-formed or hide text in it.
+pub(crate) fn printable(text: String) -> String {
+    if !text.chars().any(unprintable) {
+        return text;
+    }
+    let mut out = String::with_capacity(text.len() + 16);
+    for c in text.chars() {
+        if unprintable(c) {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn control_characters_become_visible_escapes() {
+        assert_eq!(printable("plain <a>".into()), "plain <a>");
+        assert_eq!(
+            printable("a\u{1b}]0;x\u{7}b\tc\nd\u{7f}\u{9b}\u{fffe}".into()),
+            "a\\u{1b}]0;x\\u{7}b\tc\nd\\u{7f}\\u{9b}\\u{fffe}"
+        );
+    }
 
     #[test]
     fn numbers_are_trimmed_and_never_minus_zero() {

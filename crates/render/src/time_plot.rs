@@ -560,7 +560,7 @@ impl TimePlot {
             );
             cy += CAPTION_LINE_PX;
         }
-        doc.to_string()
+        crate::text::printable(doc.to_string())
     }
 }
 

@@ -919,6 +919,8 @@ fn check_points(kind: &'static str, name: &str, points: &[[f64; 3]]) -> Result<(
     Ok(())
 }
 
+/// `s` as HTML text: markup characters as entities, control characters as visible escapes
+/// ([`crate::text::printable`]).
 fn escape_html(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
@@ -931,7 +933,7 @@ fn escape_html(s: &str) -> String {
             c => out.push(c),
         }
     }
-    out
+    crate::text::printable(out)
 }
 
 /// The page style, inlined into every page.

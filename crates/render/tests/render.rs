@@ -1482,3 +1482,114 @@ mod view3d_animation {
         assert!((x - 1.0).abs() < 1e-9, "{body}");
     }
 }
+
+/// Issue 22: names and paths from files (object names, titles, captions) with control
+/// characters reach the SVG and HTML outputs as visible escapes: every document parses as XML
+/// 1.0 (a strict parser, which refuses C0 controls even as character references), and the
+/// markup characters are entities.
+mod control_characters {
+    use handey_render::{Fill, JointMap, Panel, Sheet, TimePlot, View3d};
+    use handey_scanline::{Frame, Region};
+
+    const HOSTILE: &str = "obj\u{1b}]0;pwned\u{7}\u{1b}[2J<b>&\"'\u{0}\u{7f}\u{9b}\u{fffe}";
+
+    /// Parses `xml` to the end, collecting its text and attribute values.
+    fn parse(xml: &str) -> String {
+        let mut seen = String::new();
+        for e in xml::reader::EventReader::from_str(xml) {
+            match e.unwrap_or_else(|e| panic!("not well-formed XML: {e}\n{xml}")) {
+                xml::reader::XmlEvent::Characters(t) => seen.push_str(&t),
+                xml::reader::XmlEvent::StartElement { attributes, .. } => {
+                    for a in attributes {
+                        seen.push_str(&a.value);
+                    }
+                }
+                _ => {}
+            }
+        }
+        seen
+    }
+
+    fn no_raw_controls(text: &str) {
+        let bad: Vec<char> = text
+            .chars()
+            .filter(|c| (c.is_control() && !matches!(c, '\t' | '\n' | '\r')) || *c == '\u{fffe}')
+            .collect();
+        assert!(bad.is_empty(), "raw {bad:?}");
+    }
+
+    /// What every document must show of the hostile name.
+    fn escaped_name_in(seen: &str) {
+        assert!(
+            seen.contains("obj\\u{1b}]0;pwned\\u{7}\\u{1b}[2J<b>&\"'\\u{0}\\u{7f}\\u{9b}\\u{fffe}"),
+            "{seen}"
+        );
+    }
+
+    #[test]
+    fn sheets_stay_well_formed() {
+        let frame = Frame::new([0.0, 0.0], 0.01, 10, 10).unwrap();
+        let mut p = Panel::new(HOSTILE, frame);
+        p.region(
+            HOSTILE,
+            &Region::rect(10, 10, 1, 1, 4, 4),
+            Fill::Solid("#a03030"),
+        )
+        .marker(HOSTILE, [0.02, 0.02], "#000")
+        .axes(HOSTILE, HOSTILE);
+        let mut sheet = Sheet::new(HOSTILE, 1).with_panel(p);
+        sheet.caption(HOSTILE);
+        let svg = sheet.to_svg();
+        no_raw_controls(&svg);
+        escaped_name_in(&parse(&svg));
+    }
+
+    #[test]
+    fn joint_maps_and_time_plots_stay_well_formed() {
+        let mut map = JointMap::new(HOSTILE, [-1.0, 1.0], [-1.0, 1.0], 4, 4).unwrap();
+        map.shades(|i, j| (i + j) as f64, HOSTILE);
+        map.caption(HOSTILE);
+        let svg = map.to_svg();
+        no_raw_controls(&svg);
+        escaped_name_in(&parse(&svg));
+
+        let mut plot = TimePlot::new(HOSTILE, &[HOSTILE.to_string()]).unwrap();
+        plot.piece(
+            &[0.0, 1.0],
+            &[vec![0.0], vec![1.0]],
+            &[vec![0.0], vec![0.0]],
+        )
+        .unwrap();
+        plot.caption(HOSTILE);
+        let svg = plot.to_svg();
+        no_raw_controls(&svg);
+        escaped_name_in(&parse(&svg));
+    }
+
+    #[test]
+    fn the_3d_page_has_no_raw_controls() {
+        let mut view = View3d::new(HOSTILE);
+        let layer = view.layer(HOSTILE, true);
+        view.mesh(
+            layer,
+            HOSTILE,
+            &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            &[[0, 1, 2]],
+            "#808080",
+            1.0,
+        )
+        .unwrap();
+        view.note(HOSTILE, HOSTILE);
+        let html = view.to_html();
+        no_raw_controls(&html);
+        // The title and the notes as escaped text; the names in the data as JSON escapes.
+        assert!(
+            html.contains(
+                "<title>obj\\u{1b}]0;pwned\\u{7}\\u{1b}[2J&lt;b&gt;&amp;&quot;&#39;\\u{0}\\u{7f}\\u{9b}\\u{fffe}</title>"
+            ),
+            "{html}"
+        );
+        assert!(html.contains("<li>obj\\u{1b}]0;pwned"), "{html}");
+        assert!(html.contains("obj\\u001b]0;pwned\\u0007"), "{html}");
+    }
+}
