@@ -46,7 +46,10 @@ mod solid;
 mod world;
 
 pub use error::WorldError;
-pub use solid::{MovingSolid, Solid, affine_to_parry, piece_points, polyhedron_shape};
+pub use solid::{
+    Interpenetration, MovingSolid, Solid, TOUCH_TOLERANCE, affine_to_parry, piece_points,
+    polyhedron_shape,
+};
 pub use world::{Placement, World, Worlds};
 
 #[cfg(test)]
@@ -226,6 +229,131 @@ mod tests {
                 .box_hit(&DAffine3::from_translation(DVec3::X), DVec3::splat(0.3))
                 .is_some()
         );
+    }
+
+    /// fig1-stability with the cube's pose replaced.
+    fn fig1_with_cube_at(translation: &str) -> handey_scene::Scene {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig1-stability.ron"
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        let cube = "pose: (translation: (0.461, -0.15, -0.388))";
+        assert!(text.contains(cube));
+        let text = text.replace(cube, &format!("pose: (translation: {translation})"));
+        handey_scene::Scene::from_str(&text, Path::new(path)).unwrap()
+    }
+
+    /// Issue 22: the part resting on the table and a cube beside it touch nothing's interior;
+    /// the cube moved into the block at putdown is reported there (and only there), with the
+    /// penetration depth.
+    #[test]
+    fn a_part_inside_an_obstacle_is_told_from_one_resting_on_the_table() {
+        let scene = fig1_with_cube_at("(0.461, -0.15, -0.388)");
+        let worlds = Worlds::new(&scene).unwrap();
+        for p in Placement::ENDS {
+            assert!(worlds.at(p).part_interpenetration().is_none(), "{p}");
+        }
+        assert!(
+            worlds
+                .at(Placement::Holding)
+                .part_interpenetration()
+                .is_none()
+        );
+        // The cube 1 mm from the block's face (x = 0.48): still apart.
+        let apart = Worlds::new(&fig1_with_cube_at("(0.464, -0.15, -0.388)")).unwrap();
+        assert!(
+            apart
+                .at(Placement::Putdown)
+                .part_interpenetration()
+                .is_none()
+        );
+        // The cube's face on the block's face exactly: touching.
+        let touching = Worlds::new(&fig1_with_cube_at("(0.465, -0.15, -0.388)")).unwrap();
+        assert!(
+            touching
+                .at(Placement::Putdown)
+                .part_interpenetration()
+                .is_none()
+        );
+        // 5 mm into the block: reported at putdown, 5 mm deep (the shallowest way out).
+        let scene = fig1_with_cube_at("(0.47, -0.15, -0.388)");
+        let worlds = Worlds::new(&scene).unwrap();
+        assert!(
+            worlds
+                .at(Placement::Pickup)
+                .part_interpenetration()
+                .is_none()
+        );
+        let (obstacle, how) = worlds
+            .at(Placement::Putdown)
+            .part_interpenetration()
+            .unwrap();
+        assert_eq!(obstacle.name(), "cube");
+        match how {
+            Interpenetration::Depth(d) => assert!((d - 0.005).abs() < 1e-7, "{d}"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// A small obstacle wholly inside the part (surfaces apart) is an interpenetration: with its
+    /// depth inside a convex part, a containment inside the non-convex L (a triangle mesh,
+    /// whose surface the obstacle does not meet).
+    #[test]
+    fn an_obstacle_inside_the_part_is_a_containment() {
+        // A 3 cm cube does not fit inside the block; a 5 mm one does.
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig1-stability.ron"
+        ))
+        .unwrap()
+        .replace("(0.461, -0.15, -0.388)", "(0.5, -0.15, -0.38)")
+        .replace(
+            "Box(size: (0.03, 0.03, 0.024))",
+            "Box(size: (0.005, 0.005, 0.005))",
+        );
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/scenes/fig1-stability.ron"
+        );
+        let scene = handey_scene::Scene::from_str(&text, Path::new(path)).unwrap();
+        let worlds = Worlds::new(&scene).unwrap();
+        // Convex solids: parry measures the depth even when one contains the other (the
+        // cube's way out of the block, 20 mm + half its side, along x).
+        let (obstacle, how) = worlds
+            .at(Placement::Putdown)
+            .part_interpenetration()
+            .unwrap();
+        assert_eq!(obstacle.name(), "cube");
+        match how {
+            Interpenetration::Depth(d) => assert!((d - 0.0225).abs() < 1e-7, "{d}"),
+            other => panic!("{other:?}"),
+        }
+        // The L mesh around a small cube in its corner block.
+        let l = Solid::from_polyhedron("L", &l_prism(), DAffine3::IDENTITY).unwrap();
+        let small = Polyhedron::cuboid([0.01, 0.01, 0.01], Path::new("t"), "small").unwrap();
+        let inside = Solid::from_polyhedron(
+            "small",
+            &small,
+            DAffine3::from_translation(DVec3::new(0.02, 0.0, 0.02)),
+        )
+        .unwrap();
+        assert_eq!(
+            l.interpenetration(&inside),
+            Some(Interpenetration::Containment)
+        );
+        assert_eq!(
+            inside.interpenetration(&l),
+            Some(Interpenetration::Containment)
+        );
+        // In the L's notch (x, z in [0.04, 0.1]): outside it.
+        let notch = Solid::from_polyhedron(
+            "small",
+            &small,
+            DAffine3::from_translation(DVec3::new(0.07, 0.0, 0.07)),
+        )
+        .unwrap();
+        assert_eq!(l.interpenetration(&notch), None);
     }
 
     #[test]

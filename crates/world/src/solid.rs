@@ -5,7 +5,7 @@ use glam::{DAffine3, DQuat, DVec3};
 use handey_scene::Polyhedron;
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Pose;
-use parry3d_f64::query::intersection_test;
+use parry3d_f64::query::{contact, intersection_test};
 use parry3d_f64::shape::{Shape, SharedShape, TriMesh, TriMeshFlags};
 
 use crate::error::WorldError;
@@ -129,6 +129,21 @@ fn component_vertices(mesh: &TriMesh) -> Vec<DVec3> {
         }
     }
     out
+}
+
+/// Penetrations up to this depth (metres) are taken as touching: the rounding of poses and
+/// vertices, e.g. a part whose bottom face rests on a table's top face
+/// ([`Solid::interpenetration`]).
+pub const TOUCH_TOLERANCE: f64 = 1e-6;
+
+/// How two solids' interiors overlap ([`Solid::interpenetration`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Interpenetration {
+    /// Their surfaces cross: the penetration depth, metres (the distance one would have to
+    /// move to separate them, as parry measures it).
+    Depth(f64),
+    /// Their surfaces are apart and one contains the other.
+    Containment,
 }
 
 /// A closed solid placed in the world: its collision shape, pose, world bounding box and one
@@ -266,6 +281,37 @@ impl Solid {
                 .points_world
                 .iter()
                 .any(|p| aabb.contains_local_point(*p) && shape.contains_point(pose, *p))
+    }
+
+    /// Whether the interiors of this solid and `other` overlap, not just their surfaces touch:
+    /// a penetration deeper than [`TOUCH_TOLERANCE`] (parry's `contact`: exact for convex
+    /// solids and compounds of convex pieces, the deepest triangle contact for a triangle
+    /// mesh), or one containing the other with the surfaces apart. A part resting on a table
+    /// touches it and is not an interpenetration; a shape pair parry cannot measure is not
+    /// one either (this test refuses input, so it errs towards accepting).
+    pub fn interpenetration(&self, other: &Solid) -> Option<Interpenetration> {
+        if !self.aabb.intersects(&other.aabb) {
+            return None;
+        }
+        let (shape, pose) = (other.shape.as_ref(), &other.pose);
+        match intersection_test(&self.pose, self.shape.as_ref(), pose, shape) {
+            Ok(r) if r.intersecting => {
+                match contact(&self.pose, self.shape.as_ref(), pose, shape, 0.0) {
+                    Ok(Some(c)) if c.dist < -TOUCH_TOLERANCE => {
+                        Some(Interpenetration::Depth(-c.dist))
+                    }
+                    // Surfaces touching within the tolerance, or not measurable.
+                    _ => None,
+                }
+            }
+            Ok(_) => {
+                // Surfaces apart: an overlap is one solid containing the other.
+                let contains = other.points_world.iter().any(|p| self.contains_point(*p))
+                    || self.points_world.iter().any(|p| other.contains_point(*p));
+                contains.then_some(Interpenetration::Containment)
+            }
+            Err(_) => None,
+        }
     }
 
     /// [`overlaps`](Self::overlaps) for a moving [`MovingSolid`].

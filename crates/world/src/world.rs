@@ -7,7 +7,7 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::shape::{Cuboid, Shape};
 
 use crate::error::WorldError;
-use crate::solid::{MovingSolid, Solid, affine_to_parry};
+use crate::solid::{Interpenetration, MovingSolid, Solid, affine_to_parry};
 
 /// The moment of a pick-and-place task a world describes, by where the part is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -115,6 +115,18 @@ impl World {
     /// The solids, scene objects first, the part last (when present).
     pub fn solids(&self) -> &[Solid] {
         &self.solids
+    }
+
+    /// The first scene object whose interior the resting part's overlaps (not just touches;
+    /// see [`Solid::interpenetration`]), with how: a scene that places the part inside an
+    /// obstacle at pickup or putdown. `None` while the part is held, for a world made
+    /// [`from_solids`](Self::from_solids), or when the part at most touches every object.
+    pub fn part_interpenetration(&self) -> Option<(&Solid, Interpenetration)> {
+        self.pose_world_part?;
+        let (part, objects) = self.solids.split_last()?;
+        objects
+            .iter()
+            .find_map(|o| part.interpenetration(o).map(|how| (o, how)))
     }
 
     /// The first solid that `shape` at world pose `pose` overlaps (see [`Solid::overlaps`]).
