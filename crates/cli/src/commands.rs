@@ -5,13 +5,15 @@ use std::time::Instant;
 
 use clap::Args;
 use handey_kinematics::Robot;
-use handey_planner::{ArmInputs, ExecutionOptions, PlanOptions, PlanReport, Planner, to_json};
+use handey_planner::{
+    ArmInputs, DumpItem, ExecutionOptions, PlanOptions, PlanReport, Planner, to_json,
+};
 use handey_scanline::Region;
 use handey_scene::{GripperPart, Scene};
 
 use crate::error::CliError;
 use crate::figures::figures;
-use crate::output::{OutputDir, Outputs};
+use crate::output::{OutputDir, Outputs, Staged};
 use crate::tables::default_table;
 use handey_planner::report::ActionOut;
 
@@ -506,10 +508,19 @@ fn limit_list(values: &[f64; 6], sources: &[&str; 6]) -> String {
     }
 }
 
+/// Largest dump `handey cspace` writes, bytes (estimated before any slice is built): 16 GiB.
+pub const MAX_CSPACE_DUMP_BYTES: u64 = 16 << 30;
+
 /// `handey cspace`: dumps the stages of one pair's C-space as binary PBM files and meta.json.
 ///
+/// The files are streamed: each slice is built, written into a hidden staging folder of the
+/// output folder and forgotten, so memory holds one slice at a time; once every file is
+/// written they are renamed into place together (an errored run replaces nothing). A dump
+/// whose estimated size exceeds [`MAX_CSPACE_DUMP_BYTES`] or the free space of the output
+/// folder's disk is refused before any slice is built, with the figure.
+///
 /// # Errors
-/// Bad input or IO.
+/// Bad input or IO; [`CliError::DumpTooLarge`].
 pub fn cspace(args: &CspaceArgs) -> Result<(), CliError> {
     let early_lock = OutputDir::lock_existing(&args.out)?;
     let loaded = load(&args.problem)?;
@@ -529,83 +540,212 @@ pub fn cspace(args: &CspaceArgs) -> Result<(), CliError> {
             pairs.len().saturating_sub(1)
         ))
     })?;
-    let dump = planner
-        .cspace_dump(pair)
+    let phases = ["pickup", "putdown"].map(|p| args.phase.as_deref().is_none_or(|a| a == p));
+    let slices = loaded.scene.resolution.theta_slices as usize;
+    // Sized before anything is built or created (the window alone is cheap).
+    let window = planner
+        .window(pair)
         .map_err(CliError::planner(&args.problem.scene))?;
-    let frame = dump.projection.frame;
-    let n = dump.part_shapes.len();
-    let mut outputs = Outputs::default();
-    let mut parts_meta = serde_json::Map::new();
-    for (pi, part) in GripperPart::ALL.iter().enumerate() {
-        let mut entries = Vec::new();
-        for (k, shapes) in dump.part_shapes.iter().enumerate() {
-            let Some(shape) = shapes.get(pi) else {
-                continue;
-            };
-            let ((x0, y0), (x1, y1)) = shape.bbox().unwrap_or(((0, 0), (0, 0)));
-            let (w, h) = ((x1 - x0 + 1).max(1) as u32, (y1 - y0 + 1).max(1) as u32);
-            let reference = (-i64::from(x0), -i64::from(y0));
-            let file = format!("parts/{}-{k}.pbm", part.name());
-            outputs.add(&file, pbm(&shape.to_region(w, h, reference)));
-            entries.push(serde_json::json!({"slice": k, "file": file, "reference_cell": [reference.0, reference.1]}));
+    let existing = args
+        .out
+        .ancestors()
+        .find(|d| d.is_dir())
+        .unwrap_or(Path::new("."));
+    check_dump_size(dump_size(window, slices, phases), existing)?;
+    let out_dir = match early_lock {
+        Some(l) => l,
+        None => OutputDir::lock(&args.out)?,
+    };
+    match write_cspace(&planner, pair, phases, slices, args, &out_dir) {
+        Ok(summary) => {
+            crate::output::say(format_args!("{summary}"));
+            Ok(())
         }
-        parts_meta.insert(part.name().to_string(), serde_json::Value::Array(entries));
-    }
-    for (pi, phase) in ["pickup", "putdown"].iter().enumerate() {
-        if args.phase.as_deref().is_some_and(|p| p != *phase) {
-            continue;
-        }
-        let obstacles = if pi == 0 {
-            &dump.projection.pickup
-        } else {
-            &dump.projection.putdown
-        };
-        for part in GripperPart::ALL {
-            outputs.add(
-                format!("{phase}/obstacles-{}.pbm", part.name()),
-                pbm(obstacles.part(part)),
-            );
-        }
-        for k in 0..n {
-            if let Some(r) = dump.gripper[pi].get(k) {
-                outputs.add(format!("{phase}/cspace-gripper-{k}.pbm"), pbm(r));
-            }
-            if let Some(r) = dump.full[pi].get(k) {
-                outputs.add(format!("{phase}/cspace-{k}.pbm"), pbm(r));
-            }
+        Err(e) => {
+            out_dir.discard();
+            Err(e)
         }
     }
+}
+
+/// An error of the dump's sink: the planner's, or the command's own.
+enum DumpError {
+    Planner(handey_planner::PlannerError),
+    Cli(CliError),
+}
+
+impl From<handey_planner::PlannerError> for DumpError {
+    fn from(e: handey_planner::PlannerError) -> Self {
+        DumpError::Planner(e)
+    }
+}
+
+impl From<CliError> for DumpError {
+    fn from(e: CliError) -> Self {
+        DumpError::Cli(e)
+    }
+}
+
+/// Size in bytes of [`pbm`] of a `width × height` region.
+fn pbm_bytes(width: u32, height: u32) -> u64 {
+    format!("P4\n{width} {height}\n").len() as u64
+        + u64::from(width).div_ceil(8) * u64::from(height)
+}
+
+/// Free bytes for an unprivileged user on the disk of `dir` (`None` when unknown).
+#[cfg(unix)]
+fn free_bytes(dir: &Path) -> Option<u64> {
+    let s = rustix::fs::statvfs(dir).ok()?;
+    Some(s.f_bavail.saturating_mul(s.f_frsize))
+}
+
+#[cfg(not(unix))]
+fn free_bytes(_dir: &Path) -> Option<u64> {
+    None
+}
+
+/// The files and estimated bytes of a dump over `frame`, `slices` θ slices, `phases`: per
+/// phase four obstacle images and two images per slice, each the window's size, plus the
+/// parts' footprints (four per slice, small and not counted in the bytes) and meta.json.
+fn dump_size(frame: handey_scanline::Frame, slices: usize, phases: [bool; 2]) -> (u64, u64) {
+    let per_phase = 4 + 2 * slices as u64;
+    let nphases = phases.iter().filter(|&&p| p).count() as u64;
+    let files = nphases * per_phase + 4 * slices as u64 + 1;
+    let bytes = (nphases * per_phase).saturating_mul(pbm_bytes(frame.width, frame.height));
+    (files, bytes)
+}
+
+/// Refuses a dump of `files` files, `bytes` bytes, larger than [`MAX_CSPACE_DUMP_BYTES`] or
+/// than the free space in `dir`.
+fn check_dump_size((files, bytes): (u64, u64), dir: &Path) -> Result<(), CliError> {
+    let refuse = |limit_bytes: u64, limit: String| CliError::DumpTooLarge {
+        files,
+        bytes,
+        limit_bytes,
+        limit,
+    };
+    if bytes > MAX_CSPACE_DUMP_BYTES {
+        return Err(refuse(
+            MAX_CSPACE_DUMP_BYTES,
+            "the limit of handey cspace".to_string(),
+        ));
+    }
+    if let Some(free) = free_bytes(dir)
+        && bytes > free
+    {
+        return Err(refuse(
+            free,
+            format!(
+                "the free space on the disk of {}",
+                crate::escape(&dir.display().to_string())
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Streams the dump of `pair` into `out` (see [`cspace`]); the summary line on success.
+fn write_cspace(
+    planner: &Planner<'_>,
+    pair: &handey_scene::FeaturePair,
+    phases: [bool; 2],
+    slices: usize,
+    args: &CspaceArgs,
+    out: &OutputDir,
+) -> Result<String, CliError> {
+    let mut staged = Staged::new(out)?;
+    let mut frame = None;
+    let mut n = 0usize;
+    let mut parts_meta: Vec<Vec<serde_json::Value>> = vec![Vec::new(); GripperPart::ALL.len()];
+    let streamed = planner.cspace_dump_each(pair, phases, |item| -> Result<(), DumpError> {
+        match item {
+            DumpItem::Projection(projection) => {
+                let f = projection.frame;
+                frame = Some(f);
+                n = slices;
+                // Checked before with the window alone; again on the projection's frame.
+                check_dump_size(dump_size(f, n, phases), out.path())?;
+                for (pi, phase) in ["pickup", "putdown"].iter().enumerate() {
+                    if !phases[pi] {
+                        continue;
+                    }
+                    let obstacles = if pi == 0 {
+                        &projection.pickup
+                    } else {
+                        &projection.putdown
+                    };
+                    for part in GripperPart::ALL {
+                        staged.add(
+                            format!("{phase}/obstacles-{}.pbm", part.name()),
+                            &pbm(obstacles.part(part)),
+                        )?;
+                    }
+                }
+            }
+            DumpItem::Parts { k, shapes } => {
+                for ((part, shape), meta) in
+                    GripperPart::ALL.iter().zip(shapes).zip(&mut parts_meta)
+                {
+                    let ((x0, y0), (x1, y1)) = shape.bbox().unwrap_or(((0, 0), (0, 0)));
+                    let (w, h) = ((x1 - x0 + 1).max(1) as u32, (y1 - y0 + 1).max(1) as u32);
+                    let reference = (-i64::from(x0), -i64::from(y0));
+                    let file = format!("parts/{}-{k}.pbm", part.name());
+                    staged.add(&file, &pbm(&shape.to_region(w, h, reference)))?;
+                    meta.push(serde_json::json!({"slice": k, "file": file, "reference_cell": [reference.0, reference.1]}));
+                }
+            }
+            DumpItem::Slice {
+                phase,
+                k,
+                gripper,
+                full,
+            } => {
+                if let Some(g) = gripper {
+                    staged.add(format!("{phase}/cspace-gripper-{k}.pbm"), &pbm(g))?;
+                }
+                staged.add(format!("{phase}/cspace-{k}.pbm"), &pbm(full))?;
+            }
+        }
+        Ok(())
+    });
+    match streamed {
+        Ok(()) => {}
+        Err(DumpError::Planner(e)) => return Err(CliError::planner(&args.problem.scene)(e)),
+        Err(DumpError::Cli(e)) => return Err(e),
+    }
+    let frame = frame.ok_or_else(|| CliError::Internal("C-space dump without a frame".into()))?;
     let thetas: Vec<[f64; 2]> = (0..n)
         .map(|k| {
             let (a, b) = handey_planner::slice_range(k, n);
             [a, b]
         })
         .collect();
+    let parts: serde_json::Map<String, serde_json::Value> = GripperPart::ALL
+        .iter()
+        .zip(parts_meta)
+        .map(|(part, entries)| (part.name().to_string(), serde_json::Value::Array(entries)))
+        .collect();
     let meta = serde_json::json!({
         "frame": {"origin": frame.origin, "cell": frame.cell, "width": frame.width, "height": frame.height},
         "theta_slices": thetas,
-        "parts": parts_meta,
+        "parts": parts,
         "feature_pair": {"face_a": pair.face_a, "face_b": pair.face_b},
         "notes": "cspace-gripper-<k>: cell p set iff some part cell q has an obstacle of that part at p + q - reference (outside the frame free); cspace-<k>: cells free in no configuration branch once the window border, kinematic and arm constraints are added",
     });
     let text = serde_json::to_string_pretty(&meta)
         .map_err(|e| CliError::Usage(format!("cannot format meta.json: {e}")))?;
-    outputs.add("meta.json", format!("{text}\n"));
-    let out_dir = match early_lock {
-        Some(l) => l,
-        None => OutputDir::lock(&args.out)?,
-    };
-    outputs.commit(&out_dir, crate::output::CSPACE_OUTPUTS)?;
-    crate::output::say(format_args!(
+    staged.add("meta.json", format!("{text}\n").as_bytes())?;
+    let files = staged.len();
+    staged.commit(crate::output::CSPACE_OUTPUTS)?;
+    Ok(format!(
         "wrote {} files to {} ({} θ slices, {} × {} cells of {} m)",
-        outputs.len(),
+        files,
         args.out.display(),
         n,
         frame.width,
         frame.height,
         frame.cell
-    ));
-    Ok(())
+    ))
 }
 
 /// The joint-space length of a segment: the Euclidean joint distance summed over consecutive

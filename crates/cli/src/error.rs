@@ -57,6 +57,21 @@ pub enum CliError {
         /// The output folder.
         dir: PathBuf,
     },
+    /// `handey cspace` would write more than it may (estimated before any slice is built).
+    #[error(
+        "handey cspace would write {files} files of about {bytes} bytes ({:.1} GiB) in all, more than {limit} ({limit_bytes} bytes); dump one phase (--phase pickup), fewer θ slices (--slices K) or a coarser cell (the scene's resolution)",
+        *bytes as f64 / f64::from(1u32 << 30)
+    )]
+    DumpTooLarge {
+        /// Files the dump would have.
+        files: u64,
+        /// Its estimated size, bytes.
+        bytes: u64,
+        /// The limit it exceeds, bytes.
+        limit_bytes: u64,
+        /// What the limit is, in words.
+        limit: String,
+    },
     /// A command-line value is out of range.
     #[error("{0}")]
     Usage(String),

@@ -77,6 +77,8 @@ const OLD_PREFIX: &str = ".handey-old-";
 pub struct OutputDir {
     dir: PathBuf,
     _lock: Option<std::fs::File>,
+    /// This run created the folder ([`OutputDir::discard`] removes it again).
+    created: bool,
 }
 
 impl OutputDir {
@@ -86,9 +88,21 @@ impl OutputDir {
     /// [`CliError::Io`] when the folder or its lock file cannot be created,
     /// [`CliError::Busy`] when another run holds the lock.
     pub fn lock(dir: &Path) -> Result<OutputDir, CliError> {
+        let created = std::fs::symlink_metadata(dir).is_err();
         std::fs::create_dir_all(dir).map_err(|e| CliError::io("create directory", dir, e))?;
-        OutputDir::lock_existing(dir)?
-            .ok_or_else(|| CliError::io("lock", dir, std::io::ErrorKind::NotFound.into()))
+        let mut out = OutputDir::lock_existing(dir)?
+            .ok_or_else(|| CliError::io("lock", dir, std::io::ErrorKind::NotFound.into()))?;
+        out.created = created;
+        Ok(out)
+    }
+
+    /// For a run that failed after locking: removes the folder again when this run created
+    /// it and nothing but the lock file is in it (a failed run creates nothing).
+    pub fn discard(self) {
+        if self.created && self._lock.is_some() {
+            let _ = std::fs::remove_file(self.dir.join(LOCK_FILE));
+            let _ = std::fs::remove_dir(&self.dir);
+        }
     }
 
     /// Locks `dir` when it exists (`None` when it does not: nothing to protect yet, and a
@@ -124,6 +138,7 @@ impl OutputDir {
         Ok(Some(OutputDir {
             dir: dir.to_path_buf(),
             _lock: Some(file),
+            created: false,
         }))
     }
 
@@ -205,6 +220,7 @@ impl Outputs {
         let out = OutputDir {
             dir: dir.to_path_buf(),
             _lock: None,
+            created: false,
         };
         self.commit(&out, &[])
     }
@@ -217,7 +233,82 @@ impl Outputs {
     /// [`CliError::Io`] naming the file; [`CliError::Usage`] when a path to write is held
     /// by something other than a regular file (a folder, a link, a device).
     pub fn commit(&self, out: &OutputDir, stale: &[StaleRule]) -> Result<(), CliError> {
+        let mut staged = Staged::new(out)?;
+        for (rel, bytes) in &self.files {
+            staged.add(rel, bytes)?;
+        }
+        staged.commit(stale)
+    }
+}
+
+/// Files written one by one into a hidden staging folder of a locked output folder as they
+/// are produced (so a large output need not fit in memory), then put in place all at once by
+/// [`Staged::commit`], with [`Outputs::commit`]'s guarantees: on an error, or when dropped
+/// without a commit, the folder is as before (the staging folder is removed).
+#[derive(Debug)]
+pub struct Staged<'o> {
+    out: &'o OutputDir,
+    staging: tempfile::TempDir,
+    /// (path relative to the output folder, its staged copy).
+    files: Vec<(PathBuf, PathBuf)>,
+    bytes: u64,
+}
+
+impl<'o> Staged<'o> {
+    /// An empty staging folder in `out`.
+    ///
+    /// # Errors
+    /// [`CliError::Io`] when the staging folder cannot be created.
+    pub fn new(out: &'o OutputDir) -> Result<Staged<'o>, CliError> {
         let dir = out.path();
+        let staging = tempfile::Builder::new()
+            .prefix(STAGING_PREFIX)
+            .tempdir_in(dir)
+            .map_err(|e| CliError::io("create a hidden staging folder in", dir, e))?;
+        Ok(Staged {
+            out,
+            staging,
+            files: Vec::new(),
+            bytes: 0,
+        })
+    }
+
+    /// Writes (and syncs) one file of the output, `relative` to the output folder.
+    ///
+    /// # Errors
+    /// [`CliError::Io`] naming the staged file (a full disk, say).
+    pub fn add(&mut self, relative: impl Into<PathBuf>, bytes: &[u8]) -> Result<(), CliError> {
+        let tmp = self.staging.path().join(self.files.len().to_string());
+        write_synced(&tmp, bytes)?;
+        self.files.push((relative.into(), tmp));
+        self.bytes += bytes.len() as u64;
+        Ok(())
+    }
+
+    /// Number of files staged.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// True when nothing is staged.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+
+    /// Bytes staged.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Puts every staged file in place and removes the stale outputs `stale` describes that
+    /// this run does not write, all or nothing: on an error the folder is as before (old
+    /// files put back, no temporaries).
+    ///
+    /// # Errors
+    /// [`CliError::Io`] naming the file; [`CliError::Usage`] when a path to write is held
+    /// by something other than a regular file (a folder, a link, a device).
+    pub fn commit(self, stale: &[StaleRule]) -> Result<(), CliError> {
+        let dir = self.out.path();
         let targets: Vec<PathBuf> = self.files.iter().map(|(rel, _)| dir.join(rel)).collect();
         // What is there must be a file handey may replace, checked before anything changes.
         let mut aside: Vec<PathBuf> = Vec::new();
@@ -254,22 +345,12 @@ impl Outputs {
                 }
             }
         }
-        let temp_in = |prefix: &str| {
-            tempfile::Builder::new()
-                .prefix(prefix)
-                .tempdir_in(dir)
-                .map_err(|e| CliError::io("create a hidden staging folder in", dir, e))
-        };
-        // 1. Every new file written and synced in the staging folder.
-        let staging = temp_in(STAGING_PREFIX)?;
-        let mut staged = Vec::with_capacity(self.files.len());
-        for (i, (_, bytes)) in self.files.iter().enumerate() {
-            let tmp = staging.path().join(i.to_string());
-            write_synced(&tmp, bytes)?;
-            staged.push(tmp);
-        }
+        // 1. Every new file is already written and synced in the staging folder.
         // 2. The old files moved aside.
-        let old = temp_in(OLD_PREFIX)?;
+        let old = tempfile::Builder::new()
+            .prefix(OLD_PREFIX)
+            .tempdir_in(dir)
+            .map_err(|e| CliError::io("create a hidden staging folder in", dir, e))?;
         let mut moved: Vec<(PathBuf, PathBuf)> = Vec::with_capacity(aside.len());
         let restore = |moved: &[(PathBuf, PathBuf)]| {
             for (orig, backup) in moved.iter().rev() {
@@ -286,7 +367,7 @@ impl Outputs {
         }
         // 3. The new files renamed into place.
         let mut placed: Vec<&Path> = Vec::with_capacity(targets.len());
-        for (tmp, target) in staged.iter().zip(&targets) {
+        for ((_, tmp), target) in self.files.iter().zip(&targets) {
             let result = match target.parent() {
                 Some(parent) => std::fs::create_dir_all(parent)
                     .map_err(|e| CliError::io("create directory", parent, e)),
@@ -305,9 +386,10 @@ impl Outputs {
             }
             placed.push(target);
         }
-        // 4. Done: dropping `old` deletes the replaced and stale files, `staging` is empty.
+        // 4. Done: dropping `old` deletes the replaced and stale files, the staging folder
+        // is empty.
         drop(old);
-        drop(staging);
+        drop(self.staging);
         Ok(())
     }
 }

@@ -546,3 +546,193 @@ fn the_rebuild_hint_is_a_working_command() {
     let o = plan(&table);
     assert!(matches!(o.status.code(), Some(0 | 1)), "{}", stderr(&o));
 }
+
+/// Defect 4: `handey cspace` held its whole dump in memory (21 GB at the finest accepted
+/// settings). It now streams the slices; a dump larger than its limit (or the free disk) is
+/// refused before any slice is built, with the figure and what to change, and creates
+/// nothing. A 1.3 m plate at 0.1 mm cells and 4096 slices (2.4·10^8 cells, about 500 GB of
+/// images) is refused within seconds.
+#[test]
+fn a_cspace_dump_too_large_is_refused_with_the_figure() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("fixtures/bad/huge-grid.ron"))
+        .unwrap()
+        .replace("Box(size: (2.0, 2.0, 0.05))", "Box(size: (1.3, 1.3, 0.05))")
+        .replace(
+            "../robots/",
+            &format!("{}/", root().join("fixtures/robots").display()),
+        )
+        .replace(
+            "../grippers/",
+            &format!("{}/", root().join("fixtures/grippers").display()),
+        );
+    let s = tmp.path().join("plate.ron");
+    std::fs::write(&s, text).unwrap();
+    let out = tmp.path().join("dump");
+    let start = Instant::now();
+    let o = output(
+        bin()
+            .args(["cspace", "--gripper-only"])
+            .arg(&s)
+            .arg("--out")
+            .arg(&out),
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.contains("handey cspace would write 32777 files of about")
+            && e.contains("more than the limit of handey cspace (17179869184 bytes)")
+            && e.contains("--phase pickup")
+            && e.contains("--slices K"),
+        "{e}"
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+    assert!(!out.exists(), "a refused dump creates nothing");
+    // Into an existing folder: its files are kept, no staging folder is left.
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("meta.json"), "old").unwrap();
+    let o = output(
+        bin()
+            .args(["cspace", "--gripper-only"])
+            .arg(&s)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(out.join("meta.json")).unwrap(),
+        "old"
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, [".handey.lock", "meta.json"]);
+}
+
+/// Defect 4, the streamed dump: every file of both phases is written, the files of an
+/// earlier dump with more slices are removed, and a run that fails half-way (a folder where
+/// a slice's image goes) replaces nothing.
+#[test]
+fn a_streamed_cspace_dump_is_all_or_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scene(tmp.path());
+    let out = tmp.path().join("dump");
+    let dump = |slices: &str| {
+        output(
+            bin()
+                .args(["cspace", "--gripper-only", "--slices", slices])
+                .arg(&s)
+                .arg("--out")
+                .arg(&out),
+        )
+    };
+    let o = dump("6");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    // meta + 4 × 6 footprints + 2 × (4 obstacles + 2 × 6 slices)
+    assert!(stdout.contains("wrote 57 files"), "{stdout}");
+    assert!(out.join("putdown/cspace-5.pbm").is_file());
+    let o = dump("4");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.join("putdown/cspace-3.pbm").is_file());
+    assert!(
+        !out.join("putdown/cspace-5.pbm").exists(),
+        "stale slice kept"
+    );
+    let before = std::fs::read(out.join("meta.json")).unwrap();
+    std::fs::remove_file(out.join("putdown/cspace-2.pbm")).unwrap();
+    std::fs::create_dir(out.join("putdown/cspace-2.pbm")).unwrap();
+    let o = dump("6");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("it is a folder"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("meta.json")).unwrap(), before);
+    assert!(!out.join("putdown/cspace-5.pbm").exists());
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.starts_with(".handey-staging-"), "{name}");
+    }
+}
+
+/// Defect 6: a part overlapping an obstacle where it rests got exit 1 with misleading
+/// reasons; now exit 2 and one line naming the phase, the part and the obstacle.
+#[test]
+fn a_part_overlapping_an_obstacle_is_bad_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = scene_text(&root().join("fixtures/robots/puma560.urdf")).replace(
+        "    ],\n    robot",
+        "        (name: \"crate\", shape: Box(size: (0.04, 0.04, 0.04)), pose: (translation: (0.5, -0.06, -0.38))),\n    ],\n    robot",
+    );
+    let s = tmp.path().join("overlap.ron");
+    std::fs::write(&s, text).unwrap();
+    let out = tmp.path().join("out");
+    let o = output(&mut plan_gripper_only(&s, &out));
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(
+        e.contains("at putdown the part 'cube' overlaps the obstacle 'crate' (by 5.000 mm)")
+            && e.contains("move the part's putdown pose or the obstacle"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    // The same crate beside the part (touching it) plans.
+    let text = std::fs::read_to_string(&s)
+        .unwrap()
+        .replace("(0.5, -0.06, -0.38)", "(0.5, -0.055, -0.38)");
+    std::fs::write(&s, text).unwrap();
+    let o = output(&mut plan_gripper_only(&s, &out));
+    assert_ne!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// Defect 8: control characters in object names reach the SVG figures and the HTML page as
+/// visible escapes: every SVG parses as XML 1.0, no output has a raw control character.
+#[test]
+fn control_characters_in_names_keep_svg_and_html_well_formed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = scene_text(&root().join("fixtures/robots/puma560.urdf"))
+        .replace("hostile-test", "evil\u{1b}]0;pwned\u{7}<scene>&")
+        .replace("name: \"cube\"", "name: \"cube\u{1b}[2J\u{0}\u{9b}\"")
+        .replace("name: \"table\"", "name: \"table\u{8}\u{7f}\"");
+    let s = tmp.path().join("names.ron");
+    std::fs::write(&s, text).unwrap();
+    let out = tmp.path().join("out");
+    let o = output(&mut plan_gripper_only(&s, &out));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mut checked = 0;
+    for e in std::fs::read_dir(&out).unwrap() {
+        let path = e.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !(name.ends_with(".svg") || name.ends_with(".html")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let raw: Vec<char> = text
+            .chars()
+            .filter(|c| c.is_control() && !matches!(c, '\t' | '\n' | '\r'))
+            .collect();
+        assert!(raw.is_empty(), "{name}: raw {raw:?}");
+        if name.ends_with(".svg") {
+            for event in xml::reader::EventReader::from_str(&text) {
+                if let Err(e) = event {
+                    panic!("{name} is not well-formed XML: {e}");
+                }
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 3, "{checked} outputs checked");
+    let svg = std::fs::read_to_string(out.join("plan.svg")).unwrap();
+    assert!(svg.contains("\\u{1b}"), "the names are shown escaped");
+    let html = std::fs::read_to_string(out.join("plan.html")).unwrap();
+    assert!(
+        html.contains("evil\\u{1b}]0;pwned\\u{7}&lt;scene&gt;&amp;"),
+        "the title is escaped"
+    );
+}

@@ -169,6 +169,19 @@ impl GraspPlaneConstraints for RobotConstraints<'_> {
         self.build_ms
     }
 
+    fn release(&mut self, phase: Placement, k: usize) {
+        let Ok(pi) = phase_index(phase) else {
+            return;
+        };
+        let first = (pi * self.num_slices + k) * 4;
+        if let Some(slots) = self.arm_cache.get_mut(first..first + 4) {
+            slots.iter_mut().for_each(|s| *s = None);
+        }
+        if let Some(Some(kinematic)) = self.kinematic.get_mut(pi) {
+            kinematic.release(k);
+        }
+    }
+
     fn arm_within(
         &mut self,
         phase: Placement,

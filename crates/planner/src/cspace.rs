@@ -149,6 +149,11 @@ pub trait GraspPlaneConstraints {
     fn build_ms(&self) -> f64 {
         0.0
     }
+    /// Forgets what was cached for slice `k` at `phase` (a dump that streams its slices keeps
+    /// one in memory at a time); asked again, it is computed again. The default caches nothing.
+    fn release(&mut self, phase: Placement, k: usize) {
+        let _ = (phase, k);
+    }
 }
 
 /// The forbidden cells of one (phase, slice, branch).
@@ -229,6 +234,20 @@ impl<'a> PhaseCspace<'a> {
             free: vec![vec![None; branches]; num_slices],
             counts: CspaceCounts::default(),
             build_ms: 0.0,
+        }
+    }
+
+    /// Forgets slice `k` (its gripper-blocked, gripper-free and per-branch free cells); asked
+    /// again, it is built again. For dumps that stream their slices.
+    pub fn release(&mut self, k: usize) {
+        for slot in [self.blocked.get_mut(k), self.gripper_free.get_mut(k)]
+            .into_iter()
+            .flatten()
+        {
+            *slot = None;
+        }
+        if let Some(branches) = self.free.get_mut(k) {
+            branches.iter_mut().for_each(|b| *b = None);
         }
     }
 

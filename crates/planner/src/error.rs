@@ -56,6 +56,20 @@ pub enum PlannerError {
         /// Why not.
         reason: String,
     },
+    /// The part, where it rests at pickup or putdown, overlaps a scene object's interior.
+    #[error(
+        "bad input: at {phase} the part '{part}' overlaps the obstacle '{obstacle}' ({how}); move the part's {phase} pose or the obstacle so that they at most touch"
+    )]
+    PartOverlapsObstacle {
+        /// Pickup or putdown.
+        phase: handey_world::Placement,
+        /// The part's name.
+        part: String,
+        /// The scene object's name.
+        obstacle: String,
+        /// How far: the penetration depth, or one inside the other.
+        how: String,
+    },
     /// The scene's start or final robot configuration cannot be used.
     #[error(
         "bad input: the robot's {which} configuration: {problem}; give `{which}` in the scene's robot section as six joint angles (radians) within the limits and free of collision"

@@ -86,6 +86,13 @@ impl<'a> KinematicPhase<'a> {
         }
     }
 
+    /// Forgets what was evaluated for slice `k` (see `GraspPlaneConstraints::release`).
+    pub(crate) fn release(&mut self, k: usize) {
+        if let Some(slot) = self.slices.get_mut(k) {
+            *slot = None;
+        }
+    }
+
     /// Work so far.
     pub(crate) fn stats(&self) -> KinematicStats {
         self.stats

@@ -59,8 +59,8 @@ pub use execution::{
 pub use kinematic::KinematicStats;
 pub use motion::{MotionFailure, MotionOptions, Segment, SegmentCheck, SegmentKind, SegmentName};
 pub use plan::{
-    ArmInputs, CspaceDump, GraspMotionFailure, PairDetail, PlanOptions, PlanOutcome, Planned,
-    Planner, tool_spec,
+    ArmInputs, CspaceDump, DumpItem, GraspMotionFailure, PairDetail, PlanOptions, PlanOutcome,
+    Planned, Planner, tool_spec,
 };
 pub use report::{PlanReport, to_json};
 pub use search::{Candidate, Config, GraspOrder, SearchOptions, Stage};

@@ -8,7 +8,7 @@ use glam::DAffine3;
 use handey_kinematics::{Branch, Robot};
 use handey_projection::{GraspPlaneProjection, project};
 use handey_scene::{FeaturePair, Scene, enumerate_feature_pairs};
-use handey_world::{Placement, Worlds};
+use handey_world::{Interpenetration, Placement, Worlds};
 
 use crate::constraints::RobotConstraints;
 use crate::cspace::{GraspPlaneConstraints, GripperOnly, PhaseCspace, SliceShapes};
@@ -200,6 +200,7 @@ impl<'a> Planner<'a> {
         let t_start = Instant::now();
         self.options.execution.validate()?;
         let worlds = Worlds::new(self.scene)?;
+        check_resting_part(self.scene, &worlds)?;
         let mut run = Run::new(self, &worlds)?;
         for (rank, pair) in self.feature_pairs()?.into_iter().enumerate() {
             run.try_pair(rank, pair)?;
@@ -682,6 +683,58 @@ impl Planner<'_> {
         self.build_cspace(pair, false)
     }
 
+    /// The window of `pair`'s grasp-plane projection as [`handey_projection::project`] sizes
+    /// it (the part's projection grown by the gripper's reach and the default margin, at the
+    /// scene's cell), without projecting anything: cheap, for sizing a dump before it starts.
+    ///
+    /// # Errors
+    /// [`PlannerError::Projection`] when the window cannot be built (too fine a resolution).
+    pub fn window(&self, pair: &FeaturePair) -> Result<handey_scanline::Frame, PlannerError> {
+        let scene = self.scene;
+        let pose_grasp_object = pair.frame.pose_object_grasp.inverse();
+        let (lo, hi) = scene.part.solid.vertices().iter().fold(
+            (
+                glam::DVec2::splat(f64::INFINITY),
+                glam::DVec2::splat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), v| {
+                let p = pose_grasp_object.transform_point3(*v).truncate();
+                (lo.min(p), hi.max(p))
+            },
+        );
+        let gripper = &scene.gripper;
+        let spec = handey_projection::WindowSpec {
+            cell: scene.resolution.cell,
+            reach: handey_projection::gripper_reach(gripper),
+            margin: handey_projection::ProjectionOptions::default().margin_circumscribed_radii
+                * gripper.circumscribed_radius(),
+        };
+        handey_projection::window_frame(lo, hi, spec).map_err(|e| PlannerError::Projection {
+            face_a: pair.face_a,
+            face_b: pair.face_b,
+            source: e,
+        })
+    }
+
+    /// [`Planner::cspace_dump`] one piece at a time, for dumps too large for memory: `sink`
+    /// gets the projection first (before any slice is built: the place to refuse a dump
+    /// that would be too large), then the parts' footprints of every slice, then, for each
+    /// phase of `phases` (pickup, putdown) and each slice, that slice's gripper C-space
+    /// obstacle and full slice. Each slice is forgotten once `sink` has seen it, so memory
+    /// holds one slice's regions (and the footprints), not the whole dump. The items are
+    /// the same as [`Planner::cspace_dump`]'s.
+    ///
+    /// # Errors
+    /// As [`Planner::plan`], and whatever `sink` returns (which stops the dump).
+    pub fn cspace_dump_each<E: From<PlannerError>>(
+        &self,
+        pair: &FeaturePair,
+        phases: [bool; 2],
+        sink: impl FnMut(DumpItem<'_>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        self.stream_cspace(pair, true, phases, sink)
+    }
+
     /// The kinematic and the arm-collision constraint of `pair` at `phase`, θ slice `k`,
     /// configuration branch `b`, over the pair's whole window — the planner evaluates them
     /// only on the cells still free for the gripper; figures show them everywhere. `None`:
@@ -743,6 +796,51 @@ impl Planner<'_> {
         pair: &FeaturePair,
         gripper_slices: bool,
     ) -> Result<CspaceDump, PlannerError> {
+        let mut projection = None;
+        let mut part_shapes = Vec::new();
+        let mut gripper = [Vec::new(), Vec::new()];
+        let mut full = [Vec::new(), Vec::new()];
+        self.stream_cspace(pair, gripper_slices, [true, true], |item| {
+            match item {
+                DumpItem::Projection(p) => projection = Some(p.clone()),
+                DumpItem::Parts { shapes, .. } => part_shapes.push(shapes.clone()),
+                DumpItem::Slice {
+                    phase,
+                    gripper: g,
+                    full: f,
+                    ..
+                } => {
+                    let pi = phase.index();
+                    if let (Some(list), Some(g)) = (gripper.get_mut(pi), g) {
+                        list.push(g.clone());
+                    }
+                    if let Some(list) = full.get_mut(pi) {
+                        list.push(f.clone());
+                    }
+                }
+            }
+            Ok::<(), PlannerError>(())
+        })?;
+        let projection = projection.ok_or(PlannerError::Internal {
+            what: "C-space dump without its projection",
+        })?;
+        Ok(CspaceDump {
+            projection,
+            part_shapes,
+            gripper,
+            full,
+        })
+    }
+
+    /// The C-space of `pair`, piece by piece (see [`Planner::cspace_dump_each`]);
+    /// `gripper_slices` adds the border-less gripper C-space obstacles.
+    fn stream_cspace<E: From<PlannerError>>(
+        &self,
+        pair: &FeaturePair,
+        gripper_slices: bool,
+        phases: [bool; 2],
+        mut sink: impl FnMut(DumpItem<'_>) -> Result<(), E>,
+    ) -> Result<(), E> {
         let scene = self.scene;
         let n = scene.resolution.theta_slices as usize;
         let projection = project(scene, pair).map_err(|e| PlannerError::Projection {
@@ -750,7 +848,8 @@ impl Planner<'_> {
             face_b: pair.face_b,
             source: e,
         })?;
-        let worlds = Worlds::new(scene)?;
+        sink(DumpItem::Projection(&projection))?;
+        let worlds = Worlds::new(scene).map_err(PlannerError::from)?;
         let mut arm_spaces = self.arm_spaces(&worlds)?;
         let poses = [
             scene.part.pickup.to_affine() * pair.frame.pose_object_grasp,
@@ -770,12 +869,12 @@ impl Planner<'_> {
         let nb = constraints.branches();
         let mut shapes = SliceShapes::new(&scene.gripper, n, scene.resolution.cell);
         let (w, h) = (projection.frame.width, projection.frame.height);
-        let mut part_shapes = Vec::with_capacity(n);
         for k in 0..n {
-            part_shapes.push(shapes.get(k)?.clone());
+            sink(DumpItem::Parts {
+                k,
+                shapes: shapes.get(k)?,
+            })?;
         }
-        let mut gripper = [Vec::with_capacity(n), Vec::with_capacity(n)];
-        let mut full = [Vec::with_capacity(n), Vec::with_capacity(n)];
         for (pi, (phase, obstacles)) in [
             (Placement::Pickup, &projection.pickup),
             (Placement::Putdown, &projection.putdown),
@@ -783,31 +882,87 @@ impl Planner<'_> {
         .into_iter()
         .enumerate()
         {
+            if !phases.get(pi).copied().unwrap_or(false) {
+                continue;
+            }
             let mut cs = PhaseCspace::new(phase, obstacles, w, h, n, nb);
-            for (k, parts) in part_shapes.iter().enumerate() {
-                if gripper_slices {
+            for k in 0..n {
+                let gripper = if gripper_slices {
                     let mut slice = handey_scanline::CspaceSlice::new(w, h);
-                    for (part, shape) in handey_scene::GripperPart::ALL.iter().zip(parts) {
+                    for (part, shape) in handey_scene::GripperPart::ALL.iter().zip(shapes.get(k)?) {
                         slice.add_obstacle(obstacles.part(*part), shape);
                     }
-                    gripper[pi].push(slice.finish());
-                }
+                    Some(slice.finish())
+                } else {
+                    None
+                };
                 let mut any_free = handey_scanline::Region::empty(w, h);
                 for b in 0..nb {
                     any_free.union_with(cs.free(k, b, &mut shapes, constraints.as_mut())?);
                 }
-                full[pi].push(any_free.complement());
+                let full = any_free.complement();
+                drop(any_free);
+                cs.release(k);
+                constraints.release(phase, k);
+                sink(DumpItem::Slice {
+                    phase,
+                    k,
+                    gripper: gripper.as_ref(),
+                    full: &full,
+                })?;
             }
         }
-        let [gp, gd] = gripper;
-        let [fp, fd] = full;
-        Ok(CspaceDump {
-            projection,
-            part_shapes,
-            gripper: [gp, gd],
-            full: [fp, fd],
-        })
+        Ok(())
     }
+}
+
+/// Refuses a scene whose part, where it rests at pickup or putdown, overlaps the interior of a
+/// scene object (touching, as on a table, is fine): no grasp could be collision-free there,
+/// and the pairs would all be rejected for reasons that do not say why.
+///
+/// # Errors
+/// [`PlannerError::PartOverlapsObstacle`] naming the phase, the part and the object.
+fn check_resting_part(scene: &Scene, worlds: &Worlds) -> Result<(), PlannerError> {
+    for phase in Placement::ENDS {
+        if let Some((obstacle, how)) = worlds.at(phase).part_interpenetration() {
+            return Err(PlannerError::PartOverlapsObstacle {
+                phase,
+                part: scene.part.name.clone(),
+                obstacle: obstacle.name().to_string(),
+                how: match how {
+                    Interpenetration::Depth(d) => format!("by {:.3} mm", d * 1e3),
+                    Interpenetration::Containment => "one inside the other".to_string(),
+                },
+            });
+        }
+    }
+    Ok(())
+}
+
+/// One piece of a streamed C-space dump ([`Planner::cspace_dump_each`]), in order: the
+/// projection, the footprints of every slice, then the slices of each phase.
+#[derive(Debug, Clone, Copy)]
+pub enum DumpItem<'r> {
+    /// The projection (window, per-part obstacles, candidate regions), before any slice.
+    Projection(&'r GraspPlaneProjection),
+    /// Slice `k`'s four parts' footprints ([`handey_scene::GripperPart::ALL`] order).
+    Parts {
+        /// The slice.
+        k: usize,
+        /// The footprints.
+        shapes: &'r [handey_scanline::Shape; 4],
+    },
+    /// Slice `k` of `phase`.
+    Slice {
+        /// Pickup or putdown.
+        phase: Placement,
+        /// The slice.
+        k: usize,
+        /// The gripper C-space obstacle (see [`CspaceDump::gripper`]).
+        gripper: Option<&'r handey_scanline::Region>,
+        /// The cells free in no branch (see [`CspaceDump::full`]).
+        full: &'r handey_scanline::Region,
+    },
 }
 
 /// The stages of one pair's C-space (see [`Planner::cspace_dump`]).

@@ -744,3 +744,136 @@ fn a_bad_start_or_final_configuration_is_a_clear_error() {
     let e = err(Some([0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0]), None);
     assert!(e.contains("joint 3 is NaN"), "{e}");
 }
+
+/// Issue 22: a part overlapping an obstacle where it rests was rejected pair by pair for
+/// misleading reasons (exit 1); now it is one error naming the phase, the part and the
+/// obstacle. A part resting on the table (touching it) is not an overlap.
+#[test]
+fn a_part_overlapping_an_obstacle_at_rest_is_its_own_error() {
+    let path = scene_path("fig1-stability");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let plan = |text: &str| {
+        let scene = Scene::from_str(text, std::path::Path::new(&path)).unwrap();
+        Planner::new(&scene, None, PlanOptions::default()).plan()
+    };
+    // The fixture as it is: the part touches the table at both ends and plans.
+    assert!(plan(&text).unwrap().plan.is_some());
+    // The cube 5 mm into the block at putdown.
+    let cube = "pose: (translation: (0.461, -0.15, -0.388))";
+    let e = plan(&text.replace(cube, "pose: (translation: (0.47, -0.15, -0.388))")).unwrap_err();
+    match &e {
+        PlannerError::PartOverlapsObstacle {
+            phase,
+            part,
+            obstacle,
+            how,
+        } => {
+            assert_eq!(
+                (*phase, part.as_str(), obstacle.as_str(), how.as_str()),
+                (Phase::Putdown, "trapezoid", "cube", "by 5.000 mm")
+            );
+        }
+        other => panic!("{other}"),
+    }
+    assert!(e.is_bad_input());
+    let message = e.to_string();
+    assert!(
+        message.contains("at putdown the part 'trapezoid' overlaps the obstacle 'cube'")
+            && message.contains("move the part's putdown pose or the obstacle"),
+        "{message}"
+    );
+    // The block sunk 1 cm into the table at pickup.
+    let pickup = "pickup: (translation: (0.45, 0.2, -0.4)";
+    assert!(text.contains(pickup));
+    let e = plan(&text.replace(pickup, "pickup: (translation: (0.45, 0.2, -0.41)")).unwrap_err();
+    assert!(
+        matches!(&e, PlannerError::PartOverlapsObstacle { phase: Phase::Pickup, obstacle, .. } if obstacle == "table"),
+        "{e}"
+    );
+}
+
+/// Issue 22: `handey cspace` streams its dump (`Planner::cspace_dump_each`, each slice
+/// forgotten once handed over): the streamed items equal `cspace_dump`'s, in order, with the
+/// robot's constraints too; a phase left out is not built.
+#[test]
+fn a_streamed_cspace_dump_equals_the_collected_one() {
+    let mut scene = Scene::load(scene_path("fig1-stability")).unwrap();
+    scene.resolution.theta_slices = 6;
+    let a = arm();
+    let arm_inputs = ArmInputs {
+        robot: &a.robot,
+        table: Some(&a.table),
+        arm_collisions: true,
+    };
+    for planner in [
+        Planner::new(&scene, None, PlanOptions::default()),
+        Planner::new(&scene, Some(arm_inputs), PlanOptions::default()),
+    ] {
+        let pair = planner.feature_pairs().unwrap().remove(0);
+        let dump = planner.cspace_dump(&pair).unwrap();
+        for phases in [[true, true], [false, true]] {
+            let mut parts = 0;
+            let mut slices = Vec::new();
+            planner
+                .cspace_dump_each(&pair, phases, |item| {
+                    match item {
+                        handey_planner::DumpItem::Projection(p) => {
+                            assert_eq!(p.frame, dump.projection.frame);
+                            assert_eq!((parts, slices.len()), (0, 0), "the projection first");
+                        }
+                        handey_planner::DumpItem::Parts { k, shapes } => {
+                            assert_eq!(k, parts);
+                            assert_eq!(shapes, &dump.part_shapes[k]);
+                            parts += 1;
+                        }
+                        handey_planner::DumpItem::Slice {
+                            phase,
+                            k,
+                            gripper,
+                            full,
+                        } => {
+                            let pi = phase.index();
+                            assert_eq!(gripper, Some(&dump.gripper[pi][k]), "{phase} {k}");
+                            assert_eq!(full, &dump.full[pi][k], "{phase} {k}");
+                            slices.push((pi, k));
+                        }
+                    }
+                    Ok::<(), PlannerError>(())
+                })
+                .unwrap();
+            assert_eq!(parts, 6);
+            let expected: Vec<(usize, usize)> = (0..2)
+                .filter(|&pi| phases[pi])
+                .flat_map(|pi| (0..6).map(move |k| (pi, k)))
+                .collect();
+            assert_eq!(slices, expected);
+        }
+    }
+}
+
+/// `Planner::window` (the dump's size, before anything is built) is the frame the projection
+/// uses, for every fixture's first pairs.
+#[test]
+fn the_window_is_the_projections_frame() {
+    for name in [
+        "fig1-stability",
+        "fig2-kinematics",
+        "fig3-transit",
+        "fig4-departure",
+        "fig5-joint-limits",
+        "fig6-sample",
+        "low-table",
+    ] {
+        let scene = Scene::load(scene_path(name)).unwrap();
+        let planner = Planner::new(&scene, None, PlanOptions::default());
+        for pair in planner.feature_pairs().unwrap().iter().take(3) {
+            assert_eq!(
+                planner.window(pair).unwrap(),
+                project(&scene, pair).unwrap().frame,
+                "{name} ({}, {})",
+                pair.face_a,
+                pair.face_b
+            );
+        }
+    }
+}
