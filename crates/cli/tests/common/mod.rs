@@ -81,10 +81,13 @@ pub fn read_plan(path: &Path) -> serde_json::Value {
 }
 
 /// A small scene: a 5 cm cube on the table, moved 15 cm sideways; `putdown_obstacle` puts a
-/// block exactly where the cube is to go (an impossible putdown). `name` names the scene.
+/// 1 cm thick "C" of walls around where the cube is to go, touching its four sides, its
+/// opening (4 mm) narrower than a finger (an impossible putdown; a block overlapping the cube
+/// is refused as bad input since issue 22). `name` names the scene.
 pub fn cube_scene(name: &str, urdf: &Path, putdown_obstacle: bool) -> String {
+    // The C's profile (object x, z) turned upright (object z → world y, y → world −z).
     let extra = if putdown_obstacle {
-        r#"(name: "blocker", shape: Box(size: (0.06, 0.06, 0.06)), pose: (translation: (0.5, -0.1, -0.37))),"#
+        r#"(name: "blocker", shape: Prism(profile: [(0.002, 0.025), (0.025, 0.025), (0.025, -0.025), (-0.025, -0.025), (-0.025, 0.025), (-0.002, 0.025), (-0.002, 0.035), (-0.035, 0.035), (-0.035, -0.035), (0.035, -0.035), (0.035, 0.035), (0.002, 0.035)], depth: 0.06), pose: (translation: (0.5, -0.1, -0.37), rotation: Rpy(-1.5707963267948966, 0.0, 0.0))),"#
     } else {
         ""
     };
