@@ -281,6 +281,22 @@ fn build_pair(
         let d = vertices.get(i).copied().unwrap_or(DVec3::NAN) - origin;
         DVec2::new(u.dot(d), v.dot(d))
     };
+    // The overlap lies in both faces' boxes: when the boxes are apart, every triangle pair of
+    // the clipping below is skipped and the overlap is empty; found without allocating (the
+    // pair scan meets many such pairs on a part with many parallel faces).
+    let tri_box = |f: &crate::polyhedron::Face| {
+        f.triangles().iter().flatten().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(lo, hi), &i| {
+                let p = to2(i);
+                (lo.min(p), hi.max(p))
+            },
+        )
+    };
+    let ((alo, ahi), (blo, bhi)) = (tri_box(fa), tri_box(fb));
+    if blo.x > ahi.x || blo.y > ahi.y || bhi.x < alo.x || bhi.y < alo.y {
+        return Err(Reject::NoOverlap(0.0));
+    }
     let rings_a: Vec<Vec<DVec2>> = fa
         .rings()
         .iter()
