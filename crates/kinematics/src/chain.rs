@@ -309,10 +309,39 @@ impl Chain {
         urdf_dir: Option<&Path>,
         options: &UrdfOptions,
     ) -> Result<Self> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| KinematicsError::UrdfParse {
-            urdf: source.to_string(),
-            message: e.to_string(),
-        })?;
+        // urdf-rs (through RustyXML) panics on some malformed XML, e.g. an attribute written
+        // `effort="0":velocity="1"` ("No namespace prefix bound", found by the fuzz target
+        // `urdf_from_str`): that is a parse error of this file, not a crash of handey.
+        // Well-formed XML first (xml-rs, strict and namespace-aware), so that such input
+        // never reaches urdf-rs; the panic is still caught should another one slip through.
+        for event in xml::reader::EventReader::from_str(text) {
+            if let Err(e) = event {
+                return Err(KinematicsError::UrdfParse {
+                    urdf: source.to_string(),
+                    message: format!("malformed XML: {e}"),
+                });
+            }
+        }
+        let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));
+        let robot = match parsed {
+            Ok(result) => result.map_err(|e| KinematicsError::UrdfParse {
+                urdf: source.to_string(),
+                message: e.to_string(),
+            })?,
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "the XML parser failed".to_string());
+                return Err(KinematicsError::UrdfParse {
+                    urdf: source.to_string(),
+                    message: format!(
+                        "malformed XML ({what}); check the file's tags and attributes"
+                    ),
+                });
+            }
+        };
         let loader = Loader {
             source,
             urdf_dir,

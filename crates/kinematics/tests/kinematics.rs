@@ -295,6 +295,26 @@ mod bad_input {
         assert_eq!(load(&puma_text()).unwrap().name(), "puma560");
     }
 
+    /// Found by the fuzz target `urdf_from_str` (issue 22): two attributes run together with a
+    /// colon made urdf-rs's XML layer panic ("No namespace prefix bound"); now a parse error
+    /// naming the file (the text is checked as XML before urdf-rs sees it).
+    #[test]
+    fn malformed_xml_that_panics_the_parser_is_a_parse_error() {
+        let text = puma_text();
+        let limit = text.find(" effort=\"").unwrap();
+        let (head, tail) = text.split_at(limit);
+        let tail = tail.replacen("\" velocity=", "\":velocity=", 1);
+        let e = handey_kinematics::Chain::from_urdf_str(&format!("{head}{tail}"), "colon.urdf")
+            .unwrap_err();
+        assert!(matches!(e, KinematicsError::UrdfParse { .. }), "{e}");
+        assert!(e.to_string().contains("colon.urdf"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("malformed XML: 71:77 Unexpected token inside opening tag"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn prismatic_joint_is_refused() {
         let text = puma_text().replacen(
