@@ -228,7 +228,7 @@ pub fn plan_gripper_only(data: &[u8]) {
         }
     };
     let pose = |b: &mut Bytes<'_>| {
-        let rot = if b.u8() % 2 == 0 {
+        let rot = if b.u8().is_multiple_of(2) {
             "Rpy(0.0, 0.0, 0.0)".to_string()
         } else {
             format!("Rpy({}, {}, {})", angle(b), angle(b), angle(b))

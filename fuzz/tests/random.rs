@@ -36,7 +36,7 @@ fn run(name: &str, seeds: &[&[u8]], max_len: usize, body: fn(&[u8])) {
     let start = Instant::now();
     let mut n = 0u64;
     while start.elapsed() < budget() {
-        let input = if !seeds.is_empty() && rng.next() % 4 != 0 {
+        let input = if !seeds.is_empty() && !rng.next().is_multiple_of(4) {
             let mut s = seeds[(rng.next() % seeds.len() as u64) as usize].to_vec();
             for _ in 0..=(rng.next() % 4) {
                 if s.is_empty() {
