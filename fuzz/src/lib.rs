@@ -392,10 +392,17 @@ fn table_reference() -> &'static TableReference {
         let path = mesh_dir().join("reference.table");
         table.save(&path).unwrap();
         let file = std::fs::read(&path).unwrap();
+        // The header as saved (the built table's own has no body hash yet).
+        let rest = &file[TABLE_MAGIC.len()..];
+        let sep = rest
+            .windows(TABLE_BODY_SEPARATOR.len())
+            .position(|w| w == TABLE_BODY_SEPARATOR)
+            .unwrap();
+        let header = ron::from_str(std::str::from_utf8(&rest[..sep]).unwrap()).unwrap();
         TableReference {
             robot,
             tool,
-            header: table.header().clone(),
+            header,
             file,
         }
     })
