@@ -72,7 +72,7 @@ fn is_svg(name: &str) -> bool {
 fn is_plan_output(name: &str) -> bool {
     matches!(
         name,
-        "plan.json" | "plan.svg" | "plan.html" | "regrasp.json" // (regrasp.json: format 3's)
+        "plan.json" | "plan.svg" | "plan.html" | "regrasp.json"
     ) || (name.starts_with("fig") && name.ends_with(".svg"))
 }
 
@@ -95,6 +95,8 @@ const OLD_PREFIX: &str = ".handey-old-";
 pub struct OutputDir {
     dir: PathBuf,
     _lock: Option<std::fs::File>,
+    /// This run created the folder ([`OutputDir::discard`] removes it again).
+    created: bool,
 }
 
 impl OutputDir {
@@ -104,9 +106,21 @@ impl OutputDir {
     /// [`CliError::Io`] when the folder or its lock file cannot be created,
     /// [`CliError::Busy`] when another run holds the lock.
     pub fn lock(dir: &Path) -> Result<OutputDir, CliError> {
+        let created = std::fs::symlink_metadata(dir).is_err();
         std::fs::create_dir_all(dir).map_err(|e| CliError::io("create directory", dir, e))?;
-        OutputDir::lock_existing(dir)?
-            .ok_or_else(|| CliError::io("lock", dir, std::io::ErrorKind::NotFound.into()))
+        let mut out = OutputDir::lock_existing(dir)?
+            .ok_or_else(|| CliError::io("lock", dir, std::io::ErrorKind::NotFound.into()))?;
+        out.created = created;
+        Ok(out)
+    }
+
+    /// For a run that failed after locking: removes the folder again when this run created
+    /// it and nothing but the lock file is in it (a failed run creates nothing).
+    pub fn discard(self) {
+        if self.created && self._lock.is_some() {
+            let _ = std::fs::remove_file(self.dir.join(LOCK_FILE));
+            let _ = std::fs::remove_dir(&self.dir);
+        }
     }
 
     /// Locks `dir` when it exists (`None` when it does not: nothing to protect yet, and a
@@ -142,6 +156,7 @@ impl OutputDir {
         Ok(Some(OutputDir {
             dir: dir.to_path_buf(),
             _lock: Some(file),
+            created: false,
         }))
     }
 
@@ -223,6 +238,7 @@ impl Outputs {
         let out = OutputDir {
             dir: dir.to_path_buf(),
             _lock: None,
+            created: false,
         };
         self.commit(&out, &[])
     }
@@ -248,7 +264,93 @@ impl Outputs {
         stale: &[StaleRule],
         scheme: SyncScheme,
     ) -> Result<(), CliError> {
+        let mut staged = Staged::with_scheme(out, scheme)?;
+        for (rel, bytes) in &self.files {
+            staged.add(rel, bytes)?;
+        }
+        staged.commit(stale)
+    }
+}
+
+/// Files written one by one into a hidden staging folder of a locked output folder as they
+/// are produced (so a large output need not fit in memory), then put in place all at once by
+/// [`Staged::commit`], with [`Outputs::commit`]'s guarantees: on an error, or when dropped
+/// without a commit, the folder is as before (the staging folder is removed).
+#[derive(Debug)]
+pub struct Staged<'o> {
+    out: &'o OutputDir,
+    staging: tempfile::TempDir,
+    /// (path relative to the output folder, its staged copy).
+    files: Vec<(PathBuf, PathBuf)>,
+    bytes: u64,
+    scheme: SyncScheme,
+}
+
+impl<'o> Staged<'o> {
+    /// An empty staging folder in `out`.
+    ///
+    /// # Errors
+    /// [`CliError::Io`] when the staging folder cannot be created.
+    pub fn new(out: &'o OutputDir) -> Result<Staged<'o>, CliError> {
+        Staged::with_scheme(out, SyncScheme::default())
+    }
+
+    /// [`Staged::new`] with the given way of syncing.
+    ///
+    /// # Errors
+    /// As [`Staged::new`].
+    pub fn with_scheme(out: &'o OutputDir, scheme: SyncScheme) -> Result<Staged<'o>, CliError> {
         let dir = out.path();
+        let staging = tempfile::Builder::new()
+            .prefix(STAGING_PREFIX)
+            .tempdir_in(dir)
+            .map_err(|e| CliError::io("create a hidden staging folder in", dir, e))?;
+        Ok(Staged {
+            out,
+            staging,
+            files: Vec::new(),
+            bytes: 0,
+            scheme,
+        })
+    }
+
+    /// Writes one file of the output, `relative` to the output folder (synced now with
+    /// [`SyncScheme::Sequential`], else all together at [`Staged::commit`]).
+    ///
+    /// # Errors
+    /// [`CliError::Io`] naming the staged file (a full disk, say).
+    pub fn add(&mut self, relative: impl Into<PathBuf>, bytes: &[u8]) -> Result<(), CliError> {
+        let tmp = self.staging.path().join(self.files.len().to_string());
+        write_file(&tmp, bytes, self.scheme == SyncScheme::Sequential)?;
+        self.files.push((relative.into(), tmp));
+        self.bytes += bytes.len() as u64;
+        Ok(())
+    }
+
+    /// Number of files staged.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// True when nothing is staged.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+
+    /// Bytes staged.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Puts every staged file in place and removes the stale outputs `stale` describes that
+    /// this run does not write, all or nothing: on an error the folder is as before (old
+    /// files put back, no temporaries).
+    ///
+    /// # Errors
+    /// [`CliError::Io`] naming the file; [`CliError::Usage`] when a path to write is held
+    /// by something other than a regular file (a folder, a link, a device).
+    pub fn commit(self, stale: &[StaleRule]) -> Result<(), CliError> {
+        let dir = self.out.path();
         let targets: Vec<PathBuf> = self.files.iter().map(|(rel, _)| dir.join(rel)).collect();
         // What is there must be a file handey may replace, checked before anything changes.
         let mut aside: Vec<PathBuf> = Vec::new();
@@ -285,17 +387,13 @@ impl Outputs {
                 }
             }
         }
-        let temp_in = |prefix: &str| {
-            tempfile::Builder::new()
-                .prefix(prefix)
-                .tempdir_in(dir)
-                .map_err(|e| CliError::io("create a hidden staging folder in", dir, e))
-        };
-        // 1. Every new file written and synced in the staging folder.
-        let staging = temp_in(STAGING_PREFIX)?;
-        let staged = write_staged(staging.path(), &self.files, scheme)?;
+        // 1. Every new file is already written in the staging folder: made durable now.
+        sync_staged(self.staging.path(), &self.files, self.scheme)?;
         // 2. The old files moved aside.
-        let old = temp_in(OLD_PREFIX)?;
+        let old = tempfile::Builder::new()
+            .prefix(OLD_PREFIX)
+            .tempdir_in(dir)
+            .map_err(|e| CliError::io("create a hidden staging folder in", dir, e))?;
         let mut moved: Vec<(PathBuf, PathBuf)> = Vec::with_capacity(aside.len());
         let restore = |moved: &[(PathBuf, PathBuf)]| {
             for (orig, backup) in moved.iter().rev() {
@@ -312,7 +410,7 @@ impl Outputs {
         }
         // 3. The new files renamed into place.
         let mut placed: Vec<&Path> = Vec::with_capacity(targets.len());
-        for (tmp, target) in staged.iter().zip(&targets) {
+        for ((_, tmp), target) in self.files.iter().zip(&targets) {
             let result = match target.parent() {
                 Some(parent) => std::fs::create_dir_all(parent)
                     .map_err(|e| CliError::io("create directory", parent, e)),
@@ -332,7 +430,7 @@ impl Outputs {
             placed.push(target);
         }
         // 4. The renames made durable: every folder that gained or lost an entry, synced.
-        if scheme != SyncScheme::NoSync {
+        if self.scheme != SyncScheme::NoSync {
             let mut folders: Vec<&Path> = targets.iter().filter_map(|t| t.parent()).collect();
             folders.extend(aside.iter().filter_map(|p| p.parent()));
             folders.sort();
@@ -341,63 +439,63 @@ impl Outputs {
                 sync_folder(f)?;
             }
         }
-        // 5. Done: dropping `old` deletes the replaced and stale files, `staging` is empty.
+        // 5. Done: dropping `old` deletes the replaced and stale files, the staging folder
+        // is empty.
         drop(old);
-        drop(staging);
+        drop(self.staging);
         Ok(())
     }
 }
 
-/// Writes `files` as `0`, `1`, … in `staging` and makes them durable by `scheme`; returns
-/// their paths.
-fn write_staged(
-    staging: &Path,
-    files: &[(PathBuf, Vec<u8>)],
-    scheme: SyncScheme,
-) -> Result<Vec<PathBuf>, CliError> {
-    let mut staged = Vec::with_capacity(files.len());
-    let mut open = Vec::with_capacity(files.len());
-    for (i, (_, bytes)) in files.iter().enumerate() {
-        let tmp = staging.join(i.to_string());
-        let mut f = std::fs::File::create(&tmp).map_err(|e| CliError::io("create", &tmp, e))?;
-        f.write_all(bytes)
-            .map_err(|e| CliError::io("write", &tmp, e))?;
-        if scheme == SyncScheme::Sequential {
-            f.sync_all().map_err(|e| CliError::io("sync", &tmp, e))?;
-        } else {
-            open.push((f, tmp.clone()));
-        }
-        staged.push(tmp);
+fn write_file(path: &Path, bytes: &[u8], sync: bool) -> Result<(), CliError> {
+    let mut f = std::fs::File::create(path).map_err(|e| CliError::io("create", path, e))?;
+    f.write_all(bytes)
+        .map_err(|e| CliError::io("write", path, e))?;
+    if sync {
+        f.sync_all().map_err(|e| CliError::io("sync", path, e))?;
     }
+    Ok(())
+}
+
+/// Threads that sync staged files together ([`SyncScheme::Parallel`]).
+const SYNC_THREADS: usize = 16;
+
+/// Makes the staged files (written, closed) durable by `scheme`.
+fn sync_staged(
+    staging: &Path,
+    files: &[(PathBuf, PathBuf)],
+    scheme: SyncScheme,
+) -> Result<(), CliError> {
+    let sync = |p: &Path| {
+        std::fs::File::open(p)
+            .and_then(|f| f.sync_all())
+            .map_err(|e| CliError::io("sync", p, e))
+    };
     match scheme {
-        SyncScheme::Sequential | SyncScheme::NoSync => {}
+        SyncScheme::Sequential | SyncScheme::NoSync => Ok(()),
         #[cfg(target_os = "linux")]
         SyncScheme::FileSystem => {
             let d = std::fs::File::open(staging)
                 .map_err(|e| CliError::io("open the staging folder", staging, e))?;
-            rustix::fs::syncfs(&d).map_err(|e| CliError::io("sync", staging, e.into()))?;
+            rustix::fs::syncfs(&d).map_err(|e| CliError::io("sync", staging, e.into()))
         }
         _ => {
-            // One thread per file: the syncs wait on the disk together, not in turn.
+            // A few threads wait on the disk together, not one file after the other.
+            let chunk = files.len().div_ceil(SYNC_THREADS).max(1);
             std::thread::scope(|scope| {
-                let handles: Vec<_> = open
-                    .iter()
-                    .map(|(f, p)| scope.spawn(move || f.sync_all().map_err(|e| (p, e))))
+                let handles: Vec<_> = files
+                    .chunks(chunk)
+                    .map(|c| {
+                        scope.spawn(move || c.iter().try_for_each(|(_, tmp)| sync(tmp)))
+                    })
                     .collect();
-                for h in handles {
-                    match h.join() {
-                        Ok(Ok(())) => {}
-                        Ok(Err((p, e))) => return Err(CliError::io("sync", p, e)),
-                        Err(_) => {
-                            return Err(CliError::Internal("a sync thread panicked".into()));
-                        }
-                    }
-                }
-                Ok(())
-            })?;
+                handles.into_iter().try_for_each(|h| {
+                    h.join()
+                        .map_err(|_| CliError::Internal("a sync thread panicked".into()))?
+                })
+            })
         }
     }
-    Ok(staged)
 }
 
 /// Syncs a folder's entries (its renames and new files) to disk. Where folders cannot be
@@ -478,8 +576,8 @@ mod tests {
         );
     }
 
-    /// A rename failing after the first (here a folder where a figure goes) once replaced
-    /// plan.json; now nothing changes.
+    /// Issue 22: a rename failing after the first (here a folder where a figure goes)
+    /// replaced plan.json; now nothing changes.
     #[test]
     fn a_folder_in_the_way_replaces_nothing() {
         let tmp = tempfile::tempdir().unwrap();

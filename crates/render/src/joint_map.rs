@@ -516,7 +516,7 @@ impl JointMap {
             .add(plot)
             .add(legend)
             .add(captions);
-        doc.to_string()
+        crate::text::printable(doc.to_string())
     }
 }
 
