@@ -404,7 +404,7 @@ pub fn constraints_everywhere(
     scene: &Scene,
     outcome: &PlanOutcome,
 ) -> [Option<Region>; 2] {
-    let mut out = [None, None];
+    let out = [None, None];
     let Some(plan) = &outcome.plan else {
         return out;
     };
@@ -416,17 +416,23 @@ pub fn constraints_everywhere(
     }
     let c = &plan.candidate;
     let k = slice_of(c.grasp.theta, d.resolution.theta_slices as usize);
-    let slices = [(k, c.branch_pickup), (k, c.branch_putdown)];
-    if let Ok(both) = planner.constraints_over_window_both(&d.pair, &d.projection, slices) {
-        for (slot, (kinematic, arm)) in out.iter_mut().zip(both) {
-            let mut r = Region::empty(d.projection.frame.width, d.projection.frame.height);
-            for part in [kinematic, arm].into_iter().flatten() {
-                r.union_with(&part);
-            }
-            *slot = Some(r);
+    // The two phases are independent: one per core, both from the planner's projection.
+    let phase = |phase: handey_world::Placement, b: usize| {
+        let mut got = planner
+            .constraints_over_window_at(&d.pair, &d.projection, &[(phase, k, b)])
+            .ok()?;
+        let (kinematic, arm) = got.pop()?;
+        let mut r = Region::empty(d.projection.frame.width, d.projection.frame.height);
+        for part in [kinematic, arm].into_iter().flatten() {
+            r.union_with(&part);
         }
-    }
-    out
+        Some(r)
+    };
+    let (pickup, putdown) = rayon::join(
+        || phase(handey_world::Placement::Pickup, c.branch_pickup),
+        || phase(handey_world::Placement::Putdown, c.branch_putdown),
+    );
+    [pickup, putdown]
 }
 
 /// The gripper's outline at the grasp and, dashed, at the approach point (`pickup`) or the

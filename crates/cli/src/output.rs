@@ -485,9 +485,7 @@ fn sync_staged(
             std::thread::scope(|scope| {
                 let handles: Vec<_> = files
                     .chunks(chunk)
-                    .map(|c| {
-                        scope.spawn(move || c.iter().try_for_each(|(_, tmp)| sync(tmp)))
-                    })
+                    .map(|c| scope.spawn(move || c.iter().try_for_each(|(_, tmp)| sync(tmp))))
                     .collect();
                 handles.into_iter().try_for_each(|h| {
                     h.join()

@@ -758,46 +758,14 @@ impl Planner<'_> {
         phase: Placement,
         k: usize,
         b: usize,
-    ) -> Result<
-        (
-            Option<handey_scanline::Region>,
-            Option<handey_scanline::Region>,
-        ),
-        PlannerError,
-    > {
-        let scene = self.scene;
-        let n = scene.resolution.theta_slices as usize;
-        let projection = project(scene, pair).map_err(|e| PlannerError::Projection {
+    ) -> Result<WindowConstraints, PlannerError> {
+        let projection = project(self.scene, pair).map_err(|e| PlannerError::Projection {
             face_a: pair.face_a,
             face_b: pair.face_b,
             source: e,
         })?;
-        let Some(arm) = &self.arm else {
-            return Ok((None, None));
-        };
-        if k >= n {
-            return Err(PlannerError::Internal {
-                what: "slice index out of range",
-            });
-        }
-        let worlds = Worlds::new(scene)?;
-        let mut arm_spaces = self.arm_spaces(&worlds)?;
-        let poses = [
-            scene.part.pickup.to_affine() * pair.frame.pose_object_grasp,
-            scene.part.putdown.to_affine() * pair.frame.pose_object_grasp,
-        ];
-        let mut constraints =
-            RobotConstraints::new(scene, arm, &projection, poses, n, arm_spaces.as_mut());
-        if b >= constraints.branches() {
-            return Err(PlannerError::Internal {
-                what: "branch index out of range",
-            });
-        }
-        let (w, h) = (projection.frame.width, projection.frame.height);
-        let everywhere = handey_scanline::Region::empty(w, h).complement();
-        let kinematic = Some(constraints.kinematic_branch_within(phase, k, b, &everywhere)?);
-        let arm = constraints.arm_within(phase, k, b, &everywhere)?;
-        Ok((kinematic, arm))
+        let mut out = self.constraints_over_window_at(pair, &projection, &[(phase, k, b)])?;
+        Ok(out.pop().unwrap_or((None, None)))
     }
 
     /// [`Planner::constraints_over_window`] at both phases at once (`slices`: the θ slice and
@@ -812,12 +780,37 @@ impl Planner<'_> {
         projection: &GraspPlaneProjection,
         slices: [(usize, usize); 2],
     ) -> Result<[WindowConstraints; 2], PlannerError> {
+        let [(kp, bp), (kd, bd)] = slices;
+        let mut out = self
+            .constraints_over_window_at(
+                pair,
+                projection,
+                &[(Placement::Pickup, kp, bp), (Placement::Putdown, kd, bd)],
+            )?
+            .into_iter();
+        let mut next = || out.next().unwrap_or((None, None));
+        Ok([next(), next()])
+    }
+
+    /// [`Planner::constraints_over_window`] for each `(phase, slice, branch)` of `asks`, in
+    /// order, with the pair's projection as the planner built it (the worlds and the arm's
+    /// joint regions built once for all). One call per phase from two threads computes the
+    /// phases in parallel (the planner itself is single-threaded).
+    ///
+    /// # Errors
+    /// As [`Planner::constraints_over_window`].
+    pub fn constraints_over_window_at(
+        &self,
+        pair: &FeaturePair,
+        projection: &GraspPlaneProjection,
+        asks: &[(Placement, usize, usize)],
+    ) -> Result<Vec<WindowConstraints>, PlannerError> {
         let scene = self.scene;
         let n = scene.resolution.theta_slices as usize;
         let Some(arm) = &self.arm else {
-            return Ok([(None, None), (None, None)]);
+            return Ok(vec![(None, None); asks.len()]);
         };
-        if slices.iter().any(|&(k, _)| k >= n) {
+        if asks.iter().any(|&(_, k, _)| k >= n) {
             return Err(PlannerError::Internal {
                 what: "slice index out of range",
             });
@@ -830,21 +823,22 @@ impl Planner<'_> {
         ];
         let mut constraints =
             RobotConstraints::new(scene, arm, projection, poses, n, arm_spaces.as_mut());
-        if slices.iter().any(|&(_, b)| b >= constraints.branches()) {
+        if asks.iter().any(|&(_, _, b)| b >= constraints.branches()) {
             return Err(PlannerError::Internal {
                 what: "branch index out of range",
             });
         }
         let (w, h) = (projection.frame.width, projection.frame.height);
         let everywhere = handey_scanline::Region::empty(w, h).complement();
-        let mut out = [(None, None), (None, None)];
-        for (slot, (phase, (k, b))) in out.iter_mut().zip(Placement::ENDS.into_iter().zip(slices)) {
-            // One branch only: only its interval IK (see `kinematic_branch_within`).
-            let kinematic = Some(constraints.kinematic_branch_within(phase, k, b, &everywhere)?);
-            let arm = constraints.arm_within(phase, k, b, &everywhere)?;
-            *slot = (kinematic, arm);
-        }
-        Ok(out)
+        asks.iter()
+            .map(|&(phase, k, b)| {
+                // One branch only: only its interval IK (see `kinematic_branch_within`).
+                let kinematic =
+                    Some(constraints.kinematic_branch_within(phase, k, b, &everywhere)?);
+                let arm = constraints.arm_within(phase, k, b, &everywhere)?;
+                Ok((kinematic, arm))
+            })
+            .collect()
     }
 
     fn build_cspace(
