@@ -335,7 +335,7 @@ impl JointRegions {
     /// blocks of joint boxes legal at once: a block (a range of cells along each joint) whose
     /// cells all have links 1–2 clear, and whose links 3–4 at the block's centre clear the
     /// obstacles by the margin of the block's half-widths, holds only collision-free
-    /// configurations (the same bound as a single box, [`ArmModel::shape_margin`]), so every box
+    /// configurations (the same motion bound as a single box, `ArmModel::shape_margin`), so every box
     /// in it is legal; other blocks are halved along their longest side, down to single boxes
     /// tested as usual. Every box marked legal is therefore collision-free, as with the lazy
     /// fill; a box may come out legal here that its own test would have refused (its block's

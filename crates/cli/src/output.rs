@@ -574,7 +574,7 @@ mod tests {
         );
     }
 
-    /// Issue 22: a rename failing after the first (here a folder where a figure goes)
+    /// A rename failing after the first (here a folder where a figure goes)
     /// replaced plan.json; now nothing changes.
     #[test]
     fn a_folder_in_the_way_replaces_nothing() {

@@ -1,4 +1,4 @@
-//! Issue 22, end to end: hostile inputs, full disks and closed pipes. No panic (exit 101), no
+//! Hostile inputs, full disks and closed pipes. No panic (exit 101), no
 //! hang, no stale or half-replaced output; special files refused; cache problems survived.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 #![cfg(unix)]
@@ -98,7 +98,7 @@ fn plan_gripper_only(scene: &Path, out: &Path) -> Command {
     c
 }
 
-/// Defect 5: a closed or full stdout/stderr gives exit codes and messages, never a panic.
+/// A closed or full stdout/stderr gives exit codes and messages, never a panic.
 #[test]
 fn closed_or_full_streams_never_panic() {
     let tmp = tempfile::tempdir().unwrap();
@@ -149,7 +149,7 @@ fn closed_or_full_streams_never_panic() {
     assert_eq!(o.status.code(), Some(0));
 }
 
-/// Defect 2: `tables --out` never replaces a device, FIFO, symbolic link or folder; it is
+/// `tables --out` never replaces a device, FIFO, symbolic link or folder; it is
 /// refused before the build.
 #[test]
 fn tables_out_refuses_special_files() {
@@ -207,7 +207,7 @@ fn tables_out_refuses_special_files() {
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
 }
 
-/// Defect 2: a FIFO or a device as scene, mesh or table is refused at once (it hung or ate
+/// A FIFO or a device as scene, mesh or table is refused at once (it hung or ate
 /// memory).
 #[test]
 fn fifo_and_device_inputs_are_refused() {
@@ -237,7 +237,7 @@ fn fifo_and_device_inputs_are_refused() {
     assert!(!out.exists());
 }
 
-/// Defect 3: a run removes the stale handey outputs of an earlier run in its folder (here the
+/// A run removes the stale handey outputs of an earlier run in its folder (here the
 /// joint-space figure a robot run wrote, which a gripper-only run does not), keeps the other
 /// files, and leaves no temporaries.
 #[test]
@@ -273,7 +273,7 @@ fn a_run_removes_stale_outputs_and_keeps_other_files() {
     );
 }
 
-/// Defect 3: an errored run replaces nothing (a rename failing after the first one replaced
+/// An errored run replaces nothing (a rename failing after the first one replaced
 /// plan.json and figures before).
 #[test]
 fn an_errored_run_replaces_nothing() {
@@ -297,7 +297,7 @@ fn an_errored_run_replaces_nothing() {
     );
 }
 
-/// Defect 3: a second run into a folder another run holds fails fast with a clear message.
+/// A second run into a folder another run holds fails fast with a clear message.
 #[test]
 fn a_concurrent_run_into_one_folder_fails_fast() {
     let tmp = tempfile::tempdir().unwrap();
@@ -327,7 +327,7 @@ fn a_concurrent_run_into_one_folder_fails_fast() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
-/// Defect 8: control characters in a path are escaped in the one error line.
+/// Control characters in a path are escaped in the one error line.
 #[test]
 fn control_characters_are_escaped_in_messages() {
     let tmp = tempfile::tempdir().unwrap();
@@ -360,7 +360,7 @@ fn puma_with_joint2_limits(dir: &Path, lower: &str, upper: &str) -> PathBuf {
     p
 }
 
-/// Defect 1: joint limits of ±1e300 panicked ("capacity overflow", exit 101), ±100 rad ran
+/// Joint limits of ±1e300 panicked ("capacity overflow", exit 101), ±100 rad ran
 /// for minutes at gigabytes; both are refused on load with exit 2 naming the joint.
 #[test]
 fn absurd_joint_limits_are_refused_naming_the_joint() {
@@ -389,7 +389,7 @@ fn absurd_joint_limits_are_refused_naming_the_joint() {
     }
 }
 
-/// Defect 6: a revolute joint without `<limit>` is refused with exit 2 naming it (it was
+/// A revolute joint without `<limit>` is refused with exit 2 naming it (it was
 /// frozen at 0: exit 1 after a table build).
 #[test]
 fn a_revolute_joint_without_limit_is_refused() {
@@ -414,7 +414,7 @@ fn a_revolute_joint_without_limit_is_refused() {
     assert!(!tmp.path().join("cache").exists(), "a table was built");
 }
 
-/// Defect 7: `HANDEY_TABLES=""` is unset (it made the current folder the cache), long robot
+/// `HANDEY_TABLES=""` is unset (it made the current folder the cache), long robot
 /// names get a bounded file name, stale hidden temporaries of killed builds are removed.
 #[test]
 fn cache_names_and_leftovers() {
@@ -478,7 +478,7 @@ fn cache_names_and_leftovers() {
     assert!(names.iter().all(|n| n.len() < 120), "{names:?}");
 }
 
-/// Defect 7: an unusable cache (a file where the cache folder goes) does not throw the built
+/// An unusable cache (a file where the cache folder goes) does not throw the built
 /// table away: the run plans with it and warns that it could not be cached.
 #[test]
 fn an_unusable_cache_still_plans_with_a_warning() {
@@ -501,7 +501,7 @@ fn an_unusable_cache_still_plans_with_a_warning() {
     assert!(tmp.path().join("out/plan.json").is_file());
 }
 
-/// Defect 7: the "rebuild it with `handey tables ...`" hint is a command that works, also when
+/// The "rebuild it with `handey tables ...`" hint is a command that works, also when
 /// the gripper is in the scene (it passed the scene file as `--gripper`, which failed).
 #[test]
 fn the_rebuild_hint_is_a_working_command() {
@@ -547,7 +547,7 @@ fn the_rebuild_hint_is_a_working_command() {
     assert!(matches!(o.status.code(), Some(0 | 1)), "{}", stderr(&o));
 }
 
-/// Defect 4: `handey cspace` held its whole dump in memory (21 GB at the finest accepted
+/// `handey cspace` held its whole dump in memory (21 GB at the finest accepted
 /// settings). It now streams the slices; a dump larger than its limit (or the free disk) is
 /// refused before any slice is built, with the figure and what to change, and creates
 /// nothing. A 1.3 m plate at 0.1 mm cells and 4096 slices (2.4·10^8 cells, about 500 GB of
@@ -616,7 +616,7 @@ fn a_cspace_dump_too_large_is_refused_with_the_figure() {
     assert_eq!(names, [".handey.lock", "meta.json"]);
 }
 
-/// Defect 4, the streamed dump: every file of both phases is written, the files of an
+/// The streamed dump: every file of both phases is written, the files of an
 /// earlier dump with more slices are removed, and a run that fails half-way (a folder where
 /// a slice's image goes) replaces nothing.
 #[test]
@@ -660,7 +660,7 @@ fn a_streamed_cspace_dump_is_all_or_nothing() {
     }
 }
 
-/// Defect 6: a part overlapping an obstacle where it rests got exit 1 with misleading
+/// A part overlapping an obstacle where it rests got exit 1 with misleading
 /// reasons; now exit 2 and one line naming the phase, the part and the obstacle.
 #[test]
 fn a_part_overlapping_an_obstacle_is_bad_input() {
@@ -691,7 +691,7 @@ fn a_part_overlapping_an_obstacle_is_bad_input() {
     assert_ne!(o.status.code(), Some(2), "{}", stderr(&o));
 }
 
-/// Defect 8: control characters in object names reach the SVG figures and the HTML page as
+/// Control characters in object names reach the SVG figures and the HTML page as
 /// visible escapes: every SVG parses as XML 1.0, no output has a raw control character.
 #[test]
 fn control_characters_in_names_keep_svg_and_html_well_formed() {

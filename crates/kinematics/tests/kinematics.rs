@@ -295,7 +295,7 @@ mod bad_input {
         assert_eq!(load(&puma_text()).unwrap().name(), "puma560");
     }
 
-    /// Found by the fuzz target `urdf_from_str` (issue 22): two attributes run together with a
+    /// Found by the fuzz target `urdf_from_str`: two attributes run together with a
     /// colon made urdf-rs's XML layer panic ("No namespace prefix bound"); now a parse error
     /// naming the file (the text is checked as XML before urdf-rs sees it).
     #[test]

@@ -745,7 +745,7 @@ fn a_bad_start_or_final_configuration_is_a_clear_error() {
     assert!(e.contains("joint 3 is NaN"), "{e}");
 }
 
-/// Issue 22: a part overlapping an obstacle where it rests was rejected pair by pair for
+/// A part overlapping an obstacle where it rests was rejected pair by pair for
 /// misleading reasons (exit 1); now it is one error naming the phase, the part and the
 /// obstacle. A part resting on the table (touching it) is not an overlap.
 #[test]
@@ -792,7 +792,7 @@ fn a_part_overlapping_an_obstacle_at_rest_is_its_own_error() {
     );
 }
 
-/// Issue 22: `handey cspace` streams its dump (`Planner::cspace_dump_each`, each slice
+/// `handey cspace` streams its dump (`Planner::cspace_dump_each`, each slice
 /// forgotten once handed over): the streamed items equal `cspace_dump`'s, in order, with the
 /// robot's constraints too; a phase left out is not built.
 #[test]

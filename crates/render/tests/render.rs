@@ -1483,7 +1483,7 @@ mod view3d_animation {
     }
 }
 
-/// Issue 22: names and paths from files (object names, titles, captions) with control
+/// Names and paths from files (object names, titles, captions) with control
 /// characters reach the SVG and HTML outputs as visible escapes: every document parses as XML
 /// 1.0 (a strict parser, which refuses C0 controls even as character references), and the
 /// markup characters are entities.

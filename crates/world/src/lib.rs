@@ -244,7 +244,7 @@ mod tests {
         handey_scene::Scene::from_str(&text, Path::new(path)).unwrap()
     }
 
-    /// Issue 22: the part resting on the table and a cube beside it touch nothing's interior;
+    /// The part resting on the table and a cube beside it touch nothing's interior;
     /// the cube moved into the block at putdown is reported there (and only there), with the
     /// penetration depth.
     #[test]

@@ -83,7 +83,7 @@ pub fn read_plan(path: &Path) -> serde_json::Value {
 /// A small scene: a 5 cm cube on the table, moved 15 cm sideways; `putdown_obstacle` puts a
 /// 1 cm thick "C" of walls around where the cube is to go, touching its four sides, its
 /// opening (4 mm) narrower than a finger (an impossible putdown; a block overlapping the cube
-/// is refused as bad input since issue 22). `name` names the scene.
+/// is refused as bad input). `name` names the scene.
 pub fn cube_scene(name: &str, urdf: &Path, putdown_obstacle: bool) -> String {
     // The C's profile (object x, z) turned upright (object z → world y, y → world −z).
     let extra = if putdown_obstacle {
