@@ -19,24 +19,31 @@ struct Fixture {
     table: Table,
 }
 
+/// A fixture scene with its robot and the default table for its gripper (built once into
+/// `target/handey-bench-tables/`).
+fn load_fixture(name: &str) -> Fixture {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let scene = Scene::load(format!("{root}/fixtures/scenes/{name}.ron")).unwrap();
+    let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
+    let tool = tool_spec(&scene.gripper, name);
+    let settings = TableSettings::default();
+    let dir = std::path::PathBuf::from(format!("{root}/target/handey-bench-tables"));
+    let path = handey_kinematics::default_table_path(&dir, &robot, &tool, &settings);
+    let table = Table::load_or_build(&path, &robot, &tool, &settings, |_| {}).unwrap();
+    Fixture {
+        scene,
+        robot,
+        table,
+    }
+}
+
 fn fixture() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
     F.get_or_init(|| {
-        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-        let mut scene = Scene::load(format!("{root}/fixtures/scenes/fig6-sample.ron")).unwrap();
-        scene.resolution.cell = 0.002;
-        scene.resolution.theta_slices = 64;
-        let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
-        let tool = tool_spec(&scene.gripper, "fig6-sample");
-        let settings = TableSettings::default();
-        let dir = std::path::PathBuf::from(format!("{root}/target/handey-bench-tables"));
-        let path = handey_kinematics::default_table_path(&dir, &robot, &tool, &settings);
-        let table = Table::load_or_build(&path, &robot, &tool, &settings, |_| {}).unwrap();
-        Fixture {
-            scene,
-            robot,
-            table,
-        }
+        let mut f = load_fixture("fig6-sample");
+        f.scene.resolution.cell = 0.002;
+        f.scene.resolution.theta_slices = 64;
+        f
     })
 }
 
@@ -44,21 +51,7 @@ fn fixture() -> &'static Fixture {
 /// default table for the fixture's gripper.
 fn turn_over() -> &'static Fixture {
     static F: OnceLock<Fixture> = OnceLock::new();
-    F.get_or_init(|| {
-        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-        let scene = Scene::load(format!("{root}/fixtures/scenes/regrasp-turn-over.ron")).unwrap();
-        let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
-        let tool = tool_spec(&scene.gripper, "regrasp-turn-over");
-        let settings = TableSettings::default();
-        let dir = std::path::PathBuf::from(format!("{root}/target/handey-bench-tables"));
-        let path = handey_kinematics::default_table_path(&dir, &robot, &tool, &settings);
-        let table = Table::load_or_build(&path, &robot, &tool, &settings, |_| {}).unwrap();
-        Fixture {
-            scene,
-            robot,
-            table,
-        }
-    })
+    F.get_or_init(|| load_fixture("regrasp-turn-over"))
 }
 
 fn arm(f: &Fixture, arm_collisions: bool) -> ArmInputs<'_> {

@@ -131,13 +131,12 @@ fn fixture(name: &str) -> handey_scene::Scene {
     .unwrap()
 }
 
-/// regrasp-turn-over: no single grasp works (each graspable pair fails at one end); one
-/// regrasp does, and every leg's plan passes the exact verification.
-#[test]
-fn the_turn_over_block_plans_with_one_regrasp() {
-    use handey_planner::regrasp::{RegraspOptions, plan_with_regrasps};
+/// `plan_with_regrasps` of `scene` with its robot (no table, arm collisions on), grasp only.
+fn plan_regrasps(
+    scene: &handey_scene::Scene,
+    regrasp: &handey_planner::regrasp::RegraspOptions,
+) -> handey_planner::regrasp::RegraspOutcome {
     use handey_planner::{ArmInputs, PlanOptions};
-    let scene = fixture("regrasp-turn-over");
     let robot = handey_kinematics::Robot::from_urdf_file(&scene.robot.urdf).unwrap();
     let arm = ArmInputs {
         robot: &robot,
@@ -148,8 +147,17 @@ fn the_turn_over_block_plans_with_one_regrasp() {
         complete_motion: false,
         ..PlanOptions::default()
     };
+    handey_planner::regrasp::plan_with_regrasps(scene, Some(arm), &options, regrasp).unwrap()
+}
+
+/// regrasp-turn-over: no single grasp works (each graspable pair fails at one end); one
+/// regrasp does, and every leg's plan passes the exact verification.
+#[test]
+fn the_turn_over_block_plans_with_one_regrasp() {
+    use handey_planner::regrasp::RegraspOptions;
+    let scene = fixture("regrasp-turn-over");
     let t = std::time::Instant::now();
-    let out = plan_with_regrasps(&scene, Some(arm), &options, &RegraspOptions::default()).unwrap();
+    let out = plan_regrasps(&scene, &RegraspOptions::default());
     eprintln!(
         "regrasp-turn-over: {:?} regrasps, {:?} in {:?}",
         out.regrasps(),
@@ -169,8 +177,7 @@ fn the_turn_over_block_plans_with_one_regrasp() {
 /// the search says what it explored.
 #[test]
 fn no_regrasp_helps_when_the_only_grasp_faces_end_on_the_table() {
-    use handey_planner::regrasp::{RegraspOptions, plan_with_regrasps};
-    use handey_planner::{ArmInputs, PlanOptions};
+    use handey_planner::regrasp::RegraspOptions;
     let path = format!(
         "{}/../../fixtures/scenes/regrasp-turn-over.ron",
         env!("CARGO_MANIFEST_DIR")
@@ -184,22 +191,12 @@ fn no_regrasp_helps_when_the_only_grasp_faces_end_on_the_table() {
         .replace("(0.45, 0.185, -0.355)", "(0.45, 0.205, -0.355)")
         .replace("(0.45, 0.115, -0.355)", "(0.45, 0.095, -0.355)");
     let scene = handey_scene::Scene::from_str(&text, &path).unwrap();
-    let robot = handey_kinematics::Robot::from_urdf_file(&scene.robot.urdf).unwrap();
-    let arm = ArmInputs {
-        robot: &robot,
-        table: None,
-        arm_collisions: true,
-    };
-    let options = PlanOptions {
-        complete_motion: false,
-        ..PlanOptions::default()
-    };
     let regrasp = RegraspOptions {
         max_regrasps: 1,
         max_placements: 8,
         ..RegraspOptions::default()
     };
-    let out = plan_with_regrasps(&scene, Some(arm), &options, &regrasp).unwrap();
+    let out = plan_regrasps(&scene, &regrasp);
     eprintln!("no regrasp helps: {:?}", out.counts);
     assert!(!out.feasible());
     assert!(out.direct.plan.is_none());
@@ -256,27 +253,16 @@ fn covered_faces_are_the_ones_flat_on_a_support() {
 /// in two quarter turns), every leg verified; the legs meet.
 #[test]
 fn the_upside_down_block_needs_two_regrasps() {
-    use handey_planner::regrasp::{RegraspOptions, plan_with_regrasps};
-    use handey_planner::{ArmInputs, PlanOptions};
+    use handey_planner::regrasp::RegraspOptions;
     let scene = fixture("regrasp-upside-down");
-    let robot = handey_kinematics::Robot::from_urdf_file(&scene.robot.urdf).unwrap();
-    let arm = ArmInputs {
-        robot: &robot,
-        table: None,
-        arm_collisions: true,
-    };
-    let options = PlanOptions {
-        complete_motion: false,
-        ..PlanOptions::default()
-    };
     let one = RegraspOptions {
         max_regrasps: 1,
         ..RegraspOptions::default()
     };
-    let out = plan_with_regrasps(&scene, Some(arm), &options, &one).unwrap();
+    let out = plan_regrasps(&scene, &one);
     eprintln!("one regrasp: {:?}", out.counts);
     assert!(!out.feasible(), "one regrasp suffices");
-    let out = plan_with_regrasps(&scene, Some(arm), &options, &RegraspOptions::default()).unwrap();
+    let out = plan_regrasps(&scene, &RegraspOptions::default());
     eprintln!("two regrasps: {:?}", out.counts);
     assert_eq!(out.regrasps(), Some(2));
     for w in out.legs.windows(2) {
