@@ -56,13 +56,13 @@ impl Stopwatch {
         self.start.elapsed().as_secs_f64() * 1e3
     }
 
-    /// One summary line: the wall time, then every lap but `"other"` with its share, then the
-    /// share they account for together.
+    /// One summary line: the wall time, then every lap (those of 0.05 ms or more) and the
+    /// parts recorded [`within`](Self::within), then the share the laps account for together.
     pub fn line(&self) -> String {
         let wall = self.elapsed_ms();
-        let named: Vec<&(String, f64)> = self.laps.iter().filter(|(n, _)| n != "other").collect();
-        let accounted: f64 = named.iter().map(|(_, t)| t).sum();
-        let parts: Vec<String> = named
+        let accounted: f64 = self.laps.iter().map(|(_, t)| t).sum();
+        let parts: Vec<String> = self
+            .laps
             .iter()
             .filter(|(_, t)| *t >= 0.05)
             .map(|(n, t)| format!("{n} {t:.1}"))

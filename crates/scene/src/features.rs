@@ -336,14 +336,7 @@ fn build_pair(
     let n = na;
     let off_a = fa.plane().support;
     let off_b = min_along(poly, b, n);
-    let distance = off_a - off_b;
-    if distance <= 0.0 {
-        return Err(Reject::Inward(distance));
-    }
-    if distance > max_distance {
-        return Err(Reject::TooFar(distance));
-    }
-    let frame = grasp_frame(poly, n, off_a, off_b);
+    let (distance, frame) = checked_frame(poly, n, off_a, off_b, max_distance)?;
     let to2 = projector(poly, &frame);
     // The overlap lies in both faces' boxes: when the boxes are apart, every triangle pair of
     // the clipping below is skipped and the overlap is empty; found without allocating (the
@@ -430,6 +423,25 @@ fn build_pair(
 
 /// The grasp frame of a pair with normal `n` whose features' support planes are at `off_a`
 /// (`face_a`) and `off_b` along `n` (see the crate docs, "Grasp frames").
+/// The distance `off_a − off_b` between a pair's contact planes along `n` (positive, at most
+/// `max_distance`) and the pair's grasp frame.
+fn checked_frame(
+    poly: &Polyhedron,
+    n: DVec3,
+    off_a: f64,
+    off_b: f64,
+    max_distance: f64,
+) -> Result<(f64, GraspFrame), Reject> {
+    let distance = off_a - off_b;
+    if distance <= 0.0 {
+        return Err(Reject::Inward(distance));
+    }
+    if distance > max_distance {
+        return Err(Reject::TooFar(distance));
+    }
+    Ok((distance, grasp_frame(poly, n, off_a, off_b)))
+}
+
 fn grasp_frame(poly: &Polyhedron, n: DVec3, off_a: f64, off_b: f64) -> GraspFrame {
     let u = in_plane_u(n);
     let v = n.cross(u);
@@ -587,14 +599,7 @@ fn build_point_pair(
     };
     let n = fa.normal();
     let off_a = fa.plane().support;
-    let distance = off_a - off_b;
-    if distance <= 0.0 {
-        return Err(Reject::Inward(distance));
-    }
-    if distance > max_distance {
-        return Err(Reject::TooFar(distance));
-    }
-    let frame = grasp_frame(poly, n, off_a, off_b);
+    let (distance, frame) = checked_frame(poly, n, off_a, off_b, max_distance)?;
     let to2 = projector(poly, &frame);
     let origin = frame.origin();
     let (u, v) = (frame.u(), frame.v());
