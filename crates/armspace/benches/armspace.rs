@@ -55,7 +55,7 @@ fn setup() -> Setup {
     Setup {
         pose_world_base: scene.robot.base.to_affine(),
         world: World::new(&scene, Placement::Pickup).unwrap(),
-        wrist: gripper_wrist_offset(&robot, &scene.gripper.pose_flange_gripper()),
+        wrist: gripper_wrist_offset(&robot, &scene.gripper.pose_flange_gripper()).unwrap(),
         robot,
         pose_world_grasp,
         frame,

@@ -4,6 +4,8 @@
 
 use glam::{DAffine3, DVec3};
 use handey_kinematics::{Robot, ShapeGeometry};
+
+use crate::error::{ArmspaceError, Result};
 use parry3d_f64::math::Pose;
 use parry3d_f64::shape::SharedShape;
 
@@ -40,6 +42,8 @@ pub(crate) struct ArmModel {
     /// The wrist centre in the frames of links 3 and 4 (fixed there: joints 4–6 do not move
     /// it); unused entries zero.
     pub(crate) wrist_local: [DVec3; 7],
+    /// Wrist centre to flange along the flange z axis (OPW c4).
+    pub(crate) c4: f64,
 }
 
 /// The extent of a joint box around its centre configuration, for clearance margins.
@@ -60,7 +64,12 @@ pub(crate) enum BoxHalf {
 }
 
 impl ArmModel {
-    pub(crate) fn new(robot: &Robot) -> Self {
+    /// The model of an OPW arm.
+    ///
+    /// # Errors
+    /// [`ArmspaceError::NeedsOpw`] for an arm without a spherical wrist.
+    pub(crate) fn new(robot: &Robot) -> Result<Self> {
+        let c4 = opw_c4(robot)?;
         let link_shapes = robot.link_collision_shapes();
         let zero = robot.link_poses(&[0.0; 6]);
         // Joint-4 axis in the link-4 frame (through its origin).
@@ -114,7 +123,7 @@ impl ArmModel {
             let (a2, a3) = (axes[1].1.normalize(), axes[2].1.normalize());
             (a2.cross(a3).length() < 1e-9).then(|| a2.dot(a3).signum())
         };
-        let w0 = robot.wrist_centre(&[0.0; 6]);
+        let w0 = wrist_centre_at(robot, c4, &[0.0; 6]);
         let wrist_local = std::array::from_fn(|k| {
             if k == 3 || k == 4 {
                 zero[k].inverse().transform_point3(w0)
@@ -122,7 +131,7 @@ impl ArmModel {
                 DVec3::ZERO
             }
         });
-        Self {
+        Ok(Self {
             axis_local,
             sum_sign,
             wrist_local,
@@ -131,7 +140,8 @@ impl ArmModel {
             reach,
             lower: [limits.lower[0], limits.lower[1], limits.lower[2]],
             upper: [limits.upper[0], limits.upper[1], limits.upper[2]],
-        }
+            c4,
+        })
     }
 
     /// Base ← link 1..=4 at joints `q` (joints 4–6 at 0).
@@ -239,8 +249,25 @@ impl ArmModel {
 
     /// The wrist centre in the base frame at joints 1–3 = `q`.
     pub(crate) fn wrist_centre(&self, q: [f64; 3]) -> DVec3 {
-        self.robot.wrist_centre(&[q[0], q[1], q[2], 0.0, 0.0, 0.0])
+        wrist_centre_at(&self.robot, self.c4, &[q[0], q[1], q[2], 0.0, 0.0, 0.0])
     }
+}
+
+/// The OPW wrist-to-flange distance c4 of `robot`, or the error saying the construction
+/// needs it.
+pub(crate) fn opw_c4(robot: &Robot) -> Result<f64> {
+    robot
+        .wrist_to_flange()
+        .ok_or_else(|| ArmspaceError::NeedsOpw {
+            robot: robot.name().to_string(),
+            family: robot.family().name(),
+        })
+}
+
+/// The wrist centre (base frame) at `q`, `c4` behind the flange on its z axis.
+fn wrist_centre_at(robot: &Robot, c4: f64, q: &[f64; 6]) -> DVec3 {
+    let flange = robot.fk(q);
+    flange.translation - c4 * flange.matrix3.z_axis
 }
 
 fn distance_to_axis(p: DVec3, axis: DVec3) -> f64 {
@@ -381,7 +408,7 @@ mod tests {
     #[test]
     fn displacement_bound_holds() {
         let robot = puma();
-        let arm = ArmModel::new(&robot);
+        let arm = ArmModel::new(&robot).unwrap();
         let q = [0.3, 0.8, -1.2];
         let dq = [0.02, -0.03, 0.025];
         let q2 = [q[0] + dq[0], q[1] + dq[1], q[2] + dq[2]];
@@ -408,7 +435,7 @@ mod tests {
     #[test]
     fn shape_margin_bounds_box_motion() {
         let robot = puma();
-        let arm = ArmModel::new(&robot);
+        let arm = ArmModel::new(&robot).unwrap();
         let mut state = 99u64;
         let mut rnd = || {
             state = state
@@ -465,7 +492,7 @@ mod tests {
 
     #[test]
     fn puma_link4_is_symmetric() {
-        let arm = ArmModel::new(&puma());
+        let arm = ArmModel::new(&puma()).unwrap();
         assert_eq!(arm.sum_sign, Some(1.0));
         assert_eq!(arm.shapes.iter().filter(|s| s.link == 4).count(), 1);
         // The PUMA's forearm is symmetric about the joint-4 axis: kept as it is.
@@ -494,7 +521,7 @@ mod tests {
             opw: handey_kinematics::OpwSource::Derived,
         };
         let robot = Robot::load(&spec).unwrap();
-        let arm = ArmModel::new(&robot);
+        let arm = ArmModel::new(&robot).unwrap();
         let zero = robot.link_poses(&[0.0; 6]);
         let axes = robot.chain().joint_axes(&[0.0; 6]);
         let axis = zero[4].inverse().transform_vector3(axes[3].1).normalize();

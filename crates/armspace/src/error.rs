@@ -4,6 +4,16 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ArmspaceError {
+    /// The wrist-circle construction needs an arm with a spherical wrist (OPW).
+    #[error(
+        "the joint 1-3 wrist-circle regions need an arm with a spherical wrist (OPW); {robot} is a {family} arm: check its arm collisions by exact link tests at the configurations visited (the planner does this)"
+    )]
+    NeedsOpw {
+        /// The robot's name.
+        robot: String,
+        /// Its family.
+        family: &'static str,
+    },
     /// A joint-space resolution is not a finite positive angle.
     #[error(
         "joint resolution {field} = {value} rad is invalid: give a finite angle in (0, 0.5] rad (e.g. 2° = 0.0349)"

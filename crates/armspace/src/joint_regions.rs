@@ -203,7 +203,7 @@ impl JointRegions {
                 value: format!("{pose_world_base:?}"),
             });
         }
-        let arm = ArmModel::new(robot);
+        let arm = ArmModel::new(robot)?;
         let obstacles = ObstacleSet::new(pose_world_base, world.solids())?;
         let axes = [
             Axis::new(arm.lower[0], arm.upper[0], resolution.q12),
@@ -631,9 +631,11 @@ impl JointRegions {
     /// joint 1–3 limits (moved by multiples of 2π into them), sorted by branch. These are the
     /// points where the wrist circles of their `(q1, q2)` pass through `p_base_wrist`.
     pub fn wrist_ik(&self, p_base_wrist: glam::DVec3) -> Vec<([f64; 3], ArmBranch)> {
+        // `ArmModel::new` refused arms without a spherical wrist: `arm_ik` answers.
         self.arm
             .robot
             .arm_ik(p_base_wrist)
+            .unwrap_or([None; 4])
             .into_iter()
             .zip(ArmBranch::ALL)
             .filter_map(|(q, b)| q.map(|q| (q, b)))
@@ -649,7 +651,12 @@ impl JointRegions {
         e2: glam::DVec3,
         arms: u8,
     ) -> [handey_kinematics::ArmBox; 4] {
-        self.arm.robot.arm_ik_square_of(centre, e1, e2, arms)
+        // `ArmModel::new` refused arms without a spherical wrist, so this always answers; the
+        // fallback says "never reachable" for all four arm branches.
+        self.arm
+            .robot
+            .arm_ik_square_of(centre, e1, e2, arms)
+            .unwrap_or([handey_kinematics::ArmBox::NEVER; 4])
     }
 
     /// The cell, created (links 1–2 tested) on first use. Callers pass in-range indices.

@@ -202,7 +202,7 @@ fn build_fixture_for(
 ) -> Fixture {
     let world = World::from_solids(Placement::Pickup, obstacles.clone());
     let mut space = ArmSpace::new(robot, pose_world_base, &world, resolution).unwrap();
-    let wrist = gripper_wrist_offset(robot, &pose_flange_gripper);
+    let wrist = gripper_wrist_offset(robot, &pose_flange_gripper).unwrap();
     let constraint = space
         .arm_constraint(
             &pose_world_grasp,
@@ -404,7 +404,7 @@ fn wrist_plane_of(fx: &Fixture) -> &WristPlane {
 fn wrist_ok_cells_are_exactly_legal() {
     for fx in fixtures() {
         let w = wrist_plane_of(fx);
-        let c4 = fx.robot_free.wrist_to_flange();
+        let c4 = fx.robot_free.wrist_to_flange().unwrap();
         let mut rng = SplitMix(99);
         let mut checked = 0;
         for arm in ArmBranch::ALL {
@@ -487,7 +487,7 @@ fn wrist_circles_cross_the_wrist_plane_where_the_ik_says() {
         let n = 4000;
         let signed = |q3: f64| {
             pose_grasp_base
-                .transform_point3(robot.wrist_centre(&[q1, q2, q3, 0.0, 0.0, 0.0]))
+                .transform_point3(robot.wrist_centre(&[q1, q2, q3, 0.0, 0.0, 0.0]).unwrap())
                 .z
                 - w.n_offset
         };
@@ -507,7 +507,7 @@ fn wrist_circles_cross_the_wrist_plane_where_the_ik_says() {
                     }
                 }
                 let q3c = 0.5 * (a + b);
-                let p_base = robot.wrist_centre(&[q1, q2, q3c, 0.0, 0.0, 0.0]);
+                let p_base = robot.wrist_centre(&[q1, q2, q3c, 0.0, 0.0, 0.0]).unwrap();
                 assert!((regions.wrist_centre([q1, q2, q3c]) - p_base).length() < 1e-12);
                 let p_grasp = pose_grasp_base.transform_point3(p_base);
                 crossings += 1;
@@ -708,7 +708,10 @@ fn default_space(fx: &Fixture) -> (ArmSpace, DVec3) {
         ArmResolution::default(),
     )
     .unwrap();
-    (space, gripper_wrist_offset(&robot, &fx.pose_flange_gripper))
+    (
+        space,
+        gripper_wrist_offset(&robot, &fx.pose_flange_gripper).unwrap(),
+    )
 }
 
 #[test]
@@ -852,7 +855,7 @@ fn lazy_constraint_equals_eager_on_the_mask() {
     ];
     for (case, (fx, resolution)) in cases.into_iter().enumerate() {
         let robot = puma();
-        let wrist = gripper_wrist_offset(&robot, &fx.pose_flange_gripper);
+        let wrist = gripper_wrist_offset(&robot, &fx.pose_flange_gripper).unwrap();
         let mut slices = uniform_theta_slices(16);
         slices.extend([(1.2, 1.35), (-0.4, 0.3), (3.0, 3.0), (5.9, 6.6)]);
         let mut eager_space =
@@ -1108,8 +1111,9 @@ fn planner_resolution_misses(label: &str, fx: &Fixture, build: std::time::Durati
                     fx.pose_world_grasp
                         .transform_point3(DVec3::new(x, y, w.n_offset)),
                 );
-                let flange =
-                    DAffine3::from_translation(p_base + DVec3::Z * fx.robot_free.wrist_to_flange());
+                let flange = DAffine3::from_translation(
+                    p_base + DVec3::Z * fx.robot_free.wrist_to_flange().unwrap(),
+                );
                 for s in fx.robot_free.ik(&flange) {
                     let arm = ArmBranch::of(s.branch);
                     if s.branch.index() % 2 == 1 {

@@ -91,8 +91,8 @@ impl Settings {
 pub struct Arm {
     /// The robot.
     pub robot: Robot,
-    /// Its table for the scene's gripper.
-    pub table: Table,
+    /// Its table for the scene's gripper (`None` for an arm without a spherical wrist).
+    pub table: Option<Table>,
 }
 
 /// The key of a loaded [`Arm`]: URDF, gripper fingerprint, table file, table folder.
@@ -131,14 +131,16 @@ impl Arms {
         let table = match &settings.table {
             Some(path) => {
                 let tool = crate::tables::tool_spec(&scene.gripper, &source);
-                Table::load(path, &robot, &tool, None)?
+                Some(Table::load(path, &robot, &tool, None)?)
             }
+            // No table for an arm without a spherical wrist (exact IK in the planner).
+            None if robot.opw_parameters().is_none() => None,
             None => {
                 let dir = settings
                     .table_dir
                     .clone()
                     .unwrap_or_else(crate::tables::default_table_dir);
-                crate::tables::default_table(&dir, &robot, &scene.gripper, &source)?.0
+                Some(crate::tables::default_table(&dir, &robot, &scene.gripper, &source)?.0)
             }
         };
         let arm = Arc::new(Arm { robot, table });
@@ -216,7 +218,7 @@ pub fn plan_scene(
     let t = Instant::now();
     let inputs = arm.as_ref().map(|a| ArmInputs {
         robot: &a.robot,
-        table: Some(&a.table),
+        table: a.table.as_ref(),
         arm_collisions: !settings.no_arm_collisions,
     });
     let outcome = Planner::new(&scene, inputs, options)
@@ -261,13 +263,16 @@ pub fn figures_only(p: &PlannedScene) -> Result<Vec<(String, String)>, CliError>
     // Figure 14 draws the constraints over the whole slice, as `handey plan` does.
     let inputs = p.arm.as_ref().map(|a| ArmInputs {
         robot: &a.robot,
-        table: Some(&a.table),
+        table: a.table.as_ref(),
         arm_collisions: p.arm_collisions,
     });
     let planner = Planner::new(scene, inputs, p.options);
     let whole = crate::figures::constraints_everywhere(&planner, scene, &p.outcome);
     let mut files = crate::figures(scene, &p.outcome, &whole);
-    if let Some(arm) = &p.arm
+    if let Some(arm) = p
+        .arm
+        .as_ref()
+        .filter(|a| crate::joint_figure::drawable_for(&a.robot))
         && let Some(svg) =
             crate::joint_figure::joint_figure_of(scene, &arm.robot, p.outcome.plan.as_ref())?
     {

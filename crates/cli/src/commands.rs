@@ -180,20 +180,23 @@ fn load(args: &ProblemArgs) -> Result<Loaded, CliError> {
     let table = match &args.table {
         Some(path) => {
             let tool = crate::tables::tool_spec(&scene.gripper, &source);
-            handey_kinematics::Table::load(path, &robot, &tool, None)?
+            Some(handey_kinematics::Table::load(path, &robot, &tool, None)?)
         }
+        // An arm without a spherical wrist has no table: the planner decides its reach by
+        // exact IK at the configurations it visits.
+        None if robot.opw_parameters().is_none() => None,
         None => {
             let dir = args
                 .table_dir
                 .clone()
                 .unwrap_or_else(crate::tables::default_table_dir);
-            default_table(&dir, &robot, &scene.gripper, &source)?.0
+            Some(default_table(&dir, &robot, &scene.gripper, &source)?.0)
         }
     };
     Ok(Loaded {
         scene,
         robot: Some(robot),
-        table: Some(table),
+        table,
     })
 }
 
@@ -234,7 +237,16 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
         let shares = loaded
             .robot
             .as_ref()
-            .filter(|_| options.complete_motion)
+            .filter(|robot| {
+                let drawable = crate::joint_figure::drawable_for(robot);
+                if !drawable && options.complete_motion {
+                    crate::output::warn(format_args!(
+                        "note: no fig15-joint-space.svg for {}: its joint 1-3 region map needs an arm with a spherical wrist",
+                        crate::escape(robot.name())
+                    ));
+                }
+                options.complete_motion && drawable
+            })
             .map(|robot| {
                 threads.spawn(move || {
                     let t = std::time::Instant::now();

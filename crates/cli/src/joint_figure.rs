@@ -66,6 +66,12 @@ pub fn wants_figure(plan: Option<&Planned>) -> bool {
     plan.is_some_and(|p| !p.segments.is_empty())
 }
 
+/// Whether Figure 15 can be drawn for `robot`: its map is the joint 1–3 regions of the
+/// wrist-circle construction, which needs a spherical wrist.
+pub fn drawable_for(robot: &Robot) -> bool {
+    robot.opw_parameters().is_some()
+}
+
 /// Figure 15 of `plan` for `robot` in one step (shares, then the drawing), `None` without
 /// segments.
 ///

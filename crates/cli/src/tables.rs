@@ -124,7 +124,7 @@ pub fn build_tables(args: &TablesArgs) -> Result<(), CliError> {
     let gripper = load_gripper(&args.gripper)?;
     let tool = tool_spec(&gripper, &args.gripper.display().to_string());
     let settings = args.settings();
-    let region = TableRegion::of(&robot, &tool.pose_flange_gripper);
+    let region = TableRegion::of(&robot, &tool.pose_flange_gripper)?;
     settings.validate(&region)?;
     let out = match &args.out {
         Some(p) => p.clone(),
@@ -278,7 +278,7 @@ pub fn default_table(
         }
     }
     remove_stale_temporaries(dir);
-    let region = TableRegion::of(robot, &tool.pose_flange_gripper);
+    let region = TableRegion::of(robot, &tool.pose_flange_gripper)?;
     warn(format_args!(
         "building the default orientation-range table (first use; cached in {}): {}",
         show(&path),

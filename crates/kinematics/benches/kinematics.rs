@@ -125,7 +125,7 @@ fn interval_ik_patch(bencher: divan::Bencher) {
     let tool = bench_tool();
     let planes: Vec<_> = patches()
         .into_iter()
-        .map(|(f, x, y, t)| (GraspPlaneReach::new(&robot, f, &tool), x, y, t))
+        .map(|(f, x, y, t)| (GraspPlaneReach::new(&robot, f, &tool).unwrap(), x, y, t))
         .collect();
     let mut i = 0;
     bencher.bench_local(|| {
@@ -153,7 +153,7 @@ fn table_query(bencher: divan::Bencher) {
         .into_iter()
         .map(|(f, _, _, t)| {
             (
-                GraspPlaneReach::new(&robot, f, &tool.pose_flange_gripper),
+                GraspPlaneReach::new(&robot, f, &tool.pose_flange_gripper).unwrap(),
                 [0.0, 0.016],
                 [0.0, 0.016],
                 t,

@@ -255,6 +255,32 @@ pub enum KinematicsError {
         /// point: 0.109 m apart").
         reasons: Vec<String>,
     },
+    /// The arm fits none of handey's analytic models: neither OPW nor Universal Robots.
+    #[error(
+        "{urdf}: no analytic arm model of handey fits this arm: not an ortho-parallel arm with a spherical wrist (OPW): {}; not a Universal Robots arm: {ur}",
+        opw.join("; ")
+    )]
+    NoArmModel {
+        /// Name of the URDF.
+        urdf: String,
+        /// Each OPW condition that fails, with its figure.
+        opw: Vec<String>,
+        /// Why the UR model does not fit, with its figure.
+        ur: String,
+    },
+    /// The operation needs an OPW arm (its wrist centre: orientation-range tables, the interval
+    /// IK of the wrist centre, the wrist-circle arm regions).
+    #[error("{what} needs an arm with a spherical wrist (OPW); {robot} is a {family} arm: {fix}")]
+    NeedsOpw {
+        /// What was asked for.
+        what: &'static str,
+        /// The robot's name.
+        robot: String,
+        /// The robot's family.
+        family: &'static str,
+        /// What the user can do instead.
+        fix: &'static str,
+    },
     /// The arm fits the OPW model only with fixed base or flange transforms, which the IK does
     /// not apply yet.
     #[error(

@@ -37,6 +37,12 @@ pub enum IkCause {
         /// The arm's reach from the shoulder, `[|c2 − κ|, c2 + κ]`, metres.
         reach: [f64; 2],
     },
+    /// The arm's closed form has no solution at all, even without joint limits (for a UR arm:
+    /// the wrist point out of the arm's reach or inside the offset d4 of joint 1).
+    NoSolution {
+        /// The arm's family.
+        family: crate::robot::ArmFamily,
+    },
     /// The arm reaches the pose, but every solution has a joint outside its limits.
     JointLimit {
         /// The branch whose solution comes closest (smallest total excess).
@@ -73,6 +79,10 @@ impl std::fmt::Display for IkCause {
                 "out of reach: the wrist centre is {distance:.3} m from the shoulder, the arm reaches {:.3}–{:.3} m",
                 reach[0], reach[1]
             ),
+            IkCause::NoSolution { family } => write!(
+                f,
+                "out of reach: the {family} closed form has no solution even without joint limits"
+            ),
             IkCause::JointLimit {
                 branch,
                 joint,
@@ -94,101 +104,143 @@ impl Robot {
     /// to the nearest joint limit and to the wrist singularity), or why not. Uses the same
     /// closed form as [`Robot::ik`], without the joint limits.
     pub fn explain(&self, pose_base_flange: &DAffine3) -> IkCause {
-        use std::f64::consts::TAU;
-        let o = &self.opw_ik;
-        let p = &o.p;
         let limits = self.chain().joint_limits();
-        let r = pose_base_flange.matrix3;
-        let c = o.wrist_centre(pose_base_flange.translation, r.z_axis);
-        let rxy = c.x.hypot(c.y);
-        if rxy * rxy < p.b * p.b {
-            return IkCause::InsideShoulderOffset {
-                radius: rxy,
-                offset: p.b.abs(),
-            };
-        }
-        let arms = o.position(c, None);
-        if arms.iter().all(Option::is_none) {
-            let radial = (rxy * rxy - p.b * p.b).max(0.0).sqrt();
-            let dz = c.z - p.c1;
-            let front = (radial - p.a1).hypot(dz);
-            let back = (radial + p.a1).hypot(dz);
-            return IkCause::OutOfReach {
-                distance: front.min(back),
-                reach: [(p.c2 - o.kappa).abs(), p.c2 + o.kappa],
-            };
-        }
-        // Per solution: each joint's value nearest its range and its excess beyond it.
-        let mut best_fail: Option<(f64, Branch, usize, f64)> = None;
-        let mut reach_bits = 0u8;
-        let mut sine = 0.0f64;
-        let mut margin_best: Option<(usize, f64)> = None;
-        for (a, t) in arms.iter().enumerate() {
-            let Some(t) = t else { continue };
-            for w in o.wrist(*t, &r, None) {
-                let raw = [t[0], t[1], t[2], w[0], w[1], w[2]];
-                let mut total = 0.0;
-                let mut worst = (0usize, 0.0f64, 0.0f64);
-                let mut margin = (0usize, f64::INFINITY);
-                for (i, &model) in raw.iter().enumerate() {
-                    let (lo, hi) = (limits.lower[i], limits.upper[i]);
-                    let q = o.joint(i, model);
-                    if hi - lo >= TAU {
-                        continue;
-                    }
-                    // The representative nearest the middle of the range.
-                    let mid = 0.5 * (lo + hi);
-                    let v = q + ((mid - q) / TAU).round() * TAU;
-                    let excess = (lo - v).max(v - hi).max(0.0);
-                    total += excess;
-                    if excess > worst.2 {
-                        worst = (i, v, excess);
-                    }
-                    let m = (v - lo).min(hi - v);
-                    if m < margin.1 {
-                        margin = (i, m);
+        // Every solution without the limits: (branch, URDF joint values, |sin| of joint 5).
+        let mut solutions: Vec<(Branch, [f64; 6], f64)> = Vec::with_capacity(8);
+        let reach = match self.opw_model() {
+            Some(model) => {
+                let o = &model.ik;
+                let p = &o.p;
+                let r = pose_base_flange.matrix3;
+                let c = o.wrist_centre(pose_base_flange.translation, r.z_axis);
+                let rxy = c.x.hypot(c.y);
+                if rxy * rxy < p.b * p.b {
+                    return IkCause::InsideShoulderOffset {
+                        radius: rxy,
+                        offset: p.b.abs(),
+                    };
+                }
+                let arms = o.position(c, None);
+                let reach = [(p.c2 - o.kappa).abs(), p.c2 + o.kappa];
+                if arms.iter().all(Option::is_none) {
+                    let radial = (rxy * rxy - p.b * p.b).max(0.0).sqrt();
+                    let dz = c.z - p.c1;
+                    let front = (radial - p.a1).hypot(dz);
+                    let back = (radial + p.a1).hypot(dz);
+                    return IkCause::OutOfReach {
+                        distance: front.min(back),
+                        reach,
+                    };
+                }
+                for (a, t) in arms.iter().enumerate() {
+                    let Some(t) = t else { continue };
+                    for w in o.wrist(*t, &r, None) {
+                        let raw = [t[0], t[1], t[2], w[0], w[1], w[2]];
+                        let q: [f64; 6] = std::array::from_fn(|i| o.joint(i, raw[i]));
+                        let flip = crate::opw::wrap_pi(q[4]) < 0.0;
+                        let branch = Branch::from_arm(
+                            crate::robot::ArmBranch::ALL[a & 3],
+                            if flip {
+                                crate::robot::Wrist::Flip
+                            } else {
+                                crate::robot::Wrist::NoFlip
+                            },
+                        );
+                        solutions.push((branch, q, raw[4].sin().abs()));
                     }
                 }
-                let q5 = o.joint(4, raw[4]);
-                let flip = crate::opw::wrap_pi(q5) < 0.0;
-                let branch = Branch::from_arm(
-                    crate::robot::ArmBranch::ALL[a & 3],
-                    if flip {
-                        crate::robot::Wrist::Flip
-                    } else {
-                        crate::robot::Wrist::NoFlip
-                    },
-                );
-                if total == 0.0 {
-                    reach_bits |= 1 << branch.index();
-                    sine = sine.max(raw[4].sin().abs());
-                    if margin_best.is_none_or(|(_, m)| margin.1 > m) {
-                        margin_best = Some(margin);
+                Some(reach)
+            }
+            None => {
+                let Some(ur) = self.ur_arm() else {
+                    return IkCause::NoSolution {
+                        family: self.family(),
+                    };
+                };
+                for s in ur.ik(pose_base_flange) {
+                    let sine = ur.frame_map().dh_angles(&s.q)[4].sin().abs();
+                    if let Some(branch) = Branch::from_index(s.branch.index()) {
+                        solutions.push((branch, s.q, sine));
                     }
-                } else if best_fail.is_none_or(|(t, ..)| total < t) {
-                    best_fail = Some((total, branch, worst.0, worst.1));
                 }
+                if solutions.is_empty() {
+                    return IkCause::NoSolution {
+                        family: self.family(),
+                    };
+                }
+                None
+            }
+        };
+        limit_cause(&solutions, limits, reach)
+    }
+}
+
+/// The cause from every closed-form solution without the limits: reachable when one is within
+/// them, else the joint limit of the solution that comes closest.
+fn limit_cause(
+    solutions: &[(Branch, [f64; 6], f64)],
+    limits: &crate::chain::JointLimits,
+    reach: Option<[f64; 2]>,
+) -> IkCause {
+    use std::f64::consts::TAU;
+    // Per solution: each joint's value nearest its range and its excess beyond it.
+    let mut best_fail: Option<(f64, Branch, usize, f64)> = None;
+    let mut reach_bits = 0u8;
+    let mut sine = 0.0f64;
+    let mut margin_best: Option<(usize, f64)> = None;
+    for &(branch, q, wrist_sine) in solutions {
+        let mut total = 0.0;
+        let mut worst = (0usize, 0.0f64, 0.0f64);
+        let mut margin = (0usize, f64::INFINITY);
+        for (i, &qi) in q.iter().enumerate() {
+            let (lo, hi) = (limits.lower[i], limits.upper[i]);
+            if hi - lo >= TAU {
+                continue;
+            }
+            // The representative nearest the middle of the range.
+            let mid = 0.5 * (lo + hi);
+            let v = qi + ((mid - qi) / TAU).round() * TAU;
+            let excess = (lo - v).max(v - hi).max(0.0);
+            total += excess;
+            if excess > worst.2 {
+                worst = (i, v, excess);
+            }
+            let m = (v - lo).min(hi - v);
+            if m < margin.1 {
+                margin = (i, m);
             }
         }
-        if reach_bits != 0 {
-            return IkCause::Reachable {
-                branches: reach_bits,
-                wrist_sine: sine,
-                nearest_limit: margin_best.unwrap_or((0, f64::INFINITY)),
-            };
+        if total == 0.0 {
+            reach_bits |= 1 << branch.index();
+            sine = sine.max(wrist_sine);
+            if margin_best.is_none_or(|(_, m)| margin.1 > m) {
+                margin_best = Some(margin);
+            }
+        } else if best_fail.is_none_or(|(t, ..)| total < t) {
+            best_fail = Some((total, branch, worst.0, worst.1));
         }
-        match best_fail {
-            Some((_, branch, joint, value)) => IkCause::JointLimit {
-                branch,
-                joint,
-                value,
-                limits: [limits.lower[joint], limits.upper[joint]],
-            },
-            None => IkCause::OutOfReach {
-                distance: f64::NAN,
-                reach: [(p.c2 - o.kappa).abs(), p.c2 + o.kappa],
-            },
-        }
+    }
+    if reach_bits != 0 {
+        return IkCause::Reachable {
+            branches: reach_bits,
+            wrist_sine: sine,
+            nearest_limit: margin_best.unwrap_or((0, f64::INFINITY)),
+        };
+    }
+    match (best_fail, reach) {
+        (Some((_, branch, joint, value)), _) => IkCause::JointLimit {
+            branch,
+            joint,
+            value,
+            limits: [limits.lower[joint], limits.upper[joint]],
+        },
+        (None, Some(reach)) => IkCause::OutOfReach {
+            distance: f64::NAN,
+            reach,
+        },
+        (None, None) => IkCause::NoSolution {
+            family: crate::robot::ArmFamily::Ur,
+        },
     }
 }
 
@@ -243,6 +295,7 @@ mod tests {
                     assert!(ik.is_empty());
                     seen[3] += 1;
                 }
+                IkCause::NoSolution { .. } => panic!("an OPW arm says why: {cause}"),
             }
         }
         assert!(seen[0] > 0 && seen[1] > 0 && seen[2] > 0, "{seen:?}");

@@ -79,8 +79,8 @@ pub use read::{
     MAX_OPW_FILE_BYTES, MAX_ROBOT_MESH_FILE_BYTES, MAX_TABLE_FILE_BYTES, MAX_URDF_FILE_BYTES,
 };
 pub use robot::{
-    ArmBranch, ArmSolutions, Branch, Elbow, IkSolution, OPW_MATCH_TOLERANCE, OpwParameters,
-    OpwSource, Robot, RobotSpec, Shoulder, Wrist, pose_difference,
+    ArmBranch, ArmFamily, ArmSolutions, Branch, Elbow, IkSolution, OPW_MATCH_TOLERANCE,
+    OpwParameters, OpwSource, Robot, RobotSpec, Shoulder, Wrist, pose_difference,
 };
 pub use sphere::{
     NormalIndex, covering_estimate, fibonacci_normals, nearest_brute, reference_axis,

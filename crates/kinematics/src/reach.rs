@@ -55,6 +55,7 @@
 use glam::{DAffine3, DVec3};
 
 use crate::chain::JointLimits;
+use crate::error::KinematicsError;
 use crate::interval::{Angle, Dual, Harmonic, Interval, Scalar, Tri};
 use crate::opw::{ACOS_SLACK, Opw};
 use crate::robot::{Branch, Robot};
@@ -155,6 +156,16 @@ pub struct ArmBox {
     pub q2_plus_q3: Interval,
     /// Enclosure of `q2 − q3` (of the shifted values).
     pub q2_minus_q3: Interval,
+}
+
+impl ArmBox {
+    /// No arm solution for any wrist centre of the set.
+    pub const NEVER: ArmBox = ArmBox {
+        tri: Tri::Never,
+        q: [Interval::ENTIRE; 3],
+        q2_plus_q3: Interval::ENTIRE,
+        q2_minus_q3: Interval::ENTIRE,
+    };
 }
 
 /// Per-shoulder quantities: shoulder–wrist distance in the arm plane, the two `acos`
@@ -639,6 +650,7 @@ fn tighten<const N: usize>(
 #[derive(Clone, Debug)]
 pub struct GraspPlaneReach<'r> {
     robot: &'r Robot,
+    opw: &'r Opw,
     map: PlaneMap,
     pose_base_grasp: DAffine3,
     pose_flange_gripper: DAffine3,
@@ -647,23 +659,30 @@ pub struct GraspPlaneReach<'r> {
 
 impl<'r> GraspPlaneReach<'r> {
     /// The evaluator of the grasp frame base ← grasp for the tool flange ← gripper.
+    ///
+    /// # Errors
+    /// [`KinematicsError::NeedsOpw`] for an arm without a spherical wrist (the interval IK
+    /// works on the wrist centre).
     pub fn new(
         robot: &'r Robot,
         pose_base_grasp: DAffine3,
         pose_flange_gripper: &DAffine3,
-    ) -> GraspPlaneReach<'r> {
+    ) -> Result<GraspPlaneReach<'r>, KinematicsError> {
+        let model = robot.opw_model().ok_or_else(|| KinematicsError::NeedsOpw {
+            what: "the interval IK of the grasp plane",
+            robot: robot.name().to_string(),
+            family: robot.family().name(),
+            fix: "decide reach by exact IK (Robot::ik) at the configurations asked about",
+        })?;
         let limits = robot.chain().joint_limits();
-        GraspPlaneReach {
+        Ok(GraspPlaneReach {
             robot,
-            map: PlaneMap::new(
-                &pose_base_grasp,
-                robot.wrist_to_flange(),
-                pose_flange_gripper,
-            ),
+            opw: &model.ik,
+            map: PlaneMap::new(&pose_base_grasp, model.params.c4, pose_flange_gripper),
             pose_base_grasp,
             pose_flange_gripper: *pose_flange_gripper,
             need_t6: limits.upper[5] - limits.lower[5] < std::f64::consts::TAU,
-        }
+        })
     }
 
     /// The robot.
@@ -741,7 +760,7 @@ impl<'r> GraspPlaneReach<'r> {
     /// pose whose arm solution exists (`Sure`), for none (`Never`), or unknown. Plain interval
     /// arithmetic on the position sub-problem.
     pub fn joint1(&self, x: [f64; 2], y: [f64; 2], theta: [f64; 2]) -> [Tri; 2] {
-        let o = &self.robot.opw_ik;
+        let o = self.opw;
         let limits = self.robot.chain().joint_limits();
         let (x, y, t) = (ordered(x), ordered(y), ordered(theta));
         let set = self.map.pose_set(x, y, t, false);
@@ -763,7 +782,7 @@ impl<'r> GraspPlaneReach<'r> {
         mean_value: MeanValue,
         open: u8,
     ) -> BranchReach {
-        let o = &self.robot.opw_ik;
+        let o = self.opw;
         let limits = self.robot.chain().joint_limits();
         let need_t6 = self.need_t6;
         let map = &self.map;
@@ -867,7 +886,10 @@ pub(crate) fn reach_local(
     grow_wrist: f64,
     grow_rotation: f64,
 ) -> BranchReach {
-    let o = &robot.opw_ik;
+    let Some(model) = robot.opw_model() else {
+        return BranchReach::UNKNOWN;
+    };
+    let o = &model.ik;
     let limits = robot.chain().joint_limits();
     let need_t6 = limits.upper[5] - limits.lower[5] < std::f64::consts::TAU;
     let set = map.pose_set_at(offset, theta, need_t6, grow_wrist, grow_rotation);
@@ -882,27 +904,33 @@ impl Robot {
     /// Three-valued reachability of every branch over a grasp-plane patch (see the module
     /// docs for the proof), for the tool flange ← gripper `pose_flange_gripper`: plain
     /// interval arithmetic first, the mean-value form for the branches left unsure. (For many
-    /// patches of one plane, prepare a [`GraspPlaneReach`] once.)
+    /// patches of one plane, prepare a [`GraspPlaneReach`] once.) Nothing is known
+    /// ([`BranchReach::UNKNOWN`]) for an arm without a spherical wrist.
     pub fn reach_patch(&self, patch: &GraspPatch, pose_flange_gripper: &DAffine3) -> BranchReach {
-        GraspPlaneReach::new(self, patch.pose_base_grasp, pose_flange_gripper).reach(
-            patch.x,
-            patch.y,
-            patch.theta,
-        )
+        GraspPlaneReach::new(self, patch.pose_base_grasp, pose_flange_gripper)
+            .map_or(BranchReach::UNKNOWN, |plane| {
+                plane.reach(patch.x, patch.y, patch.theta)
+            })
     }
 
     /// Joints 1–3 of every arm branch over the wrist centres of a parallelogram (base frame):
     /// `centre + s·e1 + t·e2` for `s, t ∈ [−1, 1]` (the arm constraint's wrist cells), by the
     /// mean-value form over `(s, t)` intersected with plain interval arithmetic (see the module
-    /// docs). Per [`crate::ArmBranch`] index.
-    pub fn arm_ik_square(&self, centre: DVec3, e1: DVec3, e2: DVec3) -> [ArmBox; 4] {
+    /// docs). Per [`crate::ArmBranch`] index; `None` for an arm without a spherical wrist.
+    pub fn arm_ik_square(&self, centre: DVec3, e1: DVec3, e2: DVec3) -> Option<[ArmBox; 4]> {
         self.arm_ik_square_of(centre, e1, e2, 0x0f)
     }
 
     /// [`arm_ik_square`](Self::arm_ik_square) for the arm branches in `arms` (bit mask by
     /// index); the entries of the others are unspecified (not evaluated).
-    pub fn arm_ik_square_of(&self, centre: DVec3, e1: DVec3, e2: DVec3, arms: u8) -> [ArmBox; 4] {
-        let o = &self.opw_ik;
+    pub fn arm_ik_square_of(
+        &self,
+        centre: DVec3,
+        e1: DVec3,
+        e2: DVec3,
+        arms: u8,
+    ) -> Option<[ArmBox; 4]> {
+        let o = &self.opw_model()?.ik;
         let limits = self.chain().joint_limits();
         let unit = Interval::new(-1.0, 1.0);
         let at = |s: Interval, t: Interval| -> [Interval; 3] {
@@ -914,14 +942,14 @@ impl Robot {
         };
         let sh = u8::from(arms & 0b0011 != 0) | (u8::from(arms & 0b1100 != 0) << 1);
         let plain = o.eval(&at(unit, unit), None, false, 0, sh);
-        let first = self.arm_boxes(&plain);
+        let first = self.arm_boxes(o, &plain);
         // The mean-value form for the arm branches asked for that plain arithmetic leaves
         // possible.
         let live = (0..4).fold(0u8, |m, a| {
             m | (u8::from(arms & (1 << a) != 0 && first[a].tri != Tri::Never) << a)
         });
         if live == 0 {
-            return first;
+            return Some(first);
         }
         let ds = Dual::<2>::param(unit, 0);
         let dt = Dual::<2>::param(unit, 1);
@@ -935,12 +963,11 @@ impl Robot {
         let at_c = o.eval(&at(zero, zero), None, false, 0, sh);
         let e = tighten(&plain, &dual, &at_c, &[1.0, 1.0], live, false);
         let _ = limits;
-        self.arm_boxes(&e)
+        Some(self.arm_boxes(o, &e))
     }
 
     /// Per arm branch: reach and joints 1–3 limits, the shifted joint intervals, `q2 ± q3`.
-    fn arm_boxes(&self, e: &Eval<Interval>) -> [ArmBox; 4] {
-        let o = &self.opw_ik;
+    fn arm_boxes(&self, o: &Opw, e: &Eval<Interval>) -> [ArmBox; 4] {
         let limits = self.chain().joint_limits();
         let radial = nonneg(e.radial2.widen(1e-14));
         std::array::from_fn(|a| {
@@ -1033,7 +1060,7 @@ mod tests {
     #[test]
     fn point_evaluation_matches_the_closed_form() {
         let robot = puma();
-        let o = &robot.opw_ik;
+        let o = &robot.opw_model().unwrap().ik;
         let mut state = 5u64;
         let mut next = move || {
             state ^= state << 13;

@@ -15,6 +15,7 @@ use crate::chain::{Chain, JointLimits, LinkShape, UrdfOptions, fnv1a};
 use crate::error::{KinematicsError, Result};
 use crate::opw::Opw;
 use crate::opw_derive::{derive_opw, frame_needs};
+use crate::ur::{UrArm, UrBranch};
 
 /// OPW parameters of a 6-axis arm with a parallel base and a spherical wrist, as read from a
 /// `<robot>.opw.ron` fixture beside the URDF (lengths in metres, offsets in radians).
@@ -300,16 +301,74 @@ pub struct IkSolution {
 /// [`ArmBranch`] index: front-up, front-down, back-up, back-down (see [`Robot::arm_ik`]).
 pub type ArmSolutions = [Option<[f64; 3]>; 4];
 
-/// A 6-revolute-joint arm with a spherical wrist: the URDF [`Chain`] and its OPW model,
-/// verified to agree. Immutable once built.
+/// The arm families handey drives: which kinematic model stands behind a [`Robot`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ArmFamily {
+    /// Ortho-parallel base with a spherical wrist (OPW: PUMA, KUKA, ABB, FANUC, …): the
+    /// orientation-range tables, the interval IK of the wrist centre and the joint 1–3
+    /// wrist-circle arm regions apply.
+    Opw,
+    /// Universal Robots (UR3/5/10, CB and e-series): six joints without a spherical wrist,
+    /// closed-form IK over eight branches ([`UrArm`]). It has no wrist centre, so the planner
+    /// decides reach and arm collisions by exact tests of the configurations it visits.
+    Ur,
+}
+
+impl ArmFamily {
+    /// `"OPW"` or `"UR"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArmFamily::Opw => "OPW",
+            ArmFamily::Ur => "UR",
+        }
+    }
+
+    /// The name of branch `b` in this family (e.g. `"front-up-noflip"` for an OPW arm,
+    /// `"left-elbow_up-wrist_down"` for a UR, [`UrBranch::name`]).
+    pub fn branch_name(self, b: Branch) -> &'static str {
+        match self {
+            ArmFamily::Opw => b.name(),
+            ArmFamily::Ur => UrBranch::from_index(b.index()).map_or("?", UrBranch::name),
+        }
+    }
+}
+
+impl std::fmt::Display for ArmFamily {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An OPW arm's model: its parameters, the closed form, and rs-opw-kinematics' model (the
+/// independent reference of the load-time FK check).
+#[derive(Clone, Debug)]
+pub(crate) struct OpwModel {
+    pub(crate) params: OpwParameters,
+    solver: OPWKinematics,
+    pub(crate) ik: Opw,
+}
+
+/// The kinematic model of a [`Robot`].
+#[derive(Clone, Debug)]
+enum Model {
+    Opw(Box<OpwModel>),
+    Ur(Box<UrArm>),
+}
+
+/// A 6-revolute-joint arm: the URDF [`Chain`] and its analytic model (OPW with a spherical
+/// wrist, or a Universal Robots arm, [`ArmFamily`]), verified at load to agree with the chain's
+/// forward kinematics to [`OPW_MATCH_TOLERANCE`]. Immutable once built.
+///
+/// Everything a planner needs of an arm is family-independent: [`Robot::ik`] (all branches
+/// within the joint limits, as [`Branch`] indices), [`Robot::fk`], [`Robot::link_poses`],
+/// [`Robot::link_collision_shapes`], [`Robot::branch_of`]. What only an OPW arm has (its wrist
+/// centre: [`Robot::wrist_centre`], [`Robot::arm_ik`], [`Robot::wrist_to_flange`]) returns
+/// `None` for other families.
 #[derive(Clone, Debug)]
 pub struct Robot {
     chain: Chain,
-    opw: OpwParameters,
-    opw_source: String,
-    /// rs-opw-kinematics' model: the independent reference of the load-time FK check.
-    solver: OPWKinematics,
-    pub(crate) opw_ik: Opw,
+    model: Model,
+    model_source: String,
     hash: u64,
 }
 
@@ -348,7 +407,7 @@ impl RobotSpec {
     }
 }
 
-/// Tolerance of the URDF-vs-OPW forward kinematics check, metres and radians.
+/// Tolerance of the URDF-vs-model forward kinematics check, metres and radians.
 pub const OPW_MATCH_TOLERANCE: f64 = 1e-9;
 
 impl Robot {
@@ -362,21 +421,43 @@ impl Robot {
         Self::load(&RobotSpec::new(path.as_ref()))
     }
 
-    /// Loads a robot as `spec` says: the chain ([`Chain::from_urdf_file_with`]), its OPW
-    /// structure ([`derive_opw`], which refuses an arm that is not ortho-parallel with a
-    /// spherical wrist, with the reasons and figures, before any parameter file is looked
-    /// at), then the parameters of [`RobotSpec::opw`], checked by [`Robot::new`].
+    /// Loads a robot as `spec` says: the chain ([`Chain::from_urdf_file_with`]), then its
+    /// model. An arm with the OPW structure ([`derive_opw`]) gets the parameters of
+    /// [`RobotSpec::opw`], checked by [`Robot::new`]. An arm without it is tried as a
+    /// Universal Robots arm ([`UrArm::from_chain`], checked by [`Robot::new_ur`]), unless a
+    /// parameter file was asked for.
     ///
     /// # Errors
-    /// As [`Chain::from_urdf_file_with`] and [`Robot::new`];
-    /// [`KinematicsError::NotOpw`] for an arm without the OPW structure;
-    /// [`KinematicsError::OpwFrames`] when the model would need a base or flange transform
-    /// (joint 1 not along the base z axis through its origin, or a tip frame whose z axis is
-    /// not joint 6's axis), which the IK does not apply yet; [`KinematicsError::Io`] and
-    /// [`KinematicsError::OpwParse`] for a parameter file that cannot be read.
+    /// As [`Chain::from_urdf_file_with`], [`Robot::new`] and [`Robot::new_ur`];
+    /// [`KinematicsError::NoArmModel`] for an arm that is neither OPW nor UR (with the reasons
+    /// and figures of both); [`KinematicsError::NotOpw`] when an OPW parameter file is given
+    /// for an arm without the OPW structure; [`KinematicsError::OpwFrames`] when the OPW model
+    /// would need a base or flange transform (joint 1 not along the base z axis through its
+    /// origin, or a tip frame whose z axis is not joint 6's axis), which the IK does not apply
+    /// yet; [`KinematicsError::Io`] and [`KinematicsError::OpwParse`] for a parameter file that
+    /// cannot be read.
     pub fn load(spec: &RobotSpec) -> Result<Self> {
         let chain = Chain::from_urdf_file_with(&spec.urdf, &spec.options)?;
-        let derived = derive_opw(&chain)?;
+        let derived = match derive_opw(&chain) {
+            Ok(derived) => derived,
+            Err(KinematicsError::NotOpw { urdf, reasons }) => {
+                if matches!(spec.opw, OpwSource::File(_)) {
+                    return Err(KinematicsError::NotOpw { urdf, reasons });
+                }
+                return match UrArm::from_chain(&chain) {
+                    Ok(ur) => {
+                        let name = format!("UR model derived from {urdf}");
+                        Self::new_ur(chain, ur, &name)
+                    }
+                    Err(e) => Err(KinematicsError::NoArmModel {
+                        urdf,
+                        opw: reasons,
+                        ur: e.to_string(),
+                    }),
+                };
+            }
+            Err(e) => return Err(e),
+        };
         let (needs, fix) = frame_needs(&chain, &derived);
         if !needs.is_empty() {
             return Err(KinematicsError::OpwFrames {
@@ -482,10 +563,45 @@ impl Robot {
         let hash = fnv1a(&identity);
         Ok(Self {
             chain,
-            opw,
-            opw_source: opw_source.to_string(),
-            solver,
-            opw_ik: Opw::new(opw),
+            model: Model::Opw(Box::new(OpwModel {
+                params: opw,
+                solver,
+                ik: Opw::new(opw),
+            })),
+            model_source: opw_source.to_string(),
+            hash,
+        })
+    }
+
+    /// Combines a chain with a Universal Robots model, checking that the model's forward
+    /// kinematics equals the chain's at a set of sample configurations to
+    /// [`OPW_MATCH_TOLERANCE`].
+    ///
+    /// # Errors
+    /// [`KinematicsError::ArmModelMismatch`].
+    pub fn new_ur(chain: Chain, ur: UrArm, source: &str) -> Result<Self> {
+        for q in &sample_configurations() {
+            let (position_error_m, angle_error_rad) = pose_difference(&chain.fk(q), &ur.fk(q));
+            if position_error_m.is_nan()
+                || angle_error_rad.is_nan()
+                || position_error_m > OPW_MATCH_TOLERANCE
+                || angle_error_rad > OPW_MATCH_TOLERANCE
+            {
+                return Err(KinematicsError::ArmModelMismatch {
+                    arm: "UR",
+                    q: q.to_vec(),
+                    position_error_m,
+                    angle_error_rad,
+                });
+            }
+        }
+        let mut identity = chain.urdf_hash().to_le_bytes().to_vec();
+        identity.extend_from_slice(format!("UR {:?}", ur.parameters()).as_bytes());
+        let hash = fnv1a(&identity);
+        Ok(Self {
+            chain,
+            model: Model::Ur(Box::new(ur)),
+            model_source: source.to_string(),
             hash,
         })
     }
@@ -500,17 +616,42 @@ impl Robot {
         self.chain.robot_name()
     }
 
-    /// The OPW parameters.
-    pub fn opw_parameters(&self) -> &OpwParameters {
-        &self.opw
+    /// The family of the arm's analytic model.
+    pub fn family(&self) -> ArmFamily {
+        match self.model {
+            Model::Opw(_) => ArmFamily::Opw,
+            Model::Ur(_) => ArmFamily::Ur,
+        }
     }
 
-    /// Name of the OPW fixture (for messages).
-    pub fn opw_source(&self) -> &str {
-        &self.opw_source
+    /// The OPW parameters; `None` for an arm of another family.
+    pub fn opw_parameters(&self) -> Option<&OpwParameters> {
+        self.opw_model().map(|m| &m.params)
     }
 
-    /// A stable hash of the URDF text and the OPW parameters: identifies the robot in tables.
+    /// The Universal Robots model; `None` for an arm of another family.
+    pub fn ur_arm(&self) -> Option<&UrArm> {
+        match &self.model {
+            Model::Ur(ur) => Some(ur),
+            Model::Opw(_) => None,
+        }
+    }
+
+    /// The OPW model, for the tables, the interval IK and the explanations.
+    pub(crate) fn opw_model(&self) -> Option<&OpwModel> {
+        match &self.model {
+            Model::Opw(m) => Some(m),
+            Model::Ur(_) => None,
+        }
+    }
+
+    /// Where the model comes from (the OPW fixture, or what it was derived from; for messages).
+    pub fn model_source(&self) -> &str {
+        &self.model_source
+    }
+
+    /// A stable hash of the URDF text and the model's parameters: identifies the robot in
+    /// tables.
     pub fn fingerprint(&self) -> u64 {
         self.hash
     }
@@ -525,9 +666,13 @@ impl Robot {
         self.chain.fk(q)
     }
 
-    /// Base ← flange at `q` computed by the OPW model (equal to [`Robot::fk`] to 1e-9).
-    pub fn fk_opw(&self, q: &[f64; 6]) -> Option<DAffine3> {
-        self.solver.try_forward(q).ok().map(|p| from_opw_pose(&p))
+    /// Base ← flange at `q` computed by the analytic model (rs-opw-kinematics for an OPW arm;
+    /// equal to [`Robot::fk`] to 1e-9).
+    pub fn fk_model(&self, q: &[f64; 6]) -> Option<DAffine3> {
+        match &self.model {
+            Model::Opw(m) => m.solver.try_forward(q).ok().map(|p| from_opw_pose(&p)),
+            Model::Ur(ur) => Some(ur.fk(q)),
+        }
     }
 
     /// Base ← each link frame at `q` (see [`Chain::link_poses`]).
@@ -545,24 +690,28 @@ impl Robot {
         self.chain.link_collision_shapes()
     }
 
-    /// The wrist centre (where the axes of joints 4, 5, 6 meet) in the base frame at `q`.
-    pub fn wrist_centre(&self, q: &[f64; 6]) -> DVec3 {
+    /// The wrist centre (where the axes of joints 4, 5, 6 meet) in the base frame at `q`;
+    /// `None` for an arm without a spherical wrist.
+    pub fn wrist_centre(&self, q: &[f64; 6]) -> Option<DVec3> {
+        let c4 = self.wrist_to_flange()?;
         let flange = self.chain.fk(q);
-        flange.translation - self.opw.c4 * flange.matrix3.z_axis
+        Some(flange.translation - c4 * flange.matrix3.z_axis)
     }
 
-    /// The wrist centre (base frame) when the flange is at base ← flange.
-    pub fn wrist_centre_of_flange(&self, pose_base_flange: &DAffine3) -> DVec3 {
-        pose_base_flange.translation - self.opw.c4 * pose_base_flange.matrix3.z_axis
+    /// The wrist centre (base frame) when the flange is at base ← flange; `None` for an arm
+    /// without a spherical wrist.
+    pub fn wrist_centre_of_flange(&self, pose_base_flange: &DAffine3) -> Option<DVec3> {
+        let c4 = self.wrist_to_flange()?;
+        Some(pose_base_flange.translation - c4 * pose_base_flange.matrix3.z_axis)
     }
 
     /// The wrist centre (base frame) when the gripper is at base ← gripper with the tool
-    /// transform flange ← gripper.
+    /// transform flange ← gripper; `None` for an arm without a spherical wrist.
     pub fn wrist_centre_of_gripper(
         &self,
         pose_base_gripper: &DAffine3,
         pose_flange_gripper: &DAffine3,
-    ) -> DVec3 {
+    ) -> Option<DVec3> {
         self.wrist_centre_of_flange(&(*pose_base_gripper * pose_flange_gripper.inverse()))
     }
 
@@ -570,27 +719,33 @@ impl Robot {
     /// [`ArmBranch`] index (front-up, front-down, back-up, back-down), each within the limits
     /// of joints 1–3 (moved by multiples of 2π into them) or `None`. Joints 4–6 do not move the
     /// wrist centre, so [`Robot::link_poses`] with any wrist angles gives the arm links' poses.
-    pub fn arm_ik(&self, p_base_wrist: DVec3) -> ArmSolutions {
+    /// `None` (instead of the array) for an arm without a spherical wrist.
+    pub fn arm_ik(&self, p_base_wrist: DVec3) -> Option<ArmSolutions> {
+        let o = &self.opw_model()?.ik;
         let limits = self.chain.joint_limits();
         let mut out = [None; 4];
-        for (slot, t) in out.iter_mut().zip(self.opw_ik.position(p_base_wrist, None)) {
+        for (slot, t) in out.iter_mut().zip(o.position(p_base_wrist, None)) {
             let Some(t) = t else { continue };
-            let joint = |i: usize| limits.wrap_joint_into(i, self.opw_ik.joint(i, t[i]));
+            let joint = |i: usize| limits.wrap_joint_into(i, o.joint(i, t[i]));
             if let (Some(q1), Some(q2), Some(q3)) = (joint(0), joint(1), joint(2)) {
                 *slot = Some([q1, q2, q3]);
             }
         }
-        out
+        Some(out)
     }
 
-    /// Distance from the wrist centre to the flange origin along the flange's z axis (OPW c4).
-    pub fn wrist_to_flange(&self) -> f64 {
-        self.opw.c4
+    /// Distance from the wrist centre to the flange origin along the flange's z axis (OPW c4);
+    /// `None` for an arm without a spherical wrist.
+    pub fn wrist_to_flange(&self) -> Option<f64> {
+        self.opw_parameters().map(|p| p.c4)
     }
 
     /// The configuration branch of joint values `q`.
     pub fn branch_of(&self, q: &[f64; 6]) -> Branch {
-        let p = &self.opw;
+        let p = match &self.model {
+            Model::Opw(m) => &m.params,
+            Model::Ur(ur) => return Branch(ur.branch_of(q).index()),
+        };
         let t = p.model_angles(q);
         let psi3 = p.a2.atan2(p.c3);
         let kappa = p.a2.hypot(p.c3);
@@ -614,18 +769,27 @@ impl Robot {
         Branch::new(shoulder, elbow, wrist)
     }
 
+    /// The name of branch `b` in this arm's family (e.g. `"front-up-noflip"` for an OPW arm,
+    /// `"left-elbow_up-wrist_down"` for a UR).
+    pub fn branch_name(&self, b: Branch) -> &'static str {
+        self.family().branch_name(b)
+    }
+
     /// All IK solutions for base ← flange within the joint limits, sorted by branch (at most
     /// one per branch). Joint values are moved by multiples of 2π into the limits (nearest the
     /// middle of a joint's range when it spans more than 2π). Empty when the pose is
-    /// unreachable or not finite. At a wrist singularity (joint 5 at 0 or π, where only
-    /// joint 4 + joint 6 matters) joint 4 is taken at its model zero; see [`Robot::ik_near`].
+    /// unreachable or not finite. At a wrist singularity of an OPW arm (joint 5 at 0 or π,
+    /// where only joint 4 + joint 6 matters) joint 4 is taken at its model zero; see
+    /// [`Robot::ik_near`].
     pub fn ik(&self, pose_base_flange: &DAffine3) -> Vec<IkSolution> {
         self.solve(pose_base_flange, None)
     }
 
     /// [`Robot::ik`], with the free joint at a singularity (joint 4 at a wrist singularity,
     /// joint 1 with the wrist centre on the joint-1 axis) taken from `near` (e.g. the previous
-    /// configuration of a path), so that a path through a singularity stays continuous.
+    /// configuration of a path), so that a path through a singularity stays continuous. A UR
+    /// arm's closed form has no free joint to choose (at its singular poses coinciding
+    /// branches each list a solution): the same as [`Robot::ik`].
     pub fn ik_near(&self, pose_base_flange: &DAffine3, near: &[f64; 6]) -> Vec<IkSolution> {
         self.solve(pose_base_flange, Some(near))
     }
@@ -635,8 +799,20 @@ impl Robot {
         if !pose.is_finite() {
             return out;
         }
-        let o = &self.opw_ik;
         let limits = self.chain.joint_limits();
+        let o = match &self.model {
+            Model::Opw(m) => &m.ik,
+            Model::Ur(ur) => {
+                return ur
+                    .ik_within(pose, limits)
+                    .into_iter()
+                    .map(|s| IkSolution {
+                        q: s.q,
+                        branch: Branch(s.branch.index()),
+                    })
+                    .collect();
+            }
+        };
         let r = pose.matrix3;
         let c = o.wrist_centre(pose.translation, r.z_axis);
         let arms = o.position(c, near.map(|q| o.model(0, q[0])));
@@ -687,16 +863,22 @@ impl Robot {
 
     /// Bit mask of the branches (bit `i` = [`Branch`] index `i`) with an IK solution within the
     /// joint limits for base ← flange: the same closed form as [`Robot::ik`], without forming
-    /// the solutions (the tables' hot path).
+    /// the solutions for an OPW arm (the tables' hot path).
     pub fn feasible_branches(&self, pose_base_flange: &DAffine3) -> u8 {
         if !pose_base_flange.is_finite() {
             return 0;
         }
-        self.opw_ik.feasible_mask(
-            pose_base_flange.translation,
-            &pose_base_flange.matrix3,
-            self.chain.joint_limits(),
-        )
+        match &self.model {
+            Model::Opw(m) => m.ik.feasible_mask(
+                pose_base_flange.translation,
+                &pose_base_flange.matrix3,
+                self.chain.joint_limits(),
+            ),
+            Model::Ur(ur) => ur
+                .ik_within(pose_base_flange, self.chain.joint_limits())
+                .iter()
+                .fold(0, |mask, s| mask | (1 << s.branch.index())),
+        }
     }
 }
 

@@ -46,7 +46,7 @@ mod fk {
         #[test]
         fn urdf_chain_equals_opw_model(q in prop::array::uniform6(-6.5f64..6.5)) {
             for robot in robots() {
-                let (dp, da) = pose_difference(&robot.fk(&q), &robot.fk_opw(&q).unwrap());
+                let (dp, da) = pose_difference(&robot.fk(&q), &robot.fk_model(&q).unwrap());
                 prop_assert!(dp <= 1e-9, "{}: position differs by {dp}", robot.name());
                 prop_assert!(da <= 1e-9, "{}: angle differs by {da}", robot.name());
             }
@@ -60,7 +60,7 @@ mod fk {
         // Upper arm along +x (0.4318), forearm up (0.4318 + flange 0.05625), offsets a3, d3.
         let expected = DVec3::new(0.4318 + 0.0203, -0.15005, 0.6718 + 0.4318 + 0.05625);
         assert!((flange.translation - expected).length() < 1e-12);
-        let wrist = robot.wrist_centre(&[0.0; 6]);
+        let wrist = robot.wrist_centre(&[0.0; 6]).unwrap();
         assert!((wrist - (expected - DVec3::new(0.0, 0.0, 0.05625))).length() < 1e-12);
     }
 
@@ -76,7 +76,7 @@ mod fk {
             // The wrist centre is on the axes of joints 4, 5, 6.
             let (point, gap) = robot.chain().wrist_axes_meeting_point(&q);
             assert!(gap < 1e-9);
-            assert!((point - robot.wrist_centre(&q)).length() < 1e-9);
+            assert!((point - robot.wrist_centre(&q).unwrap()).length() < 1e-9);
         }
     }
 
@@ -538,7 +538,8 @@ mod tables {
             let (mut decided, mut asked) = (0u64, 0u64);
             for case in 0..400 {
                 let frame = random_frame(&mut rng);
-                let plane = GraspPlaneReach::new(&robot, frame, &tool().pose_flange_gripper);
+                let plane =
+                    GraspPlaneReach::new(&robot, frame, &tool().pose_flange_gripper).unwrap();
                 let size = [0.004, 0.016, 0.05][case % 3];
                 let dt = [0.05, 0.1, 0.3][(case / 3) % 3];
                 let (x0, y0, t0) = (
@@ -593,7 +594,8 @@ mod tables {
             let (mut decided, mut asked) = (0u64, 0u64);
             for case in 0..300 {
                 let frame = random_frame(&mut rng);
-                let plane = GraspPlaneReach::new(&robot, frame, &tool().pose_flange_gripper);
+                let plane =
+                    GraspPlaneReach::new(&robot, frame, &tool().pose_flange_gripper).unwrap();
                 let size = [0.002, 0.01][case % 2];
                 let dt = [0.02, 0.1][(case / 2) % 2];
                 let (x0, y0, t0) = (rng.next() * 0.1, rng.next() * 0.1, rng.next() * 6.2);
@@ -631,7 +633,7 @@ mod tables {
     #[test]
     fn region_covers_the_reach() {
         for robot in robots() {
-            let region = TableRegion::of(&robot, &tool().pose_flange_gripper);
+            let region = TableRegion::of(&robot, &tool().pose_flange_gripper).unwrap();
             let mut rng = Rng(5);
             for _ in 0..5000 {
                 let u: [f64; 6] = std::array::from_fn(|_| rng.next());
@@ -765,7 +767,7 @@ mod tables {
     #[test]
     fn oversized_settings_are_refused_with_the_figure() {
         let robot = puma();
-        let region = TableRegion::of(&robot, &tool().pose_flange_gripper);
+        let region = TableRegion::of(&robot, &tool().pose_flange_gripper).unwrap();
         TableSettings::default().validate(&region).unwrap();
         let e = TableSettings {
             cell: 0.001,
@@ -830,11 +832,11 @@ mod arm {
         fn arm_ik_reproduces_the_wrist_centre(u in prop::array::uniform6(0.0f64..1.0)) {
             for robot in robots() {
                 let q = within_limits(&robot, &u);
-                let wrist = robot.wrist_centre(&q);
-                prop_assert!((robot.wrist_centre_of_flange(&robot.fk(&q)) - wrist).length() < 1e-12);
+                let wrist = robot.wrist_centre(&q).unwrap();
+                prop_assert!((robot.wrist_centre_of_flange(&robot.fk(&q)).unwrap() - wrist).length() < 1e-12);
                 let tool = DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.085));
-                prop_assert!((robot.wrist_centre_of_gripper(&(robot.fk(&q) * tool), &tool) - wrist).length() < 1e-12);
-                let arms = robot.arm_ik(wrist);
+                prop_assert!((robot.wrist_centre_of_gripper(&(robot.fk(&q) * tool), &tool).unwrap() - wrist).length() < 1e-12);
+                let arms = robot.arm_ik(wrist).unwrap();
                 let b = robot.branch_of(&q);
                 let own = arms[b.arm().index()];
                 prop_assert!(own.is_some_and(|a| (0..3).all(|i| (a[i] - q[i]).abs() < 1e-9)),
@@ -842,7 +844,7 @@ mod arm {
                 for (index, a) in arms.iter().enumerate() {
                     let Some(a) = a else { continue };
                     let q2 = [a[0], a[1], a[2], 0.3, -0.7, 1.1];
-                    prop_assert!((robot.wrist_centre(&q2) - wrist).length() < 1e-9);
+                    prop_assert!((robot.wrist_centre(&q2).unwrap() - wrist).length() < 1e-9);
                     prop_assert_eq!(robot.branch_of(&q2).arm().index(), index);
                 }
             }
@@ -851,7 +853,7 @@ mod arm {
 
     #[test]
     fn far_wrist_centres_have_no_arm_solution() {
-        assert_eq!(puma().arm_ik(DVec3::new(2.0, 0.0, 0.7)), [None; 4]);
-        assert_eq!(puma().arm_ik(DVec3::splat(f64::NAN)), [None; 4]);
+        assert_eq!(puma().arm_ik(DVec3::new(2.0, 0.0, 0.7)), Some([None; 4]));
+        assert_eq!(puma().arm_ik(DVec3::splat(f64::NAN)), Some([None; 4]));
     }
 }

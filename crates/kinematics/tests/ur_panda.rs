@@ -1108,3 +1108,104 @@ mod panda_ik {
         }
     }
 }
+
+/// A UR arm behind [`handey_kinematics::Robot`] (the fixture `fixtures/robots/ur5.urdf`): the
+/// interface the planner uses, against the arm's own closed form and the URDF chain.
+mod ur_robot {
+    use super::*;
+    use handey_kinematics::{ArmFamily, IkCause, Robot};
+
+    fn ur5() -> Robot {
+        Robot::from_urdf_file(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/ur5.urdf"
+        ))
+        .unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        #[test]
+        fn ik_finds_the_source_and_every_solution_reproduces_the_pose(
+            q in prop::array::uniform6(-PI..PI),
+        ) {
+            let robot = ur5();
+            prop_assume!(q[2].abs() < PI);
+            let pose = robot.fk(&q);
+            let sols = robot.ik(&pose);
+            let own = robot.branch_of(&q);
+            prop_assert!(sols.iter().any(|s| s.branch == own
+                && s.q.iter().zip(&q).all(|(a, b)| ((a - b + PI).rem_euclid(TAU) - PI).abs() < 1e-6)),
+                "{q:?}: branch {} missing from {sols:?}", robot.branch_name(own));
+            for s in &sols {
+                let (dp, da) = pose_difference(&robot.fk(&s.q), &pose);
+                prop_assert!(dp < 1e-9 && da < 1e-9, "{:?}: {dp} {da}", s.q);
+                prop_assert!(robot.joint_limits().contains(&s.q));
+                prop_assert_eq!(robot.branch_of(&s.q), s.branch);
+            }
+            // The same answers near any configuration (no free joint to follow).
+            prop_assert_eq!(robot.ik_near(&pose, &q), sols.clone());
+            let mask = sols.iter().fold(0u8, |m, s| m | (1 << s.branch.index()));
+            prop_assert_eq!(robot.feasible_branches(&pose), mask);
+            // The model's FK is the chain's.
+            let (dp, da) = pose_difference(&robot.fk_model(&q).unwrap(), &pose);
+            prop_assert!(dp < 1e-9 && da < 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_ur_has_no_wrist_centre_and_says_so() {
+        let robot = ur5();
+        assert_eq!(robot.family(), ArmFamily::Ur);
+        assert!(robot.wrist_centre(&[0.0; 6]).is_none());
+        assert!(robot.wrist_to_flange().is_none());
+        assert!(robot.arm_ik(DVec3::new(0.4, 0.0, 0.2)).is_none());
+        assert!(
+            robot
+                .arm_ik_square(DVec3::new(0.4, 0.0, 0.2), DVec3::X * 0.01, DVec3::Y * 0.01)
+                .is_none()
+        );
+        assert_eq!(
+            robot.branch_name(handey_kinematics::Branch::from_index(1).unwrap()),
+            "left-elbow_up-wrist_down"
+        );
+    }
+
+    #[test]
+    fn causes_agree_with_the_ik() {
+        let robot = ur5();
+        let mut state = 29u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut reachable, mut unreachable) = (0, 0);
+        for _ in 0..2000 {
+            let q: [f64; 6] = std::array::from_fn(|_| (next() - 0.5) * 6.0);
+            let mut pose = robot.fk(&q);
+            pose.translation *= 0.5 + next() * 1.5;
+            let ik = robot.ik(&pose);
+            match robot.explain(&pose) {
+                IkCause::Reachable { branches, .. } => {
+                    let mask = ik.iter().fold(0u8, |m, s| m | (1 << s.branch.index()));
+                    assert_eq!(branches, mask);
+                    reachable += 1;
+                }
+                IkCause::JointLimit { .. } => assert!(ik.is_empty()),
+                IkCause::NoSolution { family } => {
+                    assert_eq!(family, ArmFamily::Ur);
+                    assert!(ik.is_empty());
+                    assert!(robot.ur_arm().unwrap().ik(&pose).is_empty());
+                    unreachable += 1;
+                }
+                other => panic!("a UR arm has no {other}"),
+            }
+        }
+        assert!(
+            reachable > 0 && unreachable > 0,
+            "{reachable} {unreachable}"
+        );
+    }
+}

@@ -29,7 +29,12 @@ pub struct RobotConstraints<'s> {
     table: Option<&'s handey_kinematics::Table>,
     kinematic: [Option<KinematicPhase<'s>>; 2],
     arm_spaces: Option<&'s mut [handey_armspace::ArmSpace; 2]>,
-    p_gripper_wrist: DVec3,
+    /// The wrist centre in the gripper frame (`None` for an arm without a spherical wrist,
+    /// which has no arm spaces).
+    p_gripper_wrist: Option<DVec3>,
+    /// Units left unsure because the arm has no interval IK (no spherical wrist): forbidden
+    /// in the rasters and decided by the search's exact probes.
+    exact_only_units: u64,
     lazy: [Option<handey_armspace::LazyWristPlane>; 2],
     /// Per (phase, slice, arm branch): the mask cells asked so far and their forbidden cells.
     arm_cache: Vec<Option<(Region, Region)>>,
@@ -71,7 +76,9 @@ impl<'s> RobotConstraints<'s> {
             p_gripper_wrist: handey_armspace::gripper_wrist_offset(
                 arm.robot,
                 &scene.gripper.pose_flange_gripper(),
-            ),
+            )
+            .ok(),
+            exact_only_units: 0,
             lazy: [None, None],
             arm_cache: vec![None; 2 * num_slices * 4],
             build_ms: 0.0,
@@ -104,9 +111,14 @@ impl<'s> RobotConstraints<'s> {
             });
         };
         if slot.is_none() {
+            let Some(p_gripper_wrist) = self.p_gripper_wrist else {
+                return Err(PlannerError::Internal {
+                    what: "arm spaces for an arm without a wrist centre",
+                });
+            };
             *slot = Some(
                 space
-                    .lazy_wrist_plane(pose, &self.frame, self.p_gripper_wrist)
+                    .lazy_wrist_plane(pose, &self.frame, p_gripper_wrist)
                     .map_err(err)?,
             );
         }
@@ -213,6 +225,12 @@ impl GraspPlaneConstraints for RobotConstraints<'_> {
     ) -> Result<Option<Region>, PlannerError> {
         let t0 = std::time::Instant::now();
         let pi = phase_index(phase)?;
+        if self.robot.opw_parameters().is_none() {
+            // No interval IK without a wrist centre: every unit is unsure, forbidden here and
+            // decided by the exact probes of the configurations the search visits.
+            self.exact_only_units += mask.area();
+            return Ok(Some(mask.clone()));
+        }
         let theta = slice_range(k, self.num_slices);
         let r = self
             .kinematic_phase(pi)?
@@ -237,6 +255,9 @@ impl RobotConstraints<'_> {
         mask: &Region,
     ) -> Result<Region, PlannerError> {
         let pi = phase_index(phase)?;
+        if self.robot.opw_parameters().is_none() {
+            return Ok(mask.clone());
+        }
         let theta = slice_range(k, self.num_slices);
         self.kinematic_phase(pi)?
             .forbidden_for_branch(theta, b, mask)
@@ -247,7 +268,11 @@ impl RobotConstraints<'_> {
 
     /// Work counters of the kinematic constraint, summed over both phases.
     pub fn kinematic_stats(&self) -> KinematicStats {
-        let mut s = KinematicStats::default();
+        let mut s = KinematicStats {
+            units: self.exact_only_units,
+            unsure_units: self.exact_only_units,
+            ..KinematicStats::default()
+        };
         for k in self.kinematic.iter().flatten() {
             let t = k.stats();
             s.slices += t.slices;
@@ -288,13 +313,16 @@ impl<'s> RobotConstraints<'s> {
         let (table, frame, num_slices) = (self.table, self.frame, self.num_slices);
         let pose_base_grasp = self.pose_world_base.inverse() * *pose_world_grasp;
         let tool = self.pose_flange_gripper;
-        Ok(slot.get_or_insert_with(|| {
-            KinematicPhase::new(
-                GraspPlaneReach::new(robot, pose_base_grasp, &tool),
-                table,
-                frame,
-                num_slices,
-            )
-        }))
+        if slot.is_none() {
+            let reach = GraspPlaneReach::new(robot, pose_base_grasp, &tool).map_err(|e| {
+                PlannerError::Kinematics {
+                    source: Box::new(e),
+                }
+            })?;
+            *slot = Some(KinematicPhase::new(reach, table, frame, num_slices));
+        }
+        slot.as_mut().ok_or(PlannerError::Internal {
+            what: "kinematic phase",
+        })
     }
 }

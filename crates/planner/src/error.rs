@@ -36,6 +36,13 @@ pub enum PlannerError {
         #[source]
         source: handey_armspace::ArmspaceError,
     },
+    /// The kinematic constraint could not be set up for this arm.
+    #[error("the kinematic constraint")]
+    Kinematics {
+        /// What went wrong.
+        #[source]
+        source: Box<handey_kinematics::KinematicsError>,
+    },
     /// The gross-motion model could not be built.
     #[error("the gross-motion model")]
     Gross(#[source] handey_gross::GrossError),

@@ -101,6 +101,8 @@ pub struct Planned {
     pub candidate: Candidate,
     /// The IK branches at pickup and putdown (`None` for the gripper alone).
     pub branches: [Option<Branch>; 2],
+    /// The family of the arm (names its branches; `None` for the gripper alone).
+    pub arm_family: Option<handey_kinematics::ArmFamily>,
     /// The exact verification (passed).
     pub verification: Verification,
     /// The complete motion in execution order (empty without a robot or without
@@ -113,7 +115,11 @@ pub struct Planned {
 impl Planned {
     /// The name of a branch of this plan (`gripper-only` without a robot).
     pub fn branch_name(&self, b: Option<Branch>) -> String {
-        b.map_or_else(|| "gripper-only".to_string(), |b| b.name().to_string())
+        match (b, self.arm_family) {
+            (Some(b), Some(family)) => family.branch_name(b).to_string(),
+            (Some(b), None) => b.name().to_string(),
+            (None, _) => "gripper-only".to_string(),
+        }
     }
 }
 
@@ -341,6 +347,7 @@ impl<'p, 'a> Run<'p, 'a> {
                     branch(has_arm, c.branch_pickup),
                     branch(has_arm, c.branch_putdown),
                 ],
+                arm_family: self.planner.arm.map(|a| a.robot.family()),
                 verification,
                 segments,
                 execution: None,
@@ -650,7 +657,12 @@ impl Planner<'_> {
         worlds: &Worlds,
     ) -> Result<Option<[handey_armspace::ArmSpace; 2]>, PlannerError> {
         let scene = self.scene;
-        let Some(a) = self.arm.filter(|a| a.arm_collisions) else {
+        // An arm without a spherical wrist has no wrist circles: its links are checked
+        // exactly at the configurations the search visits (the exact probes and the verifier).
+        let Some(a) = self
+            .arm
+            .filter(|a| a.arm_collisions && a.robot.opw_parameters().is_some())
+        else {
             return Ok(None);
         };
         let base = scene.robot.base.to_affine();

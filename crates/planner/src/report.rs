@@ -358,8 +358,9 @@ pub struct SegmentOut {
     pub check: SegmentCheckOut,
 }
 
-impl From<&Segment> for SegmentOut {
-    fn from(s: &Segment) -> Self {
+impl SegmentOut {
+    /// The segment, its branch named in the arm's `family`.
+    fn new(s: &Segment, family: Option<handey_kinematics::ArmFamily>) -> Self {
         SegmentOut {
             name: s.name.as_str(),
             kind: match s.kind {
@@ -368,7 +369,10 @@ impl From<&Segment> for SegmentOut {
             },
             holding_part: s.holding_part,
             gripper_opening_m: round12(s.gripper_opening_m),
-            branch: s.branch.map(|b| b.name()),
+            branch: s.branch.map(|b| match family {
+                Some(f) => f.branch_name(b),
+                None => b.name(),
+            }),
             direction: s.direction.map(|d| round_all(d.to_array())),
             configurations: s.configurations.iter().map(|q| round_all(*q)).collect(),
             s: s.s.iter().map(|v| round12(*v)).collect(),
@@ -665,7 +669,11 @@ impl PlanReport {
                 departure: round12(verification.margins.departure_m),
             },
         });
-        self.segments = plan.segments.iter().map(SegmentOut::from).collect();
+        self.segments = plan
+            .segments
+            .iter()
+            .map(|s| SegmentOut::new(s, plan.arm_family))
+            .collect();
         self.execution = plan.execution.as_ref().map(ExecutionOut::from);
     }
 }

@@ -61,10 +61,15 @@ impl Default for ArmResolution {
 /// The wrist centre in the gripper frame for a robot and a tool transform flange ← gripper:
 /// `pose_flange_gripper⁻¹ · (0, 0, −c4)` (the wrist centre lies `c4` behind the flange on its
 /// z axis). For a centred tool it is `(0, 0, −(flange_offset + c4))`.
-pub fn gripper_wrist_offset(robot: &Robot, pose_flange_gripper: &DAffine3) -> DVec3 {
-    pose_flange_gripper
+///
+/// # Errors
+/// [`ArmspaceError::NeedsOpw`](crate::ArmspaceError::NeedsOpw) for an arm without a spherical
+/// wrist.
+pub fn gripper_wrist_offset(robot: &Robot, pose_flange_gripper: &DAffine3) -> crate::Result<DVec3> {
+    let c4 = crate::arm::opw_c4(robot)?;
+    Ok(pose_flange_gripper
         .inverse()
-        .transform_point3(DVec3::new(0.0, 0.0, -robot.wrist_to_flange()))
+        .transform_point3(DVec3::new(0.0, 0.0, -c4)))
 }
 
 /// `n` equal θ slices covering `[0, 2π)`: slice `k` is `[2πk/n, 2π(k+1)/n]`.

@@ -89,7 +89,8 @@ impl Table {
         settings: &TableSettings,
         progress: impl Fn(u64) + Sync,
     ) -> Result<Self> {
-        let region = TableRegion::of(robot, &tool.pose_flange_gripper);
+        let region = TableRegion::of(robot, &tool.pose_flange_gripper)?;
+        let c4 = super::settings::opw_parameters(robot)?.c4;
         settings.validate(&region)?;
         let dims = settings.dims(&region);
         let [nr, nz] = dims;
@@ -101,17 +102,13 @@ impl Table {
         let covering = covering_estimate(&normals);
         let normal_radius = covering * NORMAL_RADIUS_FACTOR + NORMAL_RADIUS_SLACK;
         let grow_rotation = 2.0 * (0.5 * normal_radius).sin();
-        let grow_wrist = grow_rotation * wrist_offset(robot, &tool.pose_flange_gripper).length();
+        let grow_wrist = grow_rotation * wrist_offset(robot, &tool.pose_flange_gripper)?.length();
         let contexts: Vec<EntryContext<'_>> = normals
             .iter()
             .zip(&reference_axes)
             .map(|(n, r)| EntryContext {
                 robot,
-                map: PlaneMap::new(
-                    &normal_frame(*n, *r),
-                    robot.wrist_to_flange(),
-                    &tool.pose_flange_gripper,
-                ),
+                map: PlaneMap::new(&normal_frame(*n, *r), c4, &tool.pose_flange_gripper),
                 grow_wrist,
                 grow_rotation,
             })
@@ -178,7 +175,7 @@ impl Table {
             normal_radius,
             reference_axis_rule: REFERENCE_AXIS_RULE.to_string(),
             counts,
-            hash: identity_hash(robot, tool, settings),
+            hash: identity_hash(robot, tool, settings)?,
             body_hash: String::new(),
         };
         Ok(Self::assemble(header, starts, runs))
@@ -219,7 +216,7 @@ mod local_tests {
             let tf = -(turn * g.matrix3.z_axis);
             let r = reference_axis(n);
             let theta = tf.dot(n.cross(r)).atan2(tf.dot(r));
-            let map = PlaneMap::new(&normal_frame(n, r), robot.wrist_to_flange(), &tool);
+            let map = PlaneMap::new(&normal_frame(n, r), robot.wrist_to_flange().unwrap(), &tool);
             let e = 1e-4;
             let a = reach_local(
                 &robot,

@@ -57,9 +57,13 @@ pub struct TableHeader {
 }
 
 /// The header hash of a table for this robot, tool and settings.
-pub(super) fn identity_hash(robot: &Robot, tool: &ToolSpec, settings: &TableSettings) -> String {
+pub(super) fn identity_hash(
+    robot: &Robot,
+    tool: &ToolSpec,
+    settings: &TableSettings,
+) -> Result<String> {
     let t = tool.pose_flange_gripper;
-    let region = TableRegion::of(robot, &t);
+    let region = TableRegion::of(robot, &t)?;
     let text = format!(
         "v{TABLE_FORMAT_VERSION}|{:016x}|{}|{:?}|{:?}|{:?}|{:?}|{REFERENCE_AXIS_RULE}",
         robot.fingerprint(),
@@ -69,7 +73,7 @@ pub(super) fn identity_hash(robot: &Robot, tool: &ToolSpec, settings: &TableSett
         settings,
         region
     );
-    format!("{:016x}", fnv1a(text.as_bytes()))
+    Ok(format!("{:016x}", fnv1a(text.as_bytes())))
 }
 
 /// The body hash: XXH3-64 (detects truncation and corruption; 1 MB in about 0.05 ms).
@@ -111,7 +115,10 @@ pub fn default_table_path(
         "{}-{}-v{TABLE_FORMAT_VERSION}-{}.table",
         bounded(robot.name()),
         bounded(&tool.name),
+        // An arm without a table (no spherical wrist) still gets a name: building or loading
+        // a table there is refused.
         identity_hash(robot, tool, settings)
+            .unwrap_or_else(|_| format!("{:016x}", robot.fingerprint()))
     ))
 }
 
@@ -300,7 +307,7 @@ impl Table {
                 h,
             ));
         }
-        let region = TableRegion::of(robot, &t);
+        let region = TableRegion::of(robot, &t)?;
         if header.region != region {
             return Err(mismatch(
                 format!(
@@ -323,7 +330,7 @@ impl Table {
                 h,
             ));
         }
-        let expected_hash = identity_hash(robot, tool, &header.settings);
+        let expected_hash = identity_hash(robot, tool, &header.settings)?;
         if header.hash != expected_hash {
             return Err(mismatch(
                 format!("identity hash {}", header.hash),

@@ -150,25 +150,42 @@ pub struct TableRegion {
 
 impl TableRegion {
     /// The reach of `robot` with the tool flange ← gripper (see the type's docs), grown by 1 mm.
-    pub fn of(robot: &Robot, pose_flange_gripper: &DAffine3) -> TableRegion {
-        let p = robot.opw_parameters();
+    ///
+    /// # Errors
+    /// [`KinematicsError::NeedsOpw`](crate::KinematicsError::NeedsOpw) for an arm without a
+    /// spherical wrist: the tables are indexed by the wrist centre.
+    pub fn of(robot: &Robot, pose_flange_gripper: &DAffine3) -> Result<TableRegion> {
+        let p = opw_parameters(robot)?;
         let kappa = p.a2.hypot(p.c3);
         let arm = p.c2.abs() + kappa;
-        let d = wrist_offset(robot, pose_flange_gripper).length();
+        let d = wrist_offset(robot, pose_flange_gripper)?.length();
         let r_wrist = (p.a1.abs() + arm).hypot(p.b);
-        TableRegion {
+        Ok(TableRegion {
             r_max: r_wrist + d + 1e-3,
             z_min: p.c1 - arm - d - 1e-3,
             z_max: p.c1 + arm + d + 1e-3,
-        }
+        })
     }
 }
 
+/// The OPW parameters of `robot`, or the error saying the tables need them.
+pub(super) fn opw_parameters(robot: &Robot) -> Result<&crate::robot::OpwParameters> {
+    robot
+        .opw_parameters()
+        .ok_or_else(|| crate::KinematicsError::NeedsOpw {
+            what: "an orientation-range table",
+            robot: robot.name().to_string(),
+            family: robot.family().name(),
+            fix: "plan without a table: the planner decides reach by exact IK at the configurations it visits",
+        })
+}
+
 /// The wrist centre in the gripper frame.
-pub(super) fn wrist_offset(robot: &Robot, pose_flange_gripper: &DAffine3) -> DVec3 {
-    pose_flange_gripper
+pub(super) fn wrist_offset(robot: &Robot, pose_flange_gripper: &DAffine3) -> Result<DVec3> {
+    let c4 = opw_parameters(robot)?.c4;
+    Ok(pose_flange_gripper
         .inverse()
-        .transform_point3(DVec3::new(0.0, 0.0, -robot.wrist_to_flange()))
+        .transform_point3(DVec3::new(0.0, 0.0, -c4)))
 }
 
 /// The gripper as the tables see it: the tool transform and what identifies it.

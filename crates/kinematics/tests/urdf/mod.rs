@@ -708,12 +708,12 @@ mod opw {
         let robot = Robot::load(&spec(mesh_arm_urdf(), OpwSource::Auto)).unwrap();
         assert!(
             robot
-                .opw_source()
+                .model_source()
                 .starts_with("OPW parameters derived from"),
             "{}",
-            robot.opw_source()
+            robot.model_source()
         );
-        let p = robot.opw_parameters();
+        let p = robot.opw_parameters().unwrap();
         let lengths = [p.a1, p.a2, p.b, p.c1, p.c2, p.c3, p.c4];
         assert_eq!(lengths, [0.05, -0.04, 0.0, 0.35, 0.40, 0.38, 0.07]);
         assert_eq!(
@@ -722,7 +722,7 @@ mod opw {
         );
         assert_eq!(p.sign_corrections, [-1, 1, 1, -1, 1, -1]);
         for q in random_q(7).take(200) {
-            let (dp, da) = pose_difference(&robot.fk(&q), &robot.fk_opw(&q).unwrap());
+            let (dp, da) = pose_difference(&robot.fk(&q), &robot.fk_model(&q).unwrap());
             assert!(dp < 1e-12 && da < 1e-12);
         }
     }
@@ -732,12 +732,12 @@ mod opw {
         for name in ["puma560.urdf", "irb120.urdf"] {
             let urdf = robots_dir().join(name);
             let from_file = Robot::load(&spec(urdf.clone(), OpwSource::Auto)).unwrap();
-            assert!(from_file.opw_source().ends_with(".opw.ron"));
+            assert!(from_file.model_source().ends_with(".opw.ron"));
             let derived = Robot::load(&spec(urdf, OpwSource::Derived)).unwrap();
-            assert!(derived.opw_source().contains("derived"));
+            assert!(derived.model_source().contains("derived"));
             for q in random_q(11).take(500) {
-                let file_fk = from_file.fk_opw(&q).unwrap();
-                let (dp, da) = pose_difference(&derived.fk_opw(&q).unwrap(), &file_fk);
+                let file_fk = from_file.fk_model(&q).unwrap();
+                let (dp, da) = pose_difference(&derived.fk_model(&q).unwrap(), &file_fk);
                 assert!(dp < 1e-9 && da < 1e-9, "{name} at {q:?}: {dp} {da}");
             }
             // Here the derivation gives the published sets exactly.
@@ -798,12 +798,16 @@ mod opw {
     }
 
     #[test]
-    fn a_ur5_like_arm_has_no_spherical_wrist() {
+    fn a_ur5_like_arm_is_not_opw_and_loads_as_a_ur() {
         let dir = tempfile::tempdir().unwrap();
         let urdf = write_urdf(dir.path(), "ur_like.urdf", UR_LIKE);
-        // A parameter file beside it changes nothing: the structure is checked first.
+        // An OPW parameter file asked for: the structure is checked first, and it is not OPW.
         std::fs::write(dir.path().join("ur_like.opw.ron"), "not even RON").unwrap();
-        let err = Robot::load(&spec(urdf, OpwSource::Auto)).unwrap_err();
+        let err = Robot::load(&spec(
+            urdf.clone(),
+            OpwSource::File(dir.path().join("ur_like.opw.ron")),
+        ))
+        .unwrap_err();
         let message = err.to_string();
         assert!(matches!(err, KinematicsError::NotOpw { .. }), "{message}");
         assert!(
@@ -815,6 +819,50 @@ mod opw {
             "{message}"
         );
         assert!(message.contains("ur_like.urdf"), "{message}");
+        // Without one (the file beside it is not even read), it is driven as a UR arm.
+        let robot = Robot::load(&spec(urdf, OpwSource::Auto)).unwrap();
+        assert_eq!(robot.family(), handey_kinematics::ArmFamily::Ur);
+        assert!(robot.opw_parameters().is_none() && robot.wrist_to_flange().is_none());
+        assert!(robot.model_source().contains("UR model derived from"));
+        for q in random_q(3).take(200) {
+            let q = robot.joint_limits().wrap_into(&q).unwrap();
+            let pose = robot.fk(&q);
+            let sols = robot.ik(&pose);
+            assert!(
+                sols.iter().any(|s| s.branch == robot.branch_of(&q)),
+                "{q:?}: the source's branch {} is missing",
+                robot.branch_name(robot.branch_of(&q))
+            );
+            for s in &sols {
+                let (dp, da) = pose_difference(&robot.fk(&s.q), &pose);
+                assert!(dp < 1e-9 && da < 1e-9, "{q:?} -> {:?}: {dp} {da}", s.q);
+                assert!(robot.joint_limits().contains(&s.q));
+            }
+            let mask = sols.iter().fold(0u8, |m, s| m | (1 << s.branch.index()));
+            assert_eq!(robot.feasible_branches(&pose), mask);
+        }
+    }
+
+    #[test]
+    fn an_arm_that_is_neither_opw_nor_ur_names_both_reasons() {
+        // The UR-like arm with its forearm axis tilted 0.2 rad: no model fits.
+        let text = UR_LIKE.replacen(
+            r#"<origin xyz="0.42 -0.12 0"/>"#,
+            r#"<origin xyz="0.42 -0.12 0" rpy="0.2 0 0"/>"#,
+            1,
+        );
+        assert_ne!(text, UR_LIKE);
+        let dir = tempfile::tempdir().unwrap();
+        let urdf = write_urdf(dir.path(), "bent.urdf", &text);
+        let err = Robot::load(&spec(urdf, OpwSource::Auto)).unwrap_err();
+        let message = err.to_string();
+        assert!(
+            matches!(err, KinematicsError::NoArmModel { .. }),
+            "{message}"
+        );
+        assert!(message.contains("bent.urdf"), "{message}");
+        assert!(message.contains("spherical wrist (OPW)"), "{message}");
+        assert!(message.contains("not a Universal Robots arm"), "{message}");
     }
 
     #[test]
@@ -1102,7 +1150,7 @@ mod opw {
             let robot = Robot::new(chain, derived.parameters, "derived").unwrap();
             for q in &qs {
                 let urdf_fk = robot.fk(q);
-                let (dp, da) = pose_difference(&urdf_fk, &robot.fk_opw(q).unwrap());
+                let (dp, da) = pose_difference(&urdf_fk, &robot.fk_model(q).unwrap());
                 prop_assert!(dp <= 1e-9 && da <= 1e-9, "{q:?}: {dp} {da}");
                 // The IK finds the pose again.
                 let solutions = robot.ik(&urdf_fk);
