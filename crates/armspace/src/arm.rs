@@ -517,6 +517,7 @@ mod tests {
                 package_path: vec![root.into()],
                 ros_package_path: None,
                 tip_link: None,
+                lock: None,
             },
             opw: handey_kinematics::OpwSource::Derived,
         };

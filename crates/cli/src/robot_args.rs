@@ -19,6 +19,10 @@ pub struct RobotArgs {
     /// [default: the end of the longest revolute chain, then a fixed tail such as `tool0`].
     #[arg(long = "tip-link", value_name = "LINK")]
     pub tip_link: Option<String>,
+    /// For a 7-joint arm (a Franka Panda): the value joint 7 is held at, radians; handey
+    /// drives the arm as six joints [default: the middle of joint 7's range].
+    #[arg(long = "joint7", value_name = "RAD", allow_negative_numbers = true)]
+    pub joint7: Option<f64>,
 }
 
 impl RobotArgs {
@@ -27,6 +31,9 @@ impl RobotArgs {
         UrdfOptions {
             package_path: self.package_path.clone(),
             tip_link: self.tip_link.clone(),
+            lock: self
+                .joint7
+                .map(|value| handey_kinematics::JointLock { joint: None, value }),
             ..UrdfOptions::from_environment()
         }
     }

@@ -192,9 +192,40 @@ pub struct JointMotionLimits {
     pub effort: [Option<f64>; 6],
 }
 
+/// The seventh joint of a 7-joint arm held at one value: loaded as a fixed joint, which makes
+/// the arm a 6-joint one (see [`Chain::locked_joint`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointLock {
+    /// The joint's URDF name, checked when given (it must be the chain's seventh actuated
+    /// joint); `None` takes the seventh, whatever its name.
+    pub joint: Option<String>,
+    /// Its value, radians (within its limits).
+    pub value: f64,
+}
+
+/// The last actuated joint of a chain held at a value ([`UrdfOptions::lock`]), with what the
+/// whole chain looked like: the frames an analytic model of the unlocked arm needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LockedJoint {
+    /// The joint's URDF name.
+    pub joint: String,
+    /// The value it is held at, radians.
+    pub value: f64,
+    /// Link i ← joint i+1 frame at zero, for every actuated joint, the locked one last.
+    pub joint_origins: Vec<DAffine3>,
+    /// Unit joint axes in their joint frames.
+    pub axes: Vec<DVec3>,
+    /// The last link (moved by the locked joint) ← flange.
+    pub pose_last_flange: DAffine3,
+    /// Lower limits of every joint, the locked one last.
+    pub lower: Vec<f64>,
+    /// Upper limits of every joint.
+    pub upper: Vec<f64>,
+}
+
 /// How a URDF is loaded: where `package://` packages are looked for and which link ends the
 /// chain.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct UrdfOptions {
     /// Folders searched for `package://` packages, in order, before those of
     /// [`UrdfOptions::ros_package_path`] (the CLI's `--package-path`).
@@ -206,6 +237,8 @@ pub struct UrdfOptions {
     /// end of the longest chain of revolute joints from the root, then a fixed tail such as
     /// `tool0`; see [`Chain`]).
     pub tip_link: Option<String>,
+    /// The last actuated joint of the chain held at a value (a 7-joint arm driven as six).
+    pub lock: Option<JointLock>,
 }
 
 impl UrdfOptions {
@@ -252,6 +285,7 @@ pub struct Chain {
     tip_link: String,
     shapes: [Vec<LinkShape>; 7],
     ignored: Vec<IgnoredBranch>,
+    locked: Option<LockedJoint>,
     urdf_hash: u64,
 }
 
@@ -351,6 +385,7 @@ impl Chain {
             &robot,
             &loader,
             options.tip_link.as_deref(),
+            options.lock.as_ref(),
             fnv1a(text.as_bytes()),
         )
     }
@@ -466,9 +501,15 @@ impl Chain {
         pose * self.pose_link6_flange
     }
 
-    /// Link 6 ← flange (identity unless the URDF has a fixed tail after joint 6).
+    /// Link 6 ← flange (identity unless the URDF has a fixed tail after joint 6, or a locked
+    /// joint 7).
     pub fn pose_link6_flange(&self) -> DAffine3 {
         self.pose_link6_flange
+    }
+
+    /// The locked seventh joint, when the chain was loaded with [`UrdfOptions::lock`].
+    pub fn locked_joint(&self) -> Option<&LockedJoint> {
+        self.locked.as_ref()
     }
 
     /// Collision shapes per link frame (index as in [`Chain::link_poses`]).
@@ -791,6 +832,7 @@ fn build_chain(
     robot: &urdf_rs::Robot,
     loader: &Loader<'_>,
     tip_link: Option<&str>,
+    lock: Option<&JointLock>,
     urdf_hash: u64,
 ) -> Result<Chain> {
     let source = loader.source;
@@ -897,7 +939,76 @@ fn build_chain(
             None => {} // below an ignored branch: listed with it
         }
     }
+    // A locked last joint: folded into the flange, its link's shapes into link n − 1.
+    let mut locked = None;
+    if let Some(lock) = lock {
+        if joint_names.len() != 7 {
+            return Err(unsupported(format!(
+                "a joint lock holds the seventh joint of a 7-joint arm, but the chain has {} actuated joints ({})",
+                joint_names.len(),
+                joint_names.join(", ")
+            )));
+        }
+        if let Some(name) = &lock.joint
+            && joint_names.last() != Some(name)
+        {
+            return Err(unsupported(format!(
+                "the joint to lock, '{name}', is not the seventh actuated joint of the chain ({})",
+                joint_names.join(", ")
+            )));
+        }
+        let name = joint_names.last().cloned().unwrap_or_default();
+        let (Some(&origin), Some(&axis), Some(&lo), Some(&hi)) = (
+            joint_origins.last(),
+            axes.last(),
+            lower.last(),
+            upper.last(),
+        ) else {
+            return Err(unsupported("no joint to lock".to_string()));
+        };
+        if !lock.value.is_finite() || lock.value < lo || lock.value > hi {
+            return Err(unsupported(format!(
+                "the locked joint '{name}' = {} rad is outside its limits [{lo}, {hi}]",
+                lock.value
+            )));
+        }
+        locked = Some(LockedJoint {
+            joint: name,
+            value: lock.value,
+            joint_origins: joint_origins.clone(),
+            axes: axes.clone(),
+            pose_last_flange: pose_moving_current,
+            lower: lower.clone(),
+            upper: upper.clone(),
+        });
+        let n = joint_names.len();
+        let pose_previous_locked = origin * DAffine3::from_axis_angle(axis, lock.value);
+        for slot in placed.iter_mut().flatten() {
+            if slot.0 == n {
+                *slot = (n - 1, pose_previous_locked * slot.1);
+            }
+        }
+        pose_moving_current = pose_previous_locked * pose_moving_current;
+        joint_names.pop();
+        joint_origins.pop();
+        axes.pop();
+        lower.pop();
+        upper.pop();
+        velocity.pop();
+        effort.pop();
+        link_names.pop();
+    }
     let n = joint_names.len();
+    if let (7, Some(joint), Some(&lower), Some(&upper)) =
+        (n, joint_names.last(), lower.last(), upper.last())
+    {
+        return Err(KinematicsError::SevenJoints {
+            urdf: source.to_string(),
+            joints: joint_names.clone(),
+            last: joint.clone(),
+            limits: [lower, upper],
+        });
+    }
     if n != 6 {
         let mut problem = format!(
             "the chain from '{}' to '{}' has {n} actuated joints ({})",
@@ -909,10 +1020,8 @@ fn build_chain(
                 joint_names.join(", ")
             }
         );
-        if n > 6 {
-            problem.push_str(
-                "; arms with more than six joints (7-DOF, redundant) are not supported yet",
-            );
+        if n > 7 {
+            problem.push_str("; arms with more than seven joints are not supported");
         }
         if !ignored.is_empty() {
             let off: Vec<String> = ignored
@@ -957,6 +1066,7 @@ fn build_chain(
         tip_link: tree.link_name(tip).to_string(),
         shapes: shapes.try_into().map_err(|_| to6("shapes"))?,
         ignored,
+        locked,
         urdf_hash,
     })
 }

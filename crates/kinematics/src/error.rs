@@ -33,6 +33,22 @@ pub enum KinematicsError {
         /// What is wrong, naming the joint or link.
         problem: String,
     },
+    /// The chain has seven actuated joints: it is driven with the last one held at a value
+    /// ([`crate::UrdfOptions::lock`]; [`crate::Robot::load`] holds it mid-range by default).
+    #[error(
+        "{urdf}: the chain has 7 actuated joints ({}); handey drives a 7-joint arm as six joints with the last one ('{last}', limits [{:.4}, {:.4}] rad) held at a value: set UrdfOptions::lock (CLI: --joint7 <rad>)",
+        joints.join(", "), limits[0], limits[1]
+    )]
+    SevenJoints {
+        /// Name of the URDF.
+        urdf: String,
+        /// The actuated joints, base first.
+        joints: Vec<String>,
+        /// The last one.
+        last: String,
+        /// Its limits, radians.
+        limits: [f64; 2],
+    },
     /// A joint or link refers to a link that does not exist.
     #[error(
         "{urdf}: joint '{joint}' refers to link '{link}', which is not defined; add the <link>"
@@ -267,6 +283,16 @@ pub enum KinematicsError {
         opw: Vec<String>,
         /// Why the UR model does not fit, with its figure.
         ur: String,
+    },
+    /// A 7-joint arm that is not a Franka Emika Panda (the only 7-joint model).
+    #[error(
+        "{urdf}: a 7-joint arm must be a Franka Emika Panda, the only 7-joint model of handey: {problem}"
+    )]
+    SevenJointModel {
+        /// Name of the URDF.
+        urdf: String,
+        /// Why the Panda model does not fit, with its figure.
+        problem: String,
     },
     /// The operation needs an OPW arm (its wrist centre: orientation-range tables, the interval
     /// IK of the wrist centre, the wrist-circle arm regions).

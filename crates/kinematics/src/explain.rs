@@ -38,7 +38,8 @@ pub enum IkCause {
         reach: [f64; 2],
     },
     /// The arm's closed form has no solution at all, even without joint limits (for a UR arm:
-    /// the wrist point out of the arm's reach or inside the offset d4 of joint 1).
+    /// the wrist point out of the arm's reach or inside the offset d4 of joint 1; for a Panda,
+    /// with joint 7 at its held value).
     NoSolution {
         /// The arm's family.
         family: crate::robot::ArmFamily,
@@ -152,15 +153,23 @@ impl Robot {
                 Some(reach)
             }
             None => {
-                let Some(ur) = self.ur_arm() else {
-                    return IkCause::NoSolution {
-                        family: self.family(),
-                    };
-                };
-                for s in ur.ik(pose_base_flange) {
-                    let sine = ur.frame_map().dh_angles(&s.q)[4].sin().abs();
-                    if let Some(branch) = Branch::from_index(s.branch.index()) {
-                        solutions.push((branch, s.q, sine));
+                if let Some(ur) = self.ur_arm() {
+                    for s in ur.ik(pose_base_flange) {
+                        let sine = ur.frame_map().dh_angles(&s.q)[4].sin().abs();
+                        if let Some(branch) = Branch::from_index(s.branch.index()) {
+                            solutions.push((branch, s.q, sine));
+                        }
+                    }
+                }
+                if let Some((arm, q7)) = self.panda_arm() {
+                    let unlimited = crate::panda::PandaLimits::UNLIMITED;
+                    for s in arm.ik_sampled(pose_base_flange, &[q7], &unlimited) {
+                        // The Panda's wrist singularity: axes 5 and 7 aligned (DH θ6 = 0, π).
+                        let sine = arm.frame_map().dh_angles(&s.q)[5].sin().abs();
+                        let q = [s.q[0], s.q[1], s.q[2], s.q[3], s.q[4], s.q[5]];
+                        if let Some(branch) = Branch::from_index(s.branch.index()) {
+                            solutions.push((branch, q, sine));
+                        }
                     }
                 }
                 if solutions.is_empty() {
@@ -171,7 +180,7 @@ impl Robot {
                 None
             }
         };
-        limit_cause(&solutions, limits, reach)
+        limit_cause(&solutions, limits, reach, self.family())
     }
 }
 
@@ -181,6 +190,7 @@ fn limit_cause(
     solutions: &[(Branch, [f64; 6], f64)],
     limits: &crate::chain::JointLimits,
     reach: Option<[f64; 2]>,
+    family: crate::robot::ArmFamily,
 ) -> IkCause {
     use std::f64::consts::TAU;
     // Per solution: each joint's value nearest its range and its excess beyond it.
@@ -238,9 +248,7 @@ fn limit_cause(
             distance: f64::NAN,
             reach,
         },
-        (None, None) => IkCause::NoSolution {
-            family: crate::robot::ArmFamily::Ur,
-        },
+        (None, None) => IkCause::NoSolution { family },
     }
 }
 

@@ -61,7 +61,8 @@ mod tree;
 mod ur;
 
 pub use chain::{
-    Chain, JointLimits, JointMotionLimits, LinkShape, ShapeGeometry, UrdfOptions, fnv1a,
+    Chain, JointLimits, JointLock, JointMotionLimits, LinkShape, LockedJoint, ShapeGeometry,
+    UrdfOptions, fnv1a,
 };
 pub use error::{KinematicsError, Result};
 pub use explain::IkCause;

@@ -11,10 +11,11 @@ use rs_opw_kinematics::kinematics_impl::OPWKinematics;
 use rs_opw_kinematics::parameters::opw_kinematics::Parameters;
 use serde::{Deserialize, Serialize};
 
-use crate::chain::{Chain, JointLimits, LinkShape, UrdfOptions, fnv1a};
+use crate::chain::{Chain, JointLimits, JointLock, LinkShape, UrdfOptions, fnv1a};
 use crate::error::{KinematicsError, Result};
 use crate::opw::Opw;
 use crate::opw_derive::{derive_opw, frame_needs};
+use crate::panda::{PandaArm, PandaBranch, PandaLimits};
 use crate::ur::{UrArm, UrBranch};
 
 /// OPW parameters of a 6-axis arm with a parallel base and a spherical wrist, as read from a
@@ -312,6 +313,10 @@ pub enum ArmFamily {
     /// closed-form IK over eight branches ([`UrArm`]). It has no wrist centre, so the planner
     /// decides reach and arm collisions by exact tests of the configurations it visits.
     Ur,
+    /// The Franka Emika Panda (7 joints), driven as six with joint 7 held at a value
+    /// ([`crate::UrdfOptions::lock`]; [`PandaArm`]'s IK with q7 as its redundancy parameter).
+    /// Like a UR it has no wrist centre.
+    Panda,
 }
 
 impl ArmFamily {
@@ -320,6 +325,7 @@ impl ArmFamily {
         match self {
             ArmFamily::Opw => "OPW",
             ArmFamily::Ur => "UR",
+            ArmFamily::Panda => "Panda",
         }
     }
 
@@ -329,6 +335,7 @@ impl ArmFamily {
         match self {
             ArmFamily::Opw => b.name(),
             ArmFamily::Ur => UrBranch::from_index(b.index()).map_or("?", UrBranch::name),
+            ArmFamily::Panda => PandaBranch::from_index(b.index()).map_or("?", PandaBranch::name),
         }
     }
 }
@@ -353,6 +360,11 @@ pub(crate) struct OpwModel {
 enum Model {
     Opw(Box<OpwModel>),
     Ur(Box<UrArm>),
+    /// The Panda with joint 7 held at `q7` (the chain's locked joint).
+    Panda {
+        arm: Box<PandaArm>,
+        q7: f64,
+    },
 }
 
 /// A 6-revolute-joint arm: the URDF [`Chain`] and its analytic model (OPW with a spherical
@@ -385,7 +397,7 @@ pub enum OpwSource {
 }
 
 /// What to load as a robot: the URDF, how to read it, and where the OPW parameters come from.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RobotSpec {
     /// The URDF file.
     pub urdf: PathBuf,
@@ -437,7 +449,25 @@ impl Robot {
     /// yet; [`KinematicsError::Io`] and [`KinematicsError::OpwParse`] for a parameter file that
     /// cannot be read.
     pub fn load(spec: &RobotSpec) -> Result<Self> {
-        let chain = Chain::from_urdf_file_with(&spec.urdf, &spec.options)?;
+        let chain = match Chain::from_urdf_file_with(&spec.urdf, &spec.options) {
+            // A 7-joint arm without a lock: joint 7 held at the middle of its range.
+            Err(KinematicsError::SevenJoints { last, limits, .. })
+                if spec.options.lock.is_none() =>
+            {
+                let options = UrdfOptions {
+                    lock: Some(JointLock {
+                        joint: Some(last),
+                        value: 0.5 * (limits[0] + limits[1]),
+                    }),
+                    ..spec.options.clone()
+                };
+                Chain::from_urdf_file_with(&spec.urdf, &options)?
+            }
+            other => other?,
+        };
+        if chain.locked_joint().is_some() {
+            return Self::new_panda(chain);
+        }
         let derived = match derive_opw(&chain) {
             Ok(derived) => derived,
             Err(KinematicsError::NotOpw { urdf, reasons }) => {
@@ -606,6 +636,87 @@ impl Robot {
         })
     }
 
+    /// Combines a chain loaded with its seventh joint locked ([`Chain::locked_joint`]) with
+    /// the Panda model derived from its seven joint frames, checking that the model's forward
+    /// kinematics (joint 7 at the locked value) equals the chain's at a set of sample
+    /// configurations to [`OPW_MATCH_TOLERANCE`].
+    ///
+    /// # Errors
+    /// [`KinematicsError::SevenJointModel`] when the chain has no locked joint or the seven
+    /// joints are not a Panda's; [`KinematicsError::ArmModelMismatch`].
+    pub fn new_panda(chain: Chain) -> Result<Self> {
+        let not_panda = |problem: String| KinematicsError::SevenJointModel {
+            urdf: chain.source().to_string(),
+            problem,
+        };
+        let locked = chain
+            .locked_joint()
+            .ok_or_else(|| not_panda("the chain has no locked seventh joint".to_string()))?;
+        let seven = |n: usize| not_panda(format!("it has {n} joints with the locked one, not 7"));
+        let origins: [DAffine3; 7] = locked
+            .joint_origins
+            .clone()
+            .try_into()
+            .map_err(|v: Vec<DAffine3>| seven(v.len()))?;
+        let axes: [DVec3; 7] = locked
+            .axes
+            .clone()
+            .try_into()
+            .map_err(|v: Vec<DVec3>| seven(v.len()))?;
+        let lower: [f64; 7] = locked
+            .lower
+            .clone()
+            .try_into()
+            .map_err(|v: Vec<f64>| seven(v.len()))?;
+        let upper: [f64; 7] = locked
+            .upper
+            .clone()
+            .try_into()
+            .map_err(|v: Vec<f64>| seven(v.len()))?;
+        let q7 = locked.value;
+        let arm = PandaArm::from_joint_frames(
+            &origins,
+            &axes,
+            locked.pose_last_flange,
+            PandaLimits { lower, upper },
+        )
+        .map_err(|e| not_panda(e.to_string()))?;
+        for q in &sample_configurations() {
+            let q_all = [q[0], q[1], q[2], q[3], q[4], q[5], q7];
+            let (position_error_m, angle_error_rad) =
+                pose_difference(&chain.fk(q), &arm.fk(&q_all));
+            if position_error_m.is_nan()
+                || angle_error_rad.is_nan()
+                || position_error_m > OPW_MATCH_TOLERANCE
+                || angle_error_rad > OPW_MATCH_TOLERANCE
+            {
+                return Err(KinematicsError::ArmModelMismatch {
+                    arm: "Panda",
+                    q: q_all.to_vec(),
+                    position_error_m,
+                    angle_error_rad,
+                });
+            }
+        }
+        let source = format!(
+            "Panda model derived from {}, joint 7 ('{}') held at {q7} rad",
+            chain.source(),
+            locked.joint
+        );
+        let mut identity = chain.urdf_hash().to_le_bytes().to_vec();
+        identity.extend_from_slice(format!("Panda {:?} q7 {q7:?}", arm.parameters()).as_bytes());
+        let hash = fnv1a(&identity);
+        Ok(Self {
+            chain,
+            model: Model::Panda {
+                arm: Box::new(arm),
+                q7,
+            },
+            model_source: source,
+            hash,
+        })
+    }
+
     /// The URDF chain.
     pub fn chain(&self) -> &Chain {
         &self.chain
@@ -621,6 +732,7 @@ impl Robot {
         match self.model {
             Model::Opw(_) => ArmFamily::Opw,
             Model::Ur(_) => ArmFamily::Ur,
+            Model::Panda { .. } => ArmFamily::Panda,
         }
     }
 
@@ -633,7 +745,15 @@ impl Robot {
     pub fn ur_arm(&self) -> Option<&UrArm> {
         match &self.model {
             Model::Ur(ur) => Some(ur),
-            Model::Opw(_) => None,
+            _ => None,
+        }
+    }
+
+    /// The Panda model and the value joint 7 is held at; `None` for an arm of another family.
+    pub fn panda_arm(&self) -> Option<(&PandaArm, f64)> {
+        match &self.model {
+            Model::Panda { arm, q7 } => Some((arm, *q7)),
+            _ => None,
         }
     }
 
@@ -641,7 +761,7 @@ impl Robot {
     pub(crate) fn opw_model(&self) -> Option<&OpwModel> {
         match &self.model {
             Model::Opw(m) => Some(m),
-            Model::Ur(_) => None,
+            _ => None,
         }
     }
 
@@ -672,6 +792,7 @@ impl Robot {
         match &self.model {
             Model::Opw(m) => m.solver.try_forward(q).ok().map(|p| from_opw_pose(&p)),
             Model::Ur(ur) => Some(ur.fk(q)),
+            Model::Panda { arm, q7 } => Some(arm.fk(&[q[0], q[1], q[2], q[3], q[4], q[5], *q7])),
         }
     }
 
@@ -745,6 +866,10 @@ impl Robot {
         let p = match &self.model {
             Model::Opw(m) => &m.params,
             Model::Ur(ur) => return Branch(ur.branch_of(q).index()),
+            Model::Panda { arm, q7 } => {
+                let q = [q[0], q[1], q[2], q[3], q[4], q[5], *q7];
+                return Branch(arm.branch_of(&q).index());
+            }
         };
         let t = p.model_angles(q);
         let psi3 = p.a2.atan2(p.c3);
@@ -812,6 +937,16 @@ impl Robot {
                     })
                     .collect();
             }
+            Model::Panda { arm, q7 } => {
+                return arm
+                    .ik_branches(pose, *q7)
+                    .into_iter()
+                    .map(|s| IkSolution {
+                        q: [s.q[0], s.q[1], s.q[2], s.q[3], s.q[4], s.q[5]],
+                        branch: Branch(s.branch.index()),
+                    })
+                    .collect();
+            }
         };
         let r = pose.matrix3;
         let c = o.wrist_centre(pose.translation, r.z_axis);
@@ -874,8 +1009,8 @@ impl Robot {
                 &pose_base_flange.matrix3,
                 self.chain.joint_limits(),
             ),
-            Model::Ur(ur) => ur
-                .ik_within(pose_base_flange, self.chain.joint_limits())
+            Model::Ur(_) | Model::Panda { .. } => self
+                .ik(pose_base_flange)
                 .iter()
                 .fold(0, |mask, s| mask | (1 << s.branch.index())),
         }

@@ -1209,3 +1209,156 @@ mod ur_robot {
         );
     }
 }
+
+/// The Panda behind [`handey_kinematics::Robot`] (the fixture `fixtures/robots/panda.urdf`):
+/// seven joints driven as six with joint 7 held at a value.
+mod panda_robot {
+    use super::*;
+    use handey_kinematics::{ArmFamily, Chain, IkCause, JointLock, Robot, RobotSpec, UrdfOptions};
+
+    fn urdf() -> std::path::PathBuf {
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/panda.urdf"
+        )
+        .into()
+    }
+
+    fn panda_at(q7: Option<f64>) -> Result<Robot, KinematicsError> {
+        let mut spec = RobotSpec::new(urdf());
+        spec.options.lock = q7.map(|value| JointLock { joint: None, value });
+        Robot::load(&spec)
+    }
+
+    #[test]
+    fn the_fixture_is_the_published_panda_with_joint_7_mid_range() {
+        let robot = panda_at(None).unwrap();
+        assert_eq!(robot.family(), ArmFamily::Panda);
+        let (arm, q7) = robot.panda_arm().unwrap();
+        assert_eq!(q7, 0.0);
+        let p = arm.parameters();
+        let published = PandaParameters::PANDA;
+        assert!((p.d1 - published.d1).abs() < 1e-12, "{p:?}");
+        assert!((p.d3 - published.d3).abs() < 1e-12, "{p:?}");
+        assert!((p.d5 - published.d5).abs() < 1e-12, "{p:?}");
+        assert!((p.a7 - published.a7).abs() < 1e-12, "{p:?}");
+        assert_eq!(robot.chain().tip_link(), "panda_link8");
+        let locked = robot.chain().locked_joint().unwrap();
+        assert_eq!(locked.joint, "panda_joint7");
+        assert!(robot.model_source().contains("held at 0 rad"));
+        assert!(robot.wrist_centre(&[0.0; 6]).is_none());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+        #[test]
+        fn ik_honours_the_held_joint_and_reproduces_every_pose(
+            u in prop::array::uniform6(0.0f64..1.0),
+            q7 in -2.8f64..2.8,
+        ) {
+            let robot = panda_at(Some(q7)).unwrap();
+            let limits = robot.joint_limits();
+            let q: [f64; 6] =
+                std::array::from_fn(|i| limits.lower[i] + u[i] * (limits.upper[i] - limits.lower[i]));
+            let pose = robot.fk(&q);
+            let (arm, held) = robot.panda_arm().unwrap();
+            prop_assert_eq!(held, q7);
+            // The chain with joint 7 folded in is the seven-joint model at q7.
+            let full = [q[0], q[1], q[2], q[3], q[4], q[5], q7];
+            prop_assert!(close(&arm.fk(&full), &pose, 1e-9));
+            let sols = robot.ik(&pose);
+            let own = robot.branch_of(&q);
+            prop_assert!(sols.iter().any(|s| s.branch == own
+                && s.q.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-6)),
+                "{q:?}: branch {} missing from {sols:?}", robot.branch_name(own));
+            // The same solutions as the arm's own IK at q7, joint 7 dropped.
+            let direct: Vec<[f64; 6]> = arm
+                .ik(&pose, q7)
+                .iter()
+                .map(|s| [s[0], s[1], s[2], s[3], s[4], s[5]])
+                .collect();
+            prop_assert_eq!(sols.iter().map(|s| s.q).collect::<Vec<_>>(), direct);
+            for s in &sols {
+                prop_assert!(close(&robot.fk(&s.q), &pose, 1e-9));
+                prop_assert!(limits.contains(&s.q));
+            }
+            let mask = sols.iter().fold(0u8, |m, s| m | (1 << s.branch.index()));
+            prop_assert_eq!(robot.feasible_branches(&pose), mask);
+        }
+    }
+
+    #[test]
+    fn a_lock_outside_joint_7s_limits_or_on_six_joints_is_refused() {
+        let err = panda_at(Some(3.0)).unwrap_err();
+        assert!(err.to_string().contains("outside its limits"), "{err}");
+        let options = UrdfOptions {
+            lock: Some(JointLock {
+                joint: None,
+                value: 0.0,
+            }),
+            ..UrdfOptions::default()
+        };
+        let ur5 = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/ur5.urdf"
+        );
+        let err = Chain::from_urdf_file_with(ur5, &options).unwrap_err();
+        assert!(
+            err.to_string().contains("the chain has 6 actuated joints"),
+            "{err}"
+        );
+        let options = UrdfOptions {
+            lock: Some(JointLock {
+                joint: Some("panda_joint3".into()),
+                value: 0.0,
+            }),
+            ..UrdfOptions::default()
+        };
+        let err = Chain::from_urdf_file_with(urdf(), &options).unwrap_err();
+        assert!(err.to_string().contains("not the seventh"), "{err}");
+    }
+
+    #[test]
+    fn causes_agree_with_the_ik() {
+        let robot = panda_at(None).unwrap();
+        let mut state = 31u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let limits = *robot.joint_limits();
+        let (mut reachable, mut limited, mut unreachable) = (0, 0, 0);
+        for _ in 0..2000 {
+            let q: [f64; 6] = std::array::from_fn(|i| {
+                let (lo, hi) = (limits.lower[i], limits.upper[i]);
+                lo - 0.5 + next() * (hi - lo + 1.0)
+            });
+            let mut pose = robot.fk(&q);
+            pose.translation *= 0.7 + next() * 0.8;
+            let ik = robot.ik(&pose);
+            match robot.explain(&pose) {
+                IkCause::Reachable { branches, .. } => {
+                    let mask = ik.iter().fold(0u8, |m, s| m | (1 << s.branch.index()));
+                    assert_eq!(branches, mask);
+                    reachable += 1;
+                }
+                IkCause::JointLimit { .. } => {
+                    assert!(ik.is_empty());
+                    limited += 1;
+                }
+                IkCause::NoSolution { family } => {
+                    assert_eq!(family, ArmFamily::Panda);
+                    assert!(ik.is_empty());
+                    unreachable += 1;
+                }
+                other => panic!("a Panda has no {other}"),
+            }
+        }
+        assert!(
+            reachable > 0 && limited > 0 && unreachable > 0,
+            "{reachable} {limited} {unreachable}"
+        );
+    }
+}

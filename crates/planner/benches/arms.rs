@@ -1,7 +1,7 @@
 //! The fig6 problem planned by each arm family, side by side in one run: the PUMA 560 (OPW: its
-//! orientation-range table, interval IK and wrist-circle arm constraint) and the UR5 of
-//! `fixtures/scenes/arms/ur5-fig6.ron` (no spherical wrist: reach and arm collisions by exact
-//! probes). Grasp plan only (`--no-motion`), arm collisions on; then the complete plans.
+//! orientation-range table, interval IK and wrist-circle arm constraint), the UR5 of
+//! `fixtures/scenes/arms/ur5-fig6.ron` and the Panda of `panda-fig6.ron` (no spherical wrist:
+//! reach and arm collisions by exact probes). Grasp plan only (`--no-motion`), arm collisions on; then the complete plans.
 //! `cargo bench -p handey-planner --bench arms`. The PUMA's table is built once (default
 //! settings) into `target/handey-bench-tables/`.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
@@ -11,6 +11,8 @@ use std::sync::OnceLock;
 use handey_kinematics::{ArmFamily, Robot, Table, TableSettings};
 use handey_planner::{ArmInputs, PlanOptions, Planner, tool_spec};
 use handey_scene::Scene;
+
+const ARMS: [&str; 3] = ["puma560", "ur5", "panda"];
 
 struct Fixture {
     scene: Scene,
@@ -39,8 +41,10 @@ fn load(path: &str) -> Fixture {
 fn fixture(arm: &str) -> &'static Fixture {
     static PUMA: OnceLock<Fixture> = OnceLock::new();
     static UR5: OnceLock<Fixture> = OnceLock::new();
+    static PANDA: OnceLock<Fixture> = OnceLock::new();
     match arm {
         "puma560" => PUMA.get_or_init(|| load("fig6-sample")),
+        "panda" => PANDA.get_or_init(|| load("arms/panda-fig6")),
         _ => UR5.get_or_init(|| load("arms/ur5-fig6")),
     }
 }
@@ -65,7 +69,7 @@ fn plan(arm: &str, complete_motion: bool) -> bool {
 
 fn main() {
     // What each arm's grasp plan did, printed next to the timings.
-    for arm in ["puma560", "ur5"] {
+    for arm in ARMS {
         let f = fixture(arm);
         let inputs = ArmInputs {
             robot: &f.robot,
@@ -92,13 +96,13 @@ fn main() {
 }
 
 /// The grasp plan (grasp, approach and departure, verified), arm collisions on.
-#[divan::bench(sample_count = 20, args = ["puma560", "ur5"])]
+#[divan::bench(sample_count = 20, args = ARMS)]
 fn grasp_plan(arm: &str) -> bool {
     plan(arm, false)
 }
 
 /// The complete pick-and-place plan (gross motions, lift-off and set-down).
-#[divan::bench(sample_count = 10, args = ["puma560", "ur5"])]
+#[divan::bench(sample_count = 10, args = ARMS)]
 fn complete_plan(arm: &str) -> bool {
     plan(arm, true)
 }

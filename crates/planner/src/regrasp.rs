@@ -18,7 +18,7 @@
 
 use glam::{DQuat, DVec2, DVec3};
 use handey_scene::{Polyhedron, Pose, Role, Scene};
-use handey_world::{MovingSolid, Placement, World};
+use handey_world::{MovingSolid, Placement, Solid, World};
 
 use crate::error::PlannerError;
 use crate::plan::{ArmInputs, PlanOptions, PlanOutcome, Planner};
@@ -253,6 +253,22 @@ pub fn intermediate_placements(
                         if worlds
                             .iter()
                             .any(|w| w.moving_hit(&part, &lifted).is_some())
+                        {
+                            continue;
+                        }
+                        // The test the leg's planner makes of a resting part (surfaces apart
+                        // within rounding may still read as one inside the other): a
+                        // placement it would refuse is no placement.
+                        let resting = Solid::from_polyhedron(
+                            &scene.part.name,
+                            &scene.part.solid,
+                            pose.to_affine(),
+                        )?;
+                        if worlds[0]
+                            .solids()
+                            .iter()
+                            .take(scene.obstacles.len())
+                            .any(|o| resting.interpenetration(o).is_some())
                         {
                             continue;
                         }

@@ -1,8 +1,8 @@
-//! Arms without a spherical wrist (`fixtures/scenes/arms/`): a Universal Robots UR5 plans the
-//! fig6 pick-and-place through the same planner, its reach and arm collisions decided by exact
-//! tests at the configurations the search visits; every plan is checked here independently
-//! (forward kinematics of the plan's configurations against the grasp poses, handey-gross's
-//! collision model along every segment at fine steps).
+//! Arms without a spherical wrist (`fixtures/scenes/arms/`): a Universal Robots UR5 and a
+//! Franka Panda (joint 7 held) plan the fig6 pick-and-place through the same planner, their
+//! reach and arm collisions decided by exact tests at the configurations the search visits;
+//! every plan is checked here independently (forward kinematics of the plan's configurations
+//! against the grasp poses, handey-gross's collision model along every segment at fine steps).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use glam::DAffine3;
@@ -95,7 +95,20 @@ fn tables_and_wrist_circles_refuse_a_ur_with_what_to_do() {
 
 #[test]
 fn a_ur5_plans_fig6_and_the_plan_holds_up_independently() {
-    let (scene, robot) = load("ur5-fig6");
+    assert_complete_plan_holds_up("ur5-fig6", ArmFamily::Ur, "elbow_");
+}
+
+#[test]
+fn a_panda_plans_fig6_and_the_plan_holds_up_independently() {
+    assert_complete_plan_holds_up("panda-fig6", ArmFamily::Panda, "wrist_");
+}
+
+/// Plans `name` with its robot (of `family`) and checks the complete plan independently: the
+/// seven segments, branch names of the family (containing `branch_word`), the grasp
+/// configurations reproducing the grasp poses, every segment collision-free.
+fn assert_complete_plan_holds_up(name: &str, family: ArmFamily, branch_word: &str) {
+    let (scene, robot) = load(name);
+    assert_eq!(robot.family(), family);
     let report = plan(&scene, &robot, PlanOptions::default());
     assert!(report.feasible, "{:?}", report.rejected);
     let v = report.verification.as_ref().unwrap();
@@ -104,9 +117,9 @@ fn a_ur5_plans_fig6_and_the_plan_holds_up_independently() {
     let names: Vec<&str> = report.segments.iter().map(|s| s.name).collect();
     let expected: Vec<&str> = SegmentName::ALL.iter().map(|n| n.as_str()).collect();
     assert_eq!(names, expected);
-    // Branch names are the UR's.
+    // Branch names are the family's.
     let branches = report.branch.as_ref().unwrap();
-    assert!(branches.pickup.contains("elbow_"), "{branches:?}");
+    assert!(branches.pickup.contains(branch_word), "{branches:?}");
 
     // The grasp configurations place the gripper at the grasp (forward kinematics, 1e-9).
     let base = scene.robot.base.to_affine();

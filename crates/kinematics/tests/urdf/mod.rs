@@ -32,6 +32,7 @@ fn searching(folders: &[PathBuf]) -> UrdfOptions {
         package_path: folders.to_vec(),
         ros_package_path: None,
         tip_link: None,
+        lock: None,
     }
 }
 
@@ -119,6 +120,7 @@ mod meshes {
             package_path: vec![],
             ros_package_path: Some(format!("/nonexistent/handey::{}", robots_dir().display())),
             tip_link: None,
+            lock: None,
         };
         let chain = mesh_arm_with(&options).unwrap();
         assert!(shapes_of(&chain, 0, "base_link")[0].mesh.is_some());
@@ -895,13 +897,40 @@ mod opw {
         text.push_str("</robot>");
         let dir = tempfile::tempdir().unwrap();
         let urdf = write_urdf(dir.path(), "seven.urdf", &text);
+        // The chain alone names its seven joints and says how to drive it.
+        let err = Chain::from_urdf_file_with(&urdf, &searching(&[])).unwrap_err();
+        let message = err.to_string();
+        assert!(
+            matches!(err, KinematicsError::SevenJoints { .. }),
+            "{message}"
+        );
+        assert!(
+            message.contains("7 actuated joints (j1, j2, j3, j4, j5, j6, j7)"),
+            "{message}"
+        );
+        assert!(
+            message.contains("'j7', limits [-2.0000, 2.0000]"),
+            "{message}"
+        );
+        // The robot holds j7 mid-range: its alternating axes are a Panda's structure (with zero
+        // offsets, an S-R-S arm), checked by FK on load.
+        let robot = Robot::load(&spec(urdf, OpwSource::Auto)).unwrap();
+        assert_eq!(robot.family(), handey_kinematics::ArmFamily::Panda);
+        assert_eq!(robot.panda_arm().unwrap().1, 0.0);
+        // With every axis parallel it is no Panda.
+        let text = text.replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 0 1"/>"#);
+        let urdf = write_urdf(dir.path(), "parallel.urdf", &text);
         let err = Robot::load(&spec(urdf, OpwSource::Auto)).unwrap_err();
         let message = err.to_string();
         assert!(
-            message.contains("has 7 actuated joints (j1, j2, j3, j4, j5, j6, j7)"),
+            matches!(err, KinematicsError::SevenJointModel { .. }),
             "{message}"
         );
-        assert!(message.contains("not supported"), "{message}");
+        assert!(
+            message.contains("must be a Franka Emika Panda"),
+            "{message}"
+        );
+        assert!(message.contains("parallel.urdf"), "{message}");
     }
 
     #[test]
