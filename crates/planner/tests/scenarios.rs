@@ -1,7 +1,9 @@
-//! The paper's scenarios (Figures 1–6, `fixtures/scenes/fig*`): the naive choice — the most
-//! stable feature pair, its most stable grasp point, the gripper from above, checked only at
-//! pickup — fails where the paper says it does (independent exact checks), and the planner with
-//! the robot returns a verified plan that avoids the failure.
+//! The paper's scenarios (Figures 1–6, `fixtures/scenes/fig*`): the obvious choice — the most
+//! stable feature pair, its most stable grasp point, in the θ slice the planner tries first —
+//! fails where the paper says it does (independent exact checks), and the planner with the
+//! robot returns a verified plan that avoids the failure. The `fig*_counterfactual_*` tests
+//! remove the obstacle, move the putdown or widen the joint limit the fixture names, and the
+//! obvious grasp becomes the plan.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use std::f64::consts::TAU;
@@ -15,7 +17,7 @@ use handey_planner::{
     Stage, slice_centre, slice_of,
 };
 use handey_projection::project;
-use handey_scene::{FeaturePair, GripperPart, Pose, Scene};
+use handey_scene::{FeaturePair, GripperPart, Scene};
 use handey_world::{Placement as Phase, World};
 
 fn scene_path(name: &str) -> String {
@@ -372,224 +374,298 @@ fn rejection(report: &PlanReport, pair: &FeaturePair) -> Option<&'static str> {
         .map(|r| r.stage)
 }
 
+/// Whether two grasps of `pair` are the same: the same grasp-plane cell (centres within half a
+/// cell) and the same θ slice.
+fn same_grasp(scene: &Scene, a: &Config, b: &Config) -> bool {
+    let dtheta = (a.theta - b.theta)
+        .rem_euclid(TAU)
+        .min((b.theta - a.theta).rem_euclid(TAU));
+    (a.x - b.x).hypot(a.y - b.y) < 0.5 * scene.resolution.cell
+        && dtheta < 0.5 * TAU / f64::from(scene.resolution.theta_slices)
+}
+
+/// The distance (m) of a grasp point to the pair's projected centre of mass.
+fn com_distance(pair: &FeaturePair, c: &Config) -> f64 {
+    -pair.stability(glam::DVec2::new(c.x, c.y))
+}
+
+/// Plans without the robot (the gripper alone, grasp plan only).
+fn plan_gripper_only(scene: &Scene) -> PlanReport {
+    let options = PlanOptions {
+        complete_motion: false,
+        ..PlanOptions::default()
+    };
+    let outcome = Planner::new(scene, None, options).plan().unwrap();
+    let report = PlanReport::new(scene, &outcome);
+    assert!(report.feasible, "{}: {:?}", scene.name, report.rejected);
+    report
+}
+
+/// fig1, counterfactual: without the low block the plan is the obvious grasp — the most stable
+/// pair at its centroid from above, the naive grasp — and with it that grasp lands a finger on
+/// the low block at putdown (at every θ, exact), so the plan is a less stable grasp of the same
+/// faces.
 #[test]
-fn fig1_most_stable_grasp_collides_at_putdown_a_less_stable_one_works() {
+fn fig1_counterfactual_the_low_block_forces_a_less_stable_grasp() {
     let scene = Scene::load(scene_path("fig1-stability")).unwrap();
-    let n = naive(&scene);
+    let mut free = scene.clone();
+    free.obstacles.retain(|o| o.name != "low_block");
+    assert_eq!(free.obstacles.len() + 1, scene.obstacles.len());
+
+    // Without the low block: the obvious grasp is the plan.
+    let n = naive(&free);
     assert_eq!((n.pair.face_a, n.pair.face_b), (0, 1));
-    assert_fine_at_pickup(&scene, &n);
-    // At putdown the finger lands on the cube in front of the block.
-    assert_eq!(
-        hit_at(&scene, &n.pair, Phase::Putdown, &n.grasp, closed(&n.pair)).as_deref(),
-        Some("cube")
+    assert!(com_distance(&n.pair, &n.grasp) < 0.005, "{:?}", n.grasp);
+    assert!((n.grasp.theta - std::f64::consts::FRAC_PI_2).abs() < 0.05);
+    let obvious = plan(&free);
+    let fp = obvious.feature_pair.as_ref().unwrap();
+    assert_eq!((fp.face_a, fp.face_b), (0, 1));
+    let g0 = grasp_of(&obvious);
+    assert!(
+        same_grasp(&scene, &g0, &n.grasp),
+        "plan {g0:?}, naive {:?}",
+        n.grasp
     );
+
+    // With it: the obvious grasp is free at pickup, and at putdown the finger on the
+    // robot-facing face hits the low block; so does every grasp at the centroid, at every θ
+    // (among the part and the low block alone: some θ hit the table too).
+    assert_fine_at_pickup(&scene, &n);
+    assert_eq!(
+        hit_at(&scene, &n.pair, Phase::Putdown, &g0, closed(&n.pair)).as_deref(),
+        Some("low_block")
+    );
+    let com = n.pair.p_grasp_com;
+    let mut only_block = scene.clone();
+    only_block.obstacles.retain(|o| o.name == "low_block");
+    for k in 0..scene.resolution.theta_slices {
+        let theta = TAU * f64::from(k) / f64::from(scene.resolution.theta_slices);
+        let c = Config {
+            x: com.x,
+            y: com.y,
+            theta,
+        };
+        assert_eq!(
+            hit_at(&only_block, &n.pair, Phase::Putdown, &c, closed(&n.pair)).as_deref(),
+            Some("low_block"),
+            "θ = {theta}"
+        );
+    }
     let report = plan(&scene);
     assert_differs(&scene, &report, &n);
-    // Same faces, less stable point: higher on the faces, above the cube.
+    // Same faces, a less stable point: higher on the faces, the finger above the low block.
     let g = grasp_of(&report);
     let fp = report.feature_pair.as_ref().unwrap();
     assert_eq!((fp.face_a, fp.face_b), (0, 1));
     assert!(
-        n.pair.stability(glam::DVec2::new(g.x, g.y))
-            < n.pair.stability(glam::DVec2::new(n.grasp.x, n.grasp.y))
+        com_distance(&n.pair, &g) > com_distance(&n.pair, &g0) + 0.005,
+        "{g:?} vs {g0:?}"
     );
+    assert!(g.y > g0.y);
 }
 
+/// fig2, counterfactual: the gripper alone plans the obvious grasp (the most stable pair at its
+/// centre of mass, the slice the planner tries first); with the robot it is collision-free at
+/// both ends but has no IK solution at putdown, so the robot plans another grasp — the
+/// kinematic constraint steers the choice. With the putdown 14 cm closer to the robot, the
+/// obvious grasp is the robot's plan.
 #[test]
-fn fig2_obvious_grasp_has_no_ik_at_putdown() {
+fn fig2_counterfactual_the_far_putdown_steers_the_grasp() {
     let scene = Scene::load(scene_path("fig2-kinematics")).unwrap();
-    let n = naive(&scene);
-    assert_eq!((n.pair.face_a, n.pair.face_b), (0, 1));
-    assert_fine_at_pickup(&scene, &n);
-    // At putdown the hand points back at the robot: collision-free (the wedge stands on a
-    // pedestal narrower than itself, so the horizontal flange passes beside it), but no IK
-    // solution within the joint limits.
-    for opening in [closed(&n.pair), open(&scene, &n.pair)] {
-        assert_eq!(
-            hit_at(&scene, &n.pair, Phase::Putdown, &n.grasp, opening),
-            None
-        );
-    }
-    assert_eq!(ik_count(&scene, &n.pair, Phase::Putdown, &n.grasp), 0);
-    let pose = n.pair.frame.pose_world_gripper(
-        &scene.part.putdown.to_affine(),
-        n.grasp.x,
-        n.grasp.y,
-        n.grasp.theta,
+    let obvious = plan_gripper_only(&scene);
+    let pair = planned_pair(&scene, &obvious).clone();
+    assert_eq!((pair.face_a, pair.face_b), (0, 1));
+    assert_eq!(
+        (pair.face_a, pair.face_b),
+        (scene.feature_pairs[0].face_a, scene.feature_pairs[0].face_b)
     );
+    let g0 = grasp_of(&obvious);
+    assert!(com_distance(&pair, &g0) < 0.005, "{g0:?}");
+    for phase in Phase::ENDS {
+        for opening in [closed(&pair), open(&scene, &pair)] {
+            assert_eq!(hit_at(&scene, &pair, phase, &g0, opening), None);
+        }
+    }
+    assert!(ik_count(&scene, &pair, Phase::Pickup, &g0) > 0);
+    assert_eq!(ik_count(&scene, &pair, Phase::Putdown, &g0), 0);
+    // At putdown the flange points up and away from the robot, the fingertips down and back
+    // towards it.
+    let pose = pair
+        .frame
+        .pose_world_gripper(&scene.part.putdown.to_affine(), g0.x, g0.y, g0.theta);
     let fingertips = pose.transform_vector3(DVec3::Z);
     assert!(
-        fingertips.x < -0.9,
-        "the fingertips point back at the robot: {fingertips}"
+        fingertips.x < -0.5 && fingertips.z < -0.5,
+        "fingertips {fingertips}"
     );
     let report = plan(&scene);
+    let n = Naive {
+        pair: pair.clone(),
+        grasp: g0,
+    };
     assert_differs(&scene, &report, &n);
+
+    // The counterfactual: the wedge and its pedestal 14 cm closer to the robot.
+    let mut near = scene.clone();
+    near.part.putdown.translation[0] -= 0.14;
+    let pedestal = near
+        .obstacles
+        .iter_mut()
+        .find(|o| o.name == "pedestal")
+        .unwrap();
+    pedestal.pose_world_object.translation[0] -= 0.14;
+    let gripper_only = grasp_of(&plan_gripper_only(&near));
+    assert!(same_grasp(&near, &gripper_only, &g0), "{gripper_only:?}");
+    assert!(ik_count(&near, &pair, Phase::Putdown, &g0) > 0);
+    let report = plan(&near);
+    assert_eq!(planned_pair(&near, &report).face_a, 0);
+    let g = grasp_of(&report);
+    assert!(same_grasp(&near, &g, &g0), "plan {g:?}, obvious {g0:?}");
 }
 
+/// The gripper's boxes (fingers closed on the part) touch `obstacle` somewhere along the straight
+/// line of `length` metres from the grasp `c` at putdown in world direction `d` (exact, 0.5 mm
+/// steps; `obstacle` alone).
+fn set_down_line_hits(
+    scene: &Scene,
+    pair: &FeaturePair,
+    c: &Config,
+    d: DVec3,
+    length: f64,
+    obstacle: &str,
+) -> bool {
+    let mut alone = scene.clone();
+    alone.obstacles.retain(|o| o.name == obstacle);
+    assert_eq!(alone.obstacles.len(), 1);
+    let world = World::new(&alone, Phase::Holding).unwrap();
+    let pose = pair
+        .frame
+        .pose_world_gripper(&scene.part.putdown.to_affine(), c.x, c.y, c.theta);
+    let steps = (length / 0.0005).ceil() as u32;
+    (0..=steps).any(|k| {
+        let shift = DAffine3::from_translation(d * (length * f64::from(k) / f64::from(steps)));
+        GripperPart::ALL.iter().any(|&part| {
+            let b = scene.gripper.part_box(part, closed(pair));
+            world.box_hit(
+                &(shift * pose * DAffine3::from_translation(b.centre)),
+                b.half_extents,
+            ) == Some(obstacle)
+        })
+    })
+}
+
+/// The planner's 17 lift-off and set-down directions: straight up, then tilted 45° and 70° from
+/// the vertical at eight azimuths.
+fn lift_directions() -> Vec<DVec3> {
+    let mut out = vec![DVec3::Z];
+    for tilt in [45.0_f64, 70.0] {
+        for k in 0..8 {
+            let az = TAU * f64::from(k) / 8.0;
+            let t = tilt.to_radians();
+            out.push(DVec3::new(t.sin() * az.cos(), t.sin() * az.sin(), t.cos()));
+        }
+    }
+    out
+}
+
+/// fig3, counterfactual: the obvious grasp — the most stable pair at its centre of mass, the
+/// gripper horizontal — is free at both ends, but holding the block that way every straight
+/// set-down line onto the putdown post carries the gripper body into the bracket: the planner
+/// reports those grasps under motion failures (set-down) and plans the other pair. Without the
+/// bracket the obvious grasp is the plan.
 #[test]
-fn fig3_the_grasp_must_let_the_block_out_from_under_the_bracket() {
+fn fig3_counterfactual_the_bracket_blocks_setting_the_block_down_held_the_obvious_way() {
     let scene = Scene::load(scene_path("fig3-transit")).unwrap();
-    // The most stable pair (the ±x faces) is no option here: none of its grasps from above
-    // passes the pickup checks (the bracket hangs 1 cm from the -x face), and at putdown one
-    // of its faces lies on the table.
-    let report = plan(&scene);
-    let fp = report.feature_pair.as_ref().unwrap();
-    assert_eq!((fp.face_a, fp.face_b), (2, 3));
-    // Straight up from the putdown the held block would hit the bracket 1.5 cm above it: the
-    // complete plan lowers it in along a tilted line instead.
-    let set_down = report
+    let slice = TAU / f64::from(scene.resolution.theta_slices);
+    let off_pi = |c: &Config| (c.theta.rem_euclid(TAU) - std::f64::consts::PI).abs();
+    let mut free = scene.clone();
+    free.obstacles.retain(|o| o.name != "bracket");
+    assert_eq!(free.obstacles.len() + 1, scene.obstacles.len());
+
+    // Without the bracket: the obvious grasp is the plan, set down straight.
+    let obvious = plan(&free);
+    let pair = planned_pair(&free, &obvious).clone();
+    assert_eq!((pair.face_a, pair.face_b), (0, 1));
+    assert_eq!(
+        (pair.face_a, pair.face_b),
+        (scene.feature_pairs[0].face_a, scene.feature_pairs[0].face_b)
+    );
+    let g0 = grasp_of(&obvious);
+    assert!(com_distance(&pair, &g0) < 0.005, "{g0:?}");
+    assert!(off_pi(&g0) < 0.5 * slice, "{g0:?}");
+    let set_down = obvious
         .segments
         .iter()
         .find(|s| s.name == "set_down")
         .unwrap();
-    assert!(set_down.direction.unwrap()[2] < 0.99, "{set_down:?}");
+    assert_eq!(set_down.direction, Some([0.0, 0.0, 1.0]));
 
-    // With vertical lifts only, every grasp valid at both ends fails at the set-down, the held
-    // block hitting the bracket (the empty gripper and arm are free at that very
-    // configuration: the body named is the part): the planner tries the next grasps and
-    // reports each, then no plan with the stage.
-    let vertical = PlanOptions {
-        motion: MotionOptions {
-            tilted_lifts: false,
-            ..MotionOptions::default()
-        },
-        ..PlanOptions::default()
-    };
-    let report = plan_with(&scene, vertical).unwrap();
-    assert!(!report.feasible);
-    assert!(report.segments.is_empty());
+    // With the bracket: the obvious grasp is still free at both ends, closed and open, with
+    // IK at both ends; every set-down line of 3 cm hits the bracket with the gripper.
+    for phase in Phase::ENDS {
+        for opening in [closed(&pair), open(&scene, &pair)] {
+            assert_eq!(hit_at(&scene, &pair, phase, &g0, opening), None);
+        }
+        assert!(ik_count(&scene, &pair, phase, &g0) > 0);
+    }
+    let lift = MotionOptions::default().lift_m;
+    for d in lift_directions() {
+        assert!(
+            set_down_line_hits(&scene, &pair, &g0, d, lift, "bracket"),
+            "{d}"
+        );
+    }
+    // The planner tries the grasps of pair (0, 1) near the obvious one (its rasters, 2 mm
+    // cells, block the 180° slice itself at putdown, 5 mm under the bracket), each fails at
+    // the set-down on the bracket; it plans pair (2, 3).
+    let report = plan(&scene);
+    let fp = report.feature_pair.as_ref().unwrap();
+    assert_eq!((fp.face_a, fp.face_b), (2, 3));
     let failures: Vec<_> = report
         .motion_failures
         .iter()
-        .filter(|m| (m.face_a, m.face_b) == (2, 3))
+        .filter(|m| (m.face_a, m.face_b) == (0, 1))
         .collect();
-    assert!(failures.len() >= 2, "{:?}", report.motion_failures);
-    let distinct = failures
-        .iter()
-        .map(|m| {
-            (
-                m.grasp.x.to_bits(),
-                m.grasp.y.to_bits(),
-                m.grasp.theta.to_bits(),
-            )
-        })
-        .collect::<std::collections::BTreeSet<_>>();
-    assert_eq!(
-        distinct.len(),
-        failures.len(),
-        "each failure is another grasp"
-    );
+    assert!(!failures.is_empty());
     for m in &failures {
         assert_eq!(m.segment, "set_down", "{m:?}");
-        assert!(
-            m.reason.contains("held part `block` touches `bracket`"),
-            "{m:?}"
-        );
+        assert!(m.reason.contains("touches `bracket`"), "{m:?}");
+        let c = Config {
+            x: m.grasp.x,
+            y: m.grasp.y,
+            theta: m.grasp.theta,
+        };
+        assert!(com_distance(&pair, &c) < 0.005, "{m:?}");
+        assert!(off_pi(&c) < 1.5 * slice, "{m:?}");
+        for d in lift_directions() {
+            assert!(set_down_line_hits(&scene, &pair, &c, d, lift, "bracket"));
+        }
     }
-    let pair23 = scene
-        .feature_pairs
-        .iter()
-        .find(|p| (p.face_a, p.face_b) == (2, 3))
-        .unwrap();
-    assert_eq!(rejection(&report, pair23), Some(Stage::MotionFailed.name()));
+    assert_eq!(rejection(&report, &pair), Some(Stage::MotionFailed.name()));
+    // The plan's grasp sets the block down without touching the bracket.
+    let planned = planned_pair(&scene, &report);
+    let g = grasp_of(&report);
+    assert!(!set_down_line_hits(
+        &scene,
+        planned,
+        &g,
+        DVec3::Z,
+        lift,
+        "bracket"
+    ));
+
     // The attempt budget bounds the work: past it, verified grasps are reported as not
     // attempted.
-    let mut budget = vertical;
+    let mut budget = PlanOptions::default();
     budget.motion.max_attempts = 2;
     let limited = plan_with(&scene, budget).unwrap();
+    assert!(!limited.feasible);
     let segments: Vec<&str> = limited.motion_failures.iter().map(|m| m.segment).collect();
-    assert_eq!(segments.len(), report.motion_failures.len());
+    assert!(segments.len() > 2, "{segments:?}");
     assert_eq!(segments[..2], ["set_down", "set_down"]);
     assert!(
         segments[2..].iter().all(|s| *s == "not_attempted"),
         "{segments:?}"
-    );
-    // Holding the part changes the answer: 2.5 cm above the first failed grasp at putdown the
-    // empty gripper (closed, among the same solids) and the arm are free, the held block is not.
-    let m = failures[0];
-    let a = arm();
-    let base = scene.robot.base.to_affine();
-    let pose_world_gripper = pair23.frame.pose_world_gripper(
-        &scene.part.putdown.to_affine(),
-        m.grasp.x,
-        m.grasp.y,
-        m.grasp.theta,
-    );
-    let pose_gripper_part = pair23
-        .frame
-        .pose_world_gripper(
-            &scene.part.pickup.to_affine(),
-            m.grasp.x,
-            m.grasp.y,
-            m.grasp.theta,
-        )
-        .inverse()
-        * scene.part.pickup.to_affine();
-    let solids = World::new(&scene, Phase::Holding).unwrap();
-    let empty = CollisionModel::new(&a.robot, base, &solids)
-        .unwrap()
-        .with_gripper(&scene.gripper, closed(pair23))
-        .unwrap();
-    let holding = empty
-        .clone()
-        .with_held_part(
-            "block",
-            &scene.part.solid,
-            scene.gripper.pose_flange_gripper(),
-            pose_gripper_part,
-        )
-        .unwrap();
-    let up = DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.025)) * pose_world_gripper;
-    let sols = a
-        .robot
-        .ik_tool(&(base.inverse() * up), &scene.gripper.pose_flange_gripper());
-    assert!(!sols.is_empty());
-    assert!(sols.iter().any(|s| {
-        empty.collision(&s.q).is_none()
-            && holding
-                .collision(&s.q)
-                .is_some_and(|c| c.obstacle == "bracket")
-    }));
-
-    // The failure the paper points at: tipping the block over its lower near edge from the
-    // pickup to the putdown pose sweeps it through the bracket, while neither end touches it.
-    let mut only_bracket = scene.clone();
-    only_bracket.obstacles.retain(|o| o.name == "bracket");
-    assert_eq!(only_bracket.obstacles.len(), 1);
-    only_bracket.part.pickup = Pose {
-        translation: [5.0, 5.0, 5.0],
-        ..Pose::default()
-    };
-    let world = World::new(&only_bracket, Phase::Pickup).unwrap();
-    let (lo, hi) = scene.part.solid.aabb();
-    let half = 0.5 * (hi - lo);
-    let centre = 0.5 * (hi + lo);
-    let edge = DVec3::new(0.485, 0.0, -0.4);
-    let tipped = |phi: f64| {
-        DAffine3::from_translation(edge)
-            * DAffine3::from_rotation_y(phi)
-            * DAffine3::from_translation(-edge)
-            * scene.part.pickup.to_affine()
-    };
-    let end = tipped(-std::f64::consts::FRAC_PI_2);
-    let put = scene.part.putdown.to_affine();
-    assert!(
-        end.abs_diff_eq(put, 1e-9),
-        "the tipping ends at the putdown pose"
-    );
-    let hit_at = |phi: f64| {
-        world
-            .box_hit(&(tipped(phi) * DAffine3::from_translation(centre)), half)
-            .is_some()
-    };
-    assert!(!hit_at(0.0));
-    assert!(!hit_at(-std::f64::consts::FRAC_PI_2));
-    let hits = (1..90)
-        .filter(|d| hit_at(-f64::from(*d).to_radians()))
-        .count();
-    assert!(
-        hits > 5,
-        "the swept block hits the bracket at {hits} of 89 angles"
     );
 }
 
@@ -623,25 +699,128 @@ fn fig4_obvious_grasp_cannot_open_to_depart_at_putdown() {
     );
 }
 
+/// The fixtures' PUMA with joint 3's lower limit (the elbow) widened from -3.927 to -4.6 rad,
+/// and a small orientation-range table for it.
+fn wide_elbow_arm() -> &'static Arm {
+    static ARM: OnceLock<Arm> = OnceLock::new();
+    ARM.get_or_init(|| {
+        let robots = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/robots/");
+        let urdf = std::fs::read_to_string(format!("{robots}puma560.urdf")).unwrap();
+        let limit = r#"<limit lower="-3.9269908169872414" upper="0.7853981633974483""#;
+        assert_eq!(urdf.matches(limit).count(), 1);
+        let urdf = urdf.replace(limit, r#"<limit lower="-4.6" upper="0.7853981633974483""#);
+        let opw = std::fs::read_to_string(format!("{robots}puma560.opw.ron")).unwrap();
+        let robot = Robot::from_urdf_str(&urdf, "puma560-wide-elbow.urdf", &opw, "puma560.opw.ron")
+            .unwrap();
+        assert_eq!(robot.joint_limits().lower[2], -4.6);
+        let scene = Scene::load(scene_path("fig5-joint-limits")).unwrap();
+        let tool = ToolSpec {
+            name: "scenario-test".to_string(),
+            fingerprint: scene.gripper.fingerprint(),
+            source: "fixtures/grippers/parallel-jaw.ron".to_string(),
+            pose_flange_gripper: scene.gripper.pose_flange_gripper(),
+        };
+        let settings = TableSettings {
+            cell: 0.2,
+            normals: 24,
+            theta_bins: 8,
+            refine: 0,
+        };
+        let table = Table::build(&robot, &tool, &settings, |_| {}).unwrap();
+        Arm { robot, table }
+    })
+}
+
+/// IK solutions of `robot` for the gripper at `c` at putdown, moved `back` metres along its
+/// approach axis towards the flange (the straight departure).
+fn ik_at_putdown(
+    robot: &Robot,
+    scene: &Scene,
+    pair: &FeaturePair,
+    c: &Config,
+    back: f64,
+) -> Vec<handey_kinematics::IkSolution> {
+    let pose = pair
+        .frame
+        .pose_world_gripper(&scene.part.putdown.to_affine(), c.x, c.y, c.theta)
+        * DAffine3::from_translation(DVec3::new(0.0, 0.0, -back));
+    let base = scene.robot.base.to_affine();
+    robot.ik_tool(
+        &(base.inverse() * pose),
+        &scene.gripper.pose_flange_gripper(),
+    )
+}
+
+/// fig5, counterfactual: the obvious grasp (the most stable pair from above, the gripper-only
+/// plan) is collision-free at both ends and reachable at putdown, the elbow (joint 3) within
+/// 0.01 rad of its lower limit; its straight departure (up, along the approach axis) leaves the
+/// joint range within 5 mm. The planner plans another grasp; with the elbow's limit widened
+/// (the same URDF, joint 3 down to -4.6 rad) the obvious grasp is the plan, departing straight
+/// up with the elbow beyond the PUMA's limit.
 #[test]
-fn fig5_obvious_grasp_is_out_of_the_joint_limits_at_putdown() {
+fn fig5_counterfactual_the_elbow_limit_leaves_no_departure() {
     let scene = Scene::load(scene_path("fig5-joint-limits")).unwrap();
-    let n = naive(&scene);
-    assert_eq!((n.pair.face_a, n.pair.face_b), (0, 1));
-    assert_fine_at_pickup(&scene, &n);
-    for opening in [closed(&n.pair), open(&scene, &n.pair)] {
-        assert_eq!(
-            hit_at(&scene, &n.pair, Phase::Putdown, &n.grasp, opening),
-            None
-        );
-    }
-    assert_eq!(ik_count(&scene, &n.pair, Phase::Putdown, &n.grasp), 0);
-    let report = plan(&scene);
-    assert_differs(&scene, &report, &n);
-    assert_eq!(
-        rejection(&report, &n.pair),
-        Some(Stage::KinematicallyInfeasibleAtPutdown.name())
+    let real = &arm().robot;
+    let elbow_min = real.joint_limits().lower[2];
+    let obvious = plan_gripper_only(&scene);
+    let pair = planned_pair(&scene, &obvious).clone();
+    assert_eq!((pair.face_a, pair.face_b), (0, 1));
+    let g0 = grasp_of(&obvious);
+    assert!(
+        (g0.theta - std::f64::consts::FRAC_PI_2).abs() < 0.05,
+        "{g0:?}"
     );
+    for phase in Phase::ENDS {
+        for opening in [closed(&pair), open(&scene, &pair)] {
+            assert_eq!(hit_at(&scene, &pair, phase, &g0, opening), None);
+        }
+    }
+    assert!(ik_count(&scene, &pair, Phase::Pickup, &g0) > 0);
+    // Reachable at putdown, the elbow at its limit.
+    let at_grasp = ik_at_putdown(real, &scene, &pair, &g0, 0.0);
+    assert!(!at_grasp.is_empty());
+    assert!(
+        at_grasp
+            .iter()
+            .all(|s| s.q[2] - elbow_min < 0.01 && s.q[2] >= elbow_min),
+        "{at_grasp:?}"
+    );
+    // The straight departure: no IK within the limits from 5 mm on; with the wider elbow
+    // limit, IK all the way (3 cm), the elbow beyond the PUMA's limit.
+    let wide = wide_elbow_arm();
+    for k in 5..=30 {
+        let back = 0.001 * f64::from(k);
+        assert!(
+            ik_at_putdown(real, &scene, &pair, &g0, back).is_empty(),
+            "{back}"
+        );
+        let sols = ik_at_putdown(&wide.robot, &scene, &pair, &g0, back);
+        assert!(sols.iter().any(|s| s.q[2] < elbow_min), "{back}: {sols:?}");
+    }
+    let report = plan(&scene);
+    let n = Naive {
+        pair: pair.clone(),
+        grasp: g0,
+    };
+    assert_differs(&scene, &report, &n);
+
+    // The counterfactual: the same scene, the elbow's limit widened.
+    let inputs = ArmInputs {
+        robot: &wide.robot,
+        table: Some(&wide.table),
+        arm_collisions: true,
+    };
+    let options = PlanOptions {
+        complete_motion: false,
+        ..PlanOptions::default()
+    };
+    let outcome = Planner::new(&scene, Some(inputs), options).plan().unwrap();
+    let widened = PlanReport::new(&scene, &outcome);
+    assert!(widened.feasible, "{:?}", widened.rejected);
+    assert!(widened.verification.as_ref().unwrap().passed);
+    assert_eq!(planned_pair(&scene, &widened).face_a, 0);
+    let g = grasp_of(&widened);
+    assert!(same_grasp(&scene, &g, &g0), "plan {g:?}, obvious {g0:?}");
 }
 
 #[test]
@@ -661,11 +840,39 @@ fn fig6_sample_has_a_verified_complete_plan() {
     );
 }
 
-/// fig5's rejection names the binding constraint (diagnose.rs): the obvious pair fails at
-/// putdown on a joint limit, and the message says which joint.
+/// A rejection names the binding constraint (diagnose.rs): fig5's T set down on a 30 cm block
+/// close to the robot (x in [0.25, 0.37], top at z = -0.1) instead of the table, where every
+/// grasp of the obvious pair is out of the joint limits at putdown; the message says which
+/// joint.
 #[test]
-fn fig5_rejection_names_the_joint_limit() {
-    let scene = Scene::load(scene_path("fig5-joint-limits")).unwrap();
+fn fig5_on_a_block_the_rejection_names_the_joint_limit() {
+    let path = scene_path("fig5-joint-limits");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let put = "putdown: (translation: (0.275, 0.0, -0.4),";
+    let table = "pose: (translation: (0.55, 0.0, -0.425))),";
+    let base = "base: (translation: (0.0, 0.0, -0.6718)),";
+    for s in [put, table, base] {
+        assert_eq!(text.matches(s).count(), 1, "{s}");
+    }
+    let text = text
+        .replace(put, "putdown: (translation: (0.29, 0.0, -0.1),")
+        .replace(
+            table,
+            &format!(
+                "{table}\n(name: \"large_block\", shape: Box(size: (0.12, 0.2, 0.3)), \
+                 pose: (translation: (0.31, 0.0, -0.25))),"
+            ),
+        )
+        // The zero configuration would put link 2 through the block: joint 1 turned away.
+        .replace(
+            base,
+            &format!(
+                "{base} start: Some((-1.2, 0.0, 0.0, 0.0, 0.0, 0.0)), \
+                 final: Some((-1.2, 0.0, 0.0, 0.0, 0.0, 0.0)),"
+            ),
+        );
+    let scene = Scene::from_str(&text, std::path::Path::new(&path)).unwrap();
+    assert_eq!(scene.obstacles.len(), 2);
     let report = plan_with(
         &scene,
         PlanOptions {
@@ -758,9 +965,10 @@ fn a_part_overlapping_an_obstacle_at_rest_is_its_own_error() {
     };
     // The fixture as it is: the part touches the table at both ends and plans.
     assert!(plan(&text).unwrap().plan.is_some());
-    // The cube 5 mm into the block at putdown.
-    let cube = "pose: (translation: (0.461, -0.15, -0.388))";
-    let e = plan(&text.replace(cube, "pose: (translation: (0.47, -0.15, -0.388))")).unwrap_err();
+    // The low block 5 mm into the trapezoid at putdown.
+    let block = "pose: (translation: (0.461, -0.15, -0.394))";
+    assert!(text.contains(block));
+    let e = plan(&text.replace(block, "pose: (translation: (0.47, -0.15, -0.394))")).unwrap_err();
     match &e {
         PlannerError::PartOverlapsObstacle {
             phase,
@@ -770,7 +978,7 @@ fn a_part_overlapping_an_obstacle_at_rest_is_its_own_error() {
         } => {
             assert_eq!(
                 (*phase, part.as_str(), obstacle.as_str(), how.as_str()),
-                (Phase::Putdown, "trapezoid", "cube", "by 5.000 mm")
+                (Phase::Putdown, "trapezoid", "low_block", "by 5.000 mm")
             );
         }
         other => panic!("{other}"),
@@ -778,7 +986,7 @@ fn a_part_overlapping_an_obstacle_at_rest_is_its_own_error() {
     assert!(e.is_bad_input());
     let message = e.to_string();
     assert!(
-        message.contains("at putdown the part 'trapezoid' overlaps the obstacle 'cube'")
+        message.contains("at putdown the part 'trapezoid' overlaps the obstacle 'low_block'")
             && message.contains("move the part's putdown pose or the obstacle"),
         "{message}"
     );

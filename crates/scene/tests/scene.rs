@@ -115,7 +115,7 @@ mod fixtures_load {
     fn fixture_feature_pairs() {
         let s = load("fig1-stability.ron");
         assert_eq!(pairs_of(&s.feature_pairs), [(0, 1), (2, 4)]);
-        assert!((s.feature_pairs[0].overlap_area - 0.5 * (0.06 + 0.03) * 0.05).abs() < 1e-12);
+        assert!((s.feature_pairs[0].overlap_area - 0.5 * (0.05 + 0.025) * 0.032).abs() < 1e-12);
         // The trapezoid's slanted sides against the opposite bottom edges, after the face pairs.
         assert_eq!(
             point_pairs_of(&s.feature_pairs),
@@ -182,7 +182,7 @@ mod fixtures_load {
     }
 
     #[test]
-    fn fig3_bracket_is_in_the_swept_region_only() {
+    fn fig3_bracket_clears_the_block_and_hangs_just_above_the_obvious_grasp() {
         let s = load("fig3-transit.ron");
         let bracket = s.obstacles.iter().find(|o| o.name == "bracket").unwrap();
         let pb = bracket.pose_world_object.to_affine();
@@ -191,31 +191,29 @@ mod fixtures_load {
         let put = s.part.putdown.to_affine();
         assert!(!intersects(part, &pick, &bracket.solid, &pb));
         assert!(!intersects(part, &put, &bracket.solid, &pb));
-        // The putdown is the pickup rotated by -90° about y through the edge (0.485, y, -0.4).
-        let edge = DVec3::new(0.485, 0.0, -0.4);
-        let about_edge = |angle: f64| {
-            DAffine3::from_translation(edge)
-                * DAffine3::from_rotation_y(angle)
-                * DAffine3::from_translation(-edge)
-                * pick
-        };
-        let p = DVec3::new(0.01, 0.005, -0.02);
-        assert!(
-            (about_edge(-FRAC_PI_2).transform_point3(p) - put.transform_point3(p)).length() < 1e-12
+        // Turned upside down on the way: the block's +z face points down at putdown.
+        let up = put.transform_vector3(DVec3::Z);
+        assert!((up + DVec3::Z).length() < 1e-12);
+        // The obvious grasp (pair (0, 1) 4 mm from the centre of mass, gripper horizontal: the
+        // plan without the bracket) is free at both ends, closed and open; raised by 1 cm the
+        // gripper body meets the bracket. 4 mm further in, the flange already touches it.
+        let p = s.feature_pairs.first().unwrap();
+        assert_eq!((p.face_a, p.face_b), (0, 1));
+        let (x, y, theta) = (-0.004, -0.001, std::f64::consts::PI);
+        for opening in [p.distance, s.gripper.approach_opening(p.distance)] {
+            for w_o in [pick, put] {
+                let hit = gripper_hit(&s, p, &w_o, x, y, theta, opening);
+                assert_eq!(hit, None, "opening {opening}");
+            }
+        }
+        let raised = DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.01)) * put;
+        assert_eq!(
+            gripper_hit(&s, p, &raised, x, y, theta, p.distance),
+            Some((GripperPart::Body, "bracket".to_string()))
         );
-        let hit = (1..9)
-            .filter(|k| {
-                intersects(
-                    part,
-                    &about_edge(-FRAC_PI_2 * f64::from(*k) / 9.0),
-                    &bracket.solid,
-                    &pb,
-                )
-            })
-            .count();
-        assert!(
-            hit >= 2,
-            "the tipping block meets the bracket in {hit} of 8 intermediate poses"
+        assert_eq!(
+            gripper_hit(&s, p, &put, 0.0, y, theta, p.distance),
+            Some((GripperPart::Flange, "bracket".to_string()))
         );
     }
 
@@ -230,41 +228,51 @@ mod fixtures_load {
         theta: f64,
         opening: f64,
     ) -> bool {
+        gripper_hit(s, pair, w_o, x, y, theta, opening).is_some()
+    }
+
+    /// The first gripper part and obstacle that touch, as [`gripper_collides`].
+    fn gripper_hit(
+        s: &Scene,
+        pair: &FeaturePair,
+        w_o: &DAffine3,
+        x: f64,
+        y: f64,
+        theta: f64,
+        opening: f64,
+    ) -> Option<(GripperPart, String)> {
         let w_g = pair.frame.pose_world_gripper(w_o, x, y, theta);
-        GripperPart::ALL.iter().any(|&part| {
+        GripperPart::ALL.iter().find_map(|&part| {
             let b = s.gripper.part_box(part, opening);
             let solid =
                 Polyhedron::cuboid((2.0 * b.half_extents).to_array(), Path::new("g"), "g").unwrap();
             let pose = w_g * DAffine3::from_translation(b.centre);
             s.obstacles
                 .iter()
-                .any(|o| intersects(&solid, &pose, &o.solid, &o.pose_world_object.to_affine()))
+                .find(|o| intersects(&solid, &pose, &o.solid, &o.pose_world_object.to_affine()))
+                .map(|o| (part, o.name.clone()))
         })
     }
 
     #[test]
-    fn fig3_tilted_grasp_is_collision_free_at_both_ends() {
+    fn fig3_the_other_pair_is_free_at_both_ends_and_raised_at_putdown() {
         let s = load("fig3-transit.ron");
-        let pair = s
-            .feature_pairs
-            .iter()
-            .find(|p| (p.face_a, p.face_b) == (2, 3))
-            .unwrap();
+        let p = pair(&s, 2, 3);
         let pick = s.part.pickup.to_affine();
         let put = s.part.putdown.to_affine();
-        let open = s.gripper.approach_opening(pair.distance);
-        let theta = std::f64::consts::FRAC_PI_4;
-        // A grasp point near the block's upper outer corner (u = object x, v = object z).
-        let (x, y) = (0.012, 0.02);
-        assert!(pair.overlap_distance(DVec2::new(x, y)) < s.gripper.inscribed_radius());
-        for opening in [pair.distance, open] {
-            assert!(!gripper_collides(&s, pair, &pick, x, y, theta, opening));
-            assert!(!gripper_collides(&s, pair, &put, x, y, theta, opening));
+        let theta = std::f64::consts::PI;
+        for opening in [p.distance, s.gripper.approach_opening(p.distance)] {
+            for w_o in [pick, put] {
+                let hit = gripper_hit(&s, p, &w_o, -0.005, 0.0, theta, opening);
+                assert_eq!(hit, None, "opening {opening}");
+            }
         }
-        // Straight from above at the same point the gripper is clear at pickup too; a grasp
-        // near the face's lower edge at putdown puts the tilted fingertips into the table.
-        assert!(!gripper_collides(&s, pair, &pick, x, y, FRAC_PI_2, open));
-        assert!(gripper_collides(&s, pair, &put, -0.006, 0.0, theta, open));
+        // Closed on the block, raised 3 cm straight up from the putdown: still free.
+        let raised = DAffine3::from_translation(DVec3::new(0.0, 0.0, 0.03)) * put;
+        assert_eq!(
+            gripper_hit(&s, p, &raised, -0.005, 0.0, theta, p.distance),
+            None
+        );
     }
 
     fn thetas() -> impl Iterator<Item = f64> {
@@ -290,16 +298,13 @@ mod fixtures_load {
                 "θ {theta}"
             );
         }
-        // 2.3 cm above the centroid (object z ≈ 0.045), horizontal: free at both ends.
-        let (x, y) = (0.0, 0.023);
+        // 9 mm above the centroid, nearly horizontal (163°, tilted up), the finger above the
+        // low block: free at both ends.
+        let (x, y, theta) = (-0.006, 0.009, 163f64.to_radians());
         assert!(p.overlap_contains(DVec2::new(x, y)));
         for opening in [closed, s.gripper.approach_opening(closed)] {
-            assert!(!gripper_collides(&s, p, &pick, x, y, 0.0, opening));
-            assert!(!gripper_collides(&s, p, &put, x, y, 0.0, opening));
-        }
-        // From above at that height the fingertips stay above the cube's top: also free.
-        for opening in [closed, s.gripper.approach_opening(closed)] {
-            assert!(!gripper_collides(&s, p, &put, x, y, FRAC_PI_2, opening));
+            assert!(!gripper_collides(&s, p, &pick, x, y, theta, opening));
+            assert!(!gripper_collides(&s, p, &put, x, y, theta, opening));
         }
         assert!(p.stability(DVec2::new(x, y)) < p.stability(DVec2::ZERO));
     }
@@ -427,25 +432,27 @@ mod fixtures_load {
     }
 
     #[test]
-    fn fig1_cube_blocks_the_centroid_grasp_but_not_the_top() {
-        // Geometry check of the fixture's premise: at putdown the cube lies within the finger's
-        // thickness of the robot-facing trapezoid face, below object z = 0.03.
+    fn fig1_low_block_blocks_the_centroid_grasp_but_not_the_top() {
+        // Geometry check of the fixture's premise: at putdown the low block lies within the
+        // finger's thickness of the robot-facing trapezoid face, and the finger's inscribed
+        // circle around the centroid reaches below its top.
         let s = load("fig1-stability.ron");
         let pair = &s.feature_pairs[0];
-        let cube = s.obstacles.iter().find(|o| o.name == "cube").unwrap();
+        let block = s.obstacles.iter().find(|o| o.name == "low_block").unwrap();
         let w_o = s.part.putdown.to_affine();
         // Face 1 (+y in the object) faces the robot (world -x) after the 90° yaw.
         let n_world = w_o.transform_vector3(s.part.solid.face_normal(1).unwrap());
         assert!((n_world - DVec3::NEG_X).length() < 1e-12);
-        let (lo, hi) = cube.solid.aabb();
-        let cube_max_x = cube.pose_world_object.translation()[0] + hi.x;
+        let (lo, hi) = block.solid.aabb();
+        let block_max_x = block.pose_world_object.translation()[0] + hi.x;
         let face_x = 0.5 - 0.02;
-        assert!(face_x - cube_max_x < gripper().finger.thickness);
-        assert!(cube.pose_world_object.translation()[2] + lo.z <= -0.4 + 1e-12);
-        // The most stable grasp point (projected centre of mass) is below the cube's top.
+        assert!(face_x - block_max_x < gripper().finger.thickness);
+        assert!(block.pose_world_object.translation()[2] + lo.z <= -0.4 + 1e-12);
         let com_world = w_o.transform_point3(s.part.solid.centre_of_mass());
-        let cube_top = cube.pose_world_object.translation()[2] + hi.z;
-        assert!(com_world.z < cube_top);
+        let block_top = block.pose_world_object.translation()[2] + hi.z;
+        assert!(com_world.z - s.gripper.inscribed_radius() < block_top);
+        // The trapezoid's top is above the low block's by more than the finger's width.
+        assert!(w_o.translation.z + 0.032 - block_top > gripper().finger.width);
         assert!(pair.overlap_contains(DVec2::ZERO));
     }
 }
