@@ -231,14 +231,14 @@ mod tests {
         );
     }
 
-    /// fig1-stability with the cube's pose replaced.
+    /// fig1-stability with the low block's pose replaced.
     fn fig1_with_cube_at(translation: &str) -> handey_scene::Scene {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../fixtures/scenes/fig1-stability.ron"
         );
         let text = std::fs::read_to_string(path).unwrap();
-        let cube = "pose: (translation: (0.461, -0.15, -0.388))";
+        let cube = "pose: (translation: (0.461, -0.15, -0.394))";
         assert!(text.contains(cube));
         let text = text.replace(cube, &format!("pose: (translation: {translation})"));
         handey_scene::Scene::from_str(&text, Path::new(path)).unwrap()
@@ -249,7 +249,7 @@ mod tests {
     /// penetration depth.
     #[test]
     fn a_part_inside_an_obstacle_is_told_from_one_resting_on_the_table() {
-        let scene = fig1_with_cube_at("(0.461, -0.15, -0.388)");
+        let scene = fig1_with_cube_at("(0.461, -0.15, -0.394)");
         let worlds = Worlds::new(&scene).unwrap();
         for p in Placement::ENDS {
             assert!(worlds.at(p).part_interpenetration().is_none(), "{p}");
@@ -261,7 +261,7 @@ mod tests {
                 .is_none()
         );
         // The cube 1 mm from the block's face (x = 0.48): still apart.
-        let apart = Worlds::new(&fig1_with_cube_at("(0.464, -0.15, -0.388)")).unwrap();
+        let apart = Worlds::new(&fig1_with_cube_at("(0.464, -0.15, -0.394)")).unwrap();
         assert!(
             apart
                 .at(Placement::Putdown)
@@ -269,7 +269,7 @@ mod tests {
                 .is_none()
         );
         // The cube's face on the block's face exactly: touching.
-        let touching = Worlds::new(&fig1_with_cube_at("(0.465, -0.15, -0.388)")).unwrap();
+        let touching = Worlds::new(&fig1_with_cube_at("(0.465, -0.15, -0.394)")).unwrap();
         assert!(
             touching
                 .at(Placement::Putdown)
@@ -277,7 +277,7 @@ mod tests {
                 .is_none()
         );
         // 5 mm into the block: reported at putdown, 5 mm deep (the shallowest way out).
-        let scene = fig1_with_cube_at("(0.47, -0.15, -0.388)");
+        let scene = fig1_with_cube_at("(0.47, -0.15, -0.394)");
         let worlds = Worlds::new(&scene).unwrap();
         assert!(
             worlds
@@ -289,7 +289,7 @@ mod tests {
             .at(Placement::Putdown)
             .part_interpenetration()
             .unwrap();
-        assert_eq!(obstacle.name(), "cube");
+        assert_eq!(obstacle.name(), "low_block");
         match how {
             Interpenetration::Depth(d) => assert!((d - 0.005).abs() < 1e-7, "{d}"),
             other => panic!("{other:?}"),
@@ -307,9 +307,9 @@ mod tests {
             "/../../fixtures/scenes/fig1-stability.ron"
         ))
         .unwrap()
-        .replace("(0.461, -0.15, -0.388)", "(0.5, -0.15, -0.38)")
+        .replace("(0.461, -0.15, -0.394)", "(0.5, -0.15, -0.384)")
         .replace(
-            "Box(size: (0.03, 0.03, 0.024))",
+            "Box(size: (0.03, 0.03, 0.012))",
             "Box(size: (0.005, 0.005, 0.005))",
         );
         let path = concat!(
@@ -319,14 +319,14 @@ mod tests {
         let scene = handey_scene::Scene::from_str(&text, Path::new(path)).unwrap();
         let worlds = Worlds::new(&scene).unwrap();
         // Convex solids: parry measures the depth even when one contains the other (the
-        // cube's way out of the block, 20 mm + half its side, along x).
+        // cube's way out of the trapezoid, 16 mm + half its side, along z).
         let (obstacle, how) = worlds
             .at(Placement::Putdown)
             .part_interpenetration()
             .unwrap();
-        assert_eq!(obstacle.name(), "cube");
+        assert_eq!(obstacle.name(), "low_block");
         match how {
-            Interpenetration::Depth(d) => assert!((d - 0.0225).abs() < 1e-7, "{d}"),
+            Interpenetration::Depth(d) => assert!((d - 0.0185).abs() < 1e-7, "{d}"),
             other => panic!("{other:?}"),
         }
         // The L mesh around a small cube in its corner block.
