@@ -207,3 +207,43 @@ fn a_ur5_grasp_plan_is_the_same_twice() {
     };
     assert_eq!(strip(&a), strip(&b));
 }
+
+/// Without a wrist centre nothing is proven reachable by a raster: every unit of every slice,
+/// branch and phase is left unsure (forbidden), so that only the exact probes decide.
+#[test]
+fn arms_without_a_wrist_centre_leave_every_kinematic_unit_to_the_exact_probes() {
+    use handey_planner::testing::{GraspPlaneConstraints, RobotConstraints};
+    use handey_scanline::Region;
+    for name in ["ur5-fig6", "panda-fig6"] {
+        let (scene, robot) = load(name);
+        let pair = &scene.feature_pairs[0];
+        let projection = handey_projection::project(&scene, pair).unwrap();
+        let frame = projection.frame;
+        let poses = [
+            scene.part.pickup.to_affine(),
+            scene.part.putdown.to_affine(),
+        ]
+        .map(|p| p * pair.frame.pose_object_grasp);
+        let arm = ArmInputs {
+            robot: &robot,
+            table: None,
+            arm_collisions: true,
+        };
+        let n = scene.resolution.theta_slices as usize;
+        let mut c = RobotConstraints::new(&scene, &arm, &projection, poses, n, None);
+        let mask = Region::rect(frame.width, frame.height, 3, 4, 40, 30);
+        for phase in Phase::ENDS {
+            for k in [0, n / 3, n - 1] {
+                for b in 0..c.branches() {
+                    let f = c.kinematic_within(phase, k, b, &mask).unwrap().unwrap();
+                    assert_eq!(f, mask, "{name} {phase:?} slice {k} branch {b}");
+                    let one = c.kinematic_branch_within(phase, k, b, &mask).unwrap();
+                    assert_eq!(one, mask);
+                }
+            }
+        }
+        let stats = c.kinematic_stats();
+        assert_eq!(stats.units, stats.unsure_units);
+        assert_eq!(stats.units, 2 * 3 * 8 * mask.area());
+    }
+}
