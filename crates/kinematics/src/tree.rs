@@ -238,10 +238,24 @@ impl<'a> Tree<'a> {
                 .copied()
                 .filter(|&j| role(self.joint(j)) == JointRole::Fixed)
                 .collect();
-            match fixed.as_slice() {
-                [j] => tip = self.child_of[*j],
+            // Side bodies (a leaf link with geometry, e.g. Franka's self-collision capsules
+            // `panda_link7_sc`) do not branch the run: a flange is a bare frame or leads on.
+            let frames: Vec<usize> = fixed
+                .iter()
+                .copied()
+                .filter(|&j| !self.is_side_body(self.child_of[j]))
+                .collect();
+            match (fixed.as_slice(), frames.as_slice()) {
+                ([j], _) | (_, [j]) => tip = self.child_of[*j],
                 _ => return tip,
             }
         }
+    }
+
+    /// Whether `link` is a leaf with collision or visual geometry (a body hung on its parent,
+    /// not a frame the chain can end at).
+    fn is_side_body(&self, link: usize) -> bool {
+        let l = &self.robot.links[link];
+        self.children[link].is_empty() && (!l.collision.is_empty() || !l.visual.is_empty())
     }
 }

@@ -1288,6 +1288,34 @@ mod panda_robot {
     }
 
     #[test]
+    fn a_side_body_on_link_7_does_not_end_the_chain_there() {
+        // As in Franka's URDF: a self-collision capsule hung on panda_link7 beside the flange.
+        let text = std::fs::read_to_string(urdf()).unwrap().replace(
+            "  <link name=\"panda_link8\"/>",
+            r#"  <link name="panda_link8"/>
+  <link name="panda_link7_sc"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <joint name="panda_link7_sc_joint" type="fixed"><parent link="panda_link7"/><child link="panda_link7_sc"/></joint>"#,
+        );
+        assert!(text.contains("panda_link7_sc_joint"));
+        let chain = Chain::from_urdf_str_with(
+            &text,
+            "panda-with-capsule.urdf",
+            None,
+            &UrdfOptions {
+                lock: Some(JointLock {
+                    joint: None,
+                    value: 0.0,
+                }),
+                ..UrdfOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(chain.tip_link(), "panda_link8");
+        // The capsule is folded into link 6 with link 7 (joint 7 locked).
+        assert_eq!(chain.link_collision_shapes()[6].len(), 3);
+    }
+
+    #[test]
     fn a_lock_outside_joint_7s_limits_or_on_six_joints_is_refused() {
         let err = panda_at(Some(3.0)).unwrap_err();
         assert!(err.to_string().contains("outside its limits"), "{err}");
