@@ -67,37 +67,43 @@ pub(crate) fn row_is_full(row: &[u64], width: u32) -> bool {
     rest == 0 || row[full_words] & ((1u64 << rest) - 1) == (1u64 << rest) - 1
 }
 
-/// Appends the runs of a bit row.
-pub(crate) fn bits_to_runs(row: &[u64], w: &mut RowWriter) {
-    let mut start: Option<usize> = None;
-    for (k, &word) in row.iter().enumerate() {
-        let base = k * 64;
-        let x = word;
-        let mut pos = 0usize; // bits of this word already consumed
-        while pos < 64 {
-            match start {
-                None => {
-                    let z = (x >> pos).trailing_zeros() as usize;
-                    if pos + z >= 64 {
-                        break;
-                    }
-                    pos += z;
-                    start = Some(base + pos);
-                }
-                Some(s) => {
-                    let o = ((!x) >> pos).trailing_zeros() as usize;
-                    if pos + o >= 64 {
-                        break;
-                    }
-                    pos += o;
-                    w.push_sorted(s as i32, (base + pos) as i32);
-                    start = None;
-                }
-            }
+/// Appends the cells where runs of a bit row start or end (start, end, start, …; a run still
+/// open at the last bit is left open).
+#[inline]
+pub(crate) fn bit_row_edges(row: &[u64], edges: &mut Vec<i32>) {
+    let mut carry = 0u64;
+    for (k, &x) in row.iter().enumerate() {
+        let mut e = x ^ ((x << 1) | carry);
+        carry = x >> 63;
+        let base = (k * 64) as i32;
+        while e != 0 {
+            edges.push(base + e.trailing_zeros() as i32);
+            e &= e - 1;
         }
     }
-    if let Some(s) = start {
-        w.push_sorted(s as i32, (row.len() * 64) as i32);
+}
+
+/// Appends the runs of a bit row: the set bits of `x ^ (x << 1)` (carried across words) are
+/// the cells where a run starts or ends, visited lowest first; zero words cost one test.
+pub(crate) fn bits_to_runs(row: &[u64], w: &mut RowWriter) {
+    let mut carry = 0u64; // bit 63 of the previous word
+    let mut start = 0usize;
+    for (k, &x) in row.iter().enumerate() {
+        let mut edges = x ^ ((x << 1) | carry);
+        carry = x >> 63;
+        let base = k * 64;
+        while edges != 0 {
+            let i = edges.trailing_zeros() as usize;
+            if x >> i & 1 == 1 {
+                start = base + i;
+            } else {
+                w.push_sorted(start as i32, (base + i) as i32);
+            }
+            edges &= edges - 1;
+        }
+    }
+    if carry == 1 {
+        w.push_sorted(start as i32, (row.len() * 64) as i32);
     }
 }
 

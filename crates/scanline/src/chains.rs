@@ -16,11 +16,13 @@
 //! merged interval computed with a min and a max per run pair, instead of one bit-row write per
 //! run pair; the result is exactly the union of the Figure 13 intervals.
 
-use crate::Run;
+use crate::{Region, Run};
 
 /// Integer lane type of the min/max loops: `i16` where every value fits (twice the SIMD lanes
 /// and native min/max on baseline x86-64), `i32` otherwise.
-pub(crate) trait Lane: Copy + Ord + std::ops::Sub<Output = Self> + Into<i32> {
+pub(crate) trait Lane:
+    Copy + Ord + std::ops::Sub<Output = Self> + std::ops::Add<Output = Self> + Into<i32>
+{
     /// Identity of `min`.
     const MAX: Self;
     /// Identity of `max`.
@@ -56,8 +58,14 @@ pub(crate) const PAD: usize = 16;
 /// Obstacle chains at least this long use [`chain_pair_long`].
 const LONG_CHAIN: usize = 2 * PAD;
 
-/// Largest magnitude of run ends and shape offsets handled with `i16` lanes.
+/// Run ends and shape offsets of magnitude below this are handled with `i16` lanes.
 pub(crate) const I16_REACH: i64 = 8000;
+
+/// Neutral padding of the `i16` layouts, `±PAD16`: a real value `v` (`|v| < I16_REACH`) plus
+/// one minus the padding, or the padding minus `v` (plus one), stays within `i16`, and lies
+/// beyond every real result (`|a − d + 1| <= 2 I16_REACH − 1`), so padded lanes give empty
+/// intervals.
+const PAD16: i16 = i16::MAX - I16_REACH as i16 - 1;
 
 /// One chain: rows `y0 .. y0 + len`, its runs at `start .. start + len` of [`Chains::lo`] and
 /// [`Chains::hi`].
@@ -112,6 +120,12 @@ pub(crate) struct Chains {
     /// `lo`, `hi` as `i16` (when built narrow).
     pub(crate) lo16: Vec<i16>,
     pub(crate) hi16: Vec<i16>,
+    /// The same layouts with every chain's runs in reverse row order (filled by
+    /// [`Chains::reverse`]; same chain starts).
+    pub(crate) lo_rev: Vec<i32>,
+    pub(crate) hi_rev: Vec<i32>,
+    pub(crate) lo16_rev: Vec<i16>,
+    pub(crate) hi16_rev: Vec<i16>,
     /// Scratch: (chain id, run) in scan order.
     entries: Vec<(u32, Run)>,
     active: Vec<(u32, Run)>,
@@ -122,15 +136,14 @@ pub(crate) struct Chains {
 impl Chains {
     /// Rebuilds from rows given in increasing row order (`(row, runs)`, runs sorted and
     /// disjoint). Two runs of consecutive rows may chain when `a' < b + slack && a < b' + slack`:
-    /// `slack = 0` requires overlap, `slack = 1` also accepts diagonal contact. With
-    /// `narrow = Some(reach)` (every run end at most `reach < I16_REACH` in magnitude, and so
-    /// is every offset it will be combined with) the runs go to `lo16`, `hi16`, else to `lo`,
-    /// `hi`.
+    /// `slack = 0` requires overlap, `slack = 1` also accepts diagonal contact. With `narrow`
+    /// (every run end less than [`I16_REACH`] in magnitude, and so is every offset it will be
+    /// combined with) the runs go to `lo16`, `hi16`, else to `lo`, `hi`.
     pub(crate) fn build<'a>(
         &mut self,
         rows: impl Iterator<Item = (i32, &'a [Run])>,
         slack: i32,
-        narrow: Option<i32>,
+        narrow: bool,
     ) {
         self.chains.clear();
         self.entries.clear();
@@ -181,25 +194,55 @@ impl Chains {
             at += c.len + PAD as u32;
         }
         match narrow {
-            // Padding `±(i16::MAX − reach − 1)`: minus any offset it stays within `i16` and
-            // beyond every real value (`<= 2·reach + 1`, as reach < I16_REACH).
-            Some(reach) => {
-                let pad = (i32::from(i16::MAX) - reach - 1) as i16;
-                fill_layout(
-                    &self.entries,
-                    &mut self.cursor,
-                    at,
-                    (pad, -pad),
-                    (&mut self.lo16, &mut self.hi16),
-                );
-            }
-            None => fill_layout(
+            true => fill_layout(
+                &self.entries,
+                &mut self.cursor,
+                at,
+                (PAD16, -PAD16),
+                (&mut self.lo16, &mut self.hi16),
+            ),
+            false => fill_layout(
                 &self.entries,
                 &mut self.cursor,
                 at,
                 (i32::MAX / 2, i32::MIN / 2),
                 (&mut self.lo, &mut self.hi),
             ),
+        }
+    }
+
+    /// The obstacle chains of a region (diagonal contact allowed), `i16` layout; the region's
+    /// width must be below [`I16_REACH`]. Scratch buffers are left empty.
+    pub(crate) fn for_obstacles(region: &Region) -> Chains {
+        let mut c = Chains::default();
+        c.build(
+            (0..region.height() as i32).map(|y| (y, region.row(y))),
+            1,
+            true,
+        );
+        c.entries = Vec::new();
+        c.active = Vec::new();
+        c.next = Vec::new();
+        c.cursor = Vec::new();
+        c
+    }
+
+    /// Fills the reversed layouts (`lo_rev`, …) of the layout built last (`narrow` as given to
+    /// [`Chains::build`]).
+    pub(crate) fn reverse(&mut self, narrow: bool) {
+        fn rev<T: Copy>(chains: &[Chain], src: &[T], dst: &mut Vec<T>) {
+            dst.clear();
+            dst.extend_from_slice(src);
+            for c in chains {
+                dst[c.start as usize..(c.start + c.len) as usize].reverse();
+            }
+        }
+        if narrow {
+            rev(&self.chains, &self.lo16, &mut self.lo16_rev);
+            rev(&self.chains, &self.hi16, &mut self.hi16_rev);
+        } else {
+            rev(&self.chains, &self.lo, &mut self.lo_rev);
+            rev(&self.chains, &self.hi, &mut self.hi_rev);
         }
     }
 
@@ -223,16 +266,20 @@ impl Chains {
 pub(crate) fn chain_pair<T: Lane>(
     (a, b, np): (&[T], &[T], usize),
     (c, d): (&[T], &[T]),
+    (cr, dr): (&[T], &[T]),
     (t_lo, t_hi): (usize, usize),
     lo: &mut [T],
     hi: &mut [T],
 ) -> u64 {
-    // A block of PAD rows evaluates about np + PAD offsets for all its lanes: cheap for short
-    // obstacle chains, twice the pairs for long ones (measured crossover about 2 PAD).
+    let nq = c.len();
+    // Per block of PAD rows the loop below runs over min(nq, np + PAD − 1) shape rows, the one
+    // over obstacle rows over min(np, nq + PAD − 1): take the shorter chain outside.
+    if np < nq {
+        return chain_pair_by_obstacle_row((a, b, np), (cr, dr, nq), (t_lo, t_hi), lo, hi);
+    }
     if np >= LONG_CHAIN {
         return chain_pair_long((a, b, np), (c, d), lo, hi);
     }
-    let nq = c.len();
     let mut tb = t_lo;
     while tb < t_hi {
         // Offsets with some lane's k = tb + i - off in 0..np, i in 0..PAD.
@@ -259,6 +306,71 @@ pub(crate) fn chain_pair<T: Lane>(
     (np * nq) as u64
 }
 
+/// [`chain_pair`] with the obstacle rows in the outer loop (for obstacle chains shorter than
+/// the shape chain): `cr`, `dr` are the shape chain's starts and ends in reverse row order with
+/// [`PAD`] neutral entries before and after (`cr[PAD + off]` is shape row `nq − 1 − off`), so
+/// the pairs `(k, ·)` landing in a block of rows `tb ..` are the contiguous offsets
+/// `off = tb − k ..`; lanes outside the chain read the neutral padding.
+fn chain_pair_by_obstacle_row<T: Lane>(
+    (a, b, np): (&[T], &[T], usize),
+    (cr, dr, nq): (&[T], &[T], usize),
+    (t_lo, t_hi): (usize, usize),
+    lo: &mut [T],
+    hi: &mut [T],
+) -> u64 {
+    let mut tb = t_lo;
+    while tb < t_hi {
+        // Obstacle rows with some lane's off = tb + i - k in 0..nq, i in 0..PAD.
+        let k_lo = (tb + 1).saturating_sub(nq);
+        let k_hi = (tb + PAD - 1).min(np - 1);
+        let mut acc_l = [T::MAX; PAD];
+        let mut acc_h = [T::MIN; PAD];
+        for k in k_lo..=k_hi {
+            let (ak, bk) = (a[PAD + k] + T::ONE, b[PAD + k]);
+            // Lane 0 reads PAD + tb - k >= 1 (k <= tb + PAD - 1); lane PAD - 1 reads at most
+            // 2 PAD + nq - 2 (k >= tb + 1 - nq).
+            let s0 = PAD + tb - k;
+            let (Ok(xd), Ok(xc)) = (
+                <&[T; PAD]>::try_from(&dr[s0..s0 + PAD]),
+                <&[T; PAD]>::try_from(&cr[s0..s0 + PAD]),
+            ) else {
+                continue; // unreachable: both slices have PAD entries
+            };
+            for i in 0..PAD {
+                acc_l[i] = acc_l[i].min(ak - xd[i]);
+            }
+            for i in 0..PAD {
+                acc_h[i] = acc_h[i].max(bk - xc[i]);
+            }
+        }
+        lo[tb..tb + PAD].copy_from_slice(&acc_l);
+        hi[tb..tb + PAD].copy_from_slice(&acc_h);
+        tb += PAD;
+    }
+    (np * nq) as u64
+}
+
+/// `acc[i] = min(acc[i], x[i] − v)` over one block of [`PAD`] lanes (`acc`, `x` of `PAD`
+/// entries; fixed-size arrays so that the loop is vectorised).
+#[inline(always)]
+fn min_lanes<T: Lane>(acc: &mut [T], x: &[T], v: T) {
+    if let (Ok(acc), Ok(x)) = (<&mut [T; PAD]>::try_from(acc), <&[T; PAD]>::try_from(x)) {
+        for i in 0..PAD {
+            acc[i] = acc[i].min(x[i] - v);
+        }
+    }
+}
+
+/// `acc[i] = max(acc[i], x[i] − v)`, as [`min_lanes`].
+#[inline(always)]
+fn max_lanes<T: Lane>(acc: &mut [T], x: &[T], v: T) {
+    if let (Ok(acc), Ok(x)) = (<&mut [T; PAD]>::try_from(acc), <&[T; PAD]>::try_from(x)) {
+        for i in 0..PAD {
+            acc[i] = acc[i].max(x[i] - v);
+        }
+    }
+}
+
 /// [`chain_pair`] for long obstacle chains: one pass over the obstacle chain per shape row
 /// (contiguous blocks, every pair evaluated once), computing every `t < np + nq − 1`.
 fn chain_pair_long<T: Lane>(
@@ -281,17 +393,13 @@ fn chain_pair_long<T: Lane>(
             .chunks_exact_mut(PAD)
             .zip(a.chunks_exact(PAD))
         {
-            for i in 0..PAD {
-                l[i] = l[i].min(x[i] - dj);
-            }
+            min_lanes(l, x, dj);
         }
         for (h, x) in hi[off..off + np_pad]
             .chunks_exact_mut(PAD)
             .zip(b.chunks_exact(PAD))
         {
-            for i in 0..PAD {
-                h[i] = h[i].max(x[i] - cj);
-            }
+            max_lanes(h, x, cj);
         }
     }
     (np * nq) as u64
@@ -300,6 +408,101 @@ fn chain_pair_long<T: Lane>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every kernel of `chain_pair` (shape chain longer, obstacle chain long, short) against
+    /// the min and max over the run pairs of each output row, on random ragged chains of 1..80
+    /// rows, both lane types.
+    #[test]
+    fn chain_pair_kernels_match_brute_force() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move |n: i32| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x % n as u64) as i32
+        };
+        let rows_of = |len: usize, rnd: &mut dyn FnMut(i32) -> i32| -> Vec<Vec<Run>> {
+            let mut s = rnd(40);
+            (0..len)
+                .map(|_| {
+                    s += rnd(5) - 2;
+                    vec![Run::new(s, s + 3 + rnd(9))]
+                })
+                .collect()
+        };
+        for case in 0..300 {
+            let (np, nq) = (1 + rnd(80) as usize, 1 + rnd(60) as usize);
+            let orows = rows_of(np, &mut rnd);
+            let srows = rows_of(nq, &mut rnd);
+            let narrow = case % 2 == 0;
+            let (mut o, mut s) = (Chains::default(), Chains::default());
+            o.build(
+                orows.iter().enumerate().map(|(y, r)| (y as i32, &r[..])),
+                1,
+                narrow,
+            );
+            s.build(
+                srows
+                    .iter()
+                    .enumerate()
+                    .map(|(y, r)| (y as i32 - 7, &r[..])),
+                0,
+                narrow,
+            );
+            s.reverse(narrow);
+            // Consecutive runs overlap by construction (steps of at most 2, length >= 3).
+            assert_eq!((o.chains.len(), s.chains.len()), (1, 1));
+            let (p, q) = (o.chains[0], s.chains[0]);
+            let n = np + nq - 1;
+            let (t_lo, t_hi) = (rnd(n as i32) as usize, n);
+            let (lo, hi): (Vec<i32>, Vec<i32>) = if narrow {
+                let mut lo = vec![i16::MAX; n + PAD];
+                let mut hi = vec![i16::MIN; n + PAD];
+                let pairs = chain_pair(
+                    (p.padded(&o.lo16), p.padded(&o.hi16), np),
+                    (q.of(&s.lo16), q.of(&s.hi16)),
+                    (q.padded(&s.lo16_rev), q.padded(&s.hi16_rev)),
+                    (t_lo, t_hi),
+                    &mut lo,
+                    &mut hi,
+                );
+                assert_eq!(pairs, (np * nq) as u64);
+                (
+                    lo.iter().map(|&v| v.into()).collect(),
+                    hi.iter().map(|&v| v.into()).collect(),
+                )
+            } else {
+                let mut lo = vec![i32::MAX; n + PAD];
+                let mut hi = vec![i32::MIN; n + PAD];
+                chain_pair(
+                    (p.padded(&o.lo), p.padded(&o.hi), np),
+                    (q.of(&s.lo), q.of(&s.hi)),
+                    (q.padded(&s.lo_rev), q.padded(&s.hi_rev)),
+                    (t_lo, t_hi),
+                    &mut lo,
+                    &mut hi,
+                );
+                (lo, hi)
+            };
+            for t in t_lo..t_hi {
+                // Pairs (k, j) with k + nq - 1 - j = t.
+                let (mut want_lo, mut want_hi) = (i32::MAX, i32::MIN);
+                for k in 0..np {
+                    let Some(j) = (k + nq - 1).checked_sub(t).filter(|&j| j < nq) else {
+                        continue;
+                    };
+                    let (a, b) = (orows[k][0], srows[j][0]);
+                    want_lo = want_lo.min(a.start - b.end + 1);
+                    want_hi = want_hi.max(a.end - b.start);
+                }
+                assert_eq!(
+                    (lo[t], hi[t]),
+                    (want_lo, want_hi),
+                    "case {case} np {np} nq {nq} t {t}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn chains_cover_every_run_once() {
@@ -314,7 +517,7 @@ mod tests {
         ch.build(
             rows.iter().enumerate().map(|(y, r)| (y as i32, &r[..])),
             0,
-            None,
+            false,
         );
         let mut seen: Vec<(i32, i32, i32)> = Vec::new();
         for c in &ch.chains {
@@ -343,7 +546,7 @@ mod tests {
         ch.build(
             rows.iter().enumerate().map(|(y, r)| (y as i32, &r[..])),
             1,
-            None,
+            false,
         );
         assert_eq!(ch.chains.len(), 4);
     }

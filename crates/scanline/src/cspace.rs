@@ -1,8 +1,7 @@
 //! C-space obstacles of a translating [`Shape`] among obstacle [`Region`]s, computed from runs.
 
-use crate::bits::{bits_to_runs, row_is_full, set_bits, set_bits_wide};
+use crate::bits::{bit_row_edges, row_is_full, set_bits, set_bits_wide};
 use crate::chains::{Chains, I16_REACH, Lane, PAD, chain_pair};
-use crate::region::RowWriter;
 use crate::{Region, Run, Shape};
 
 /// Work counters of a C-space computation.
@@ -81,6 +80,8 @@ pub struct CspaceSlice {
     use_diff: bool,
     /// Merge through obstacle/shape chains (see [`crate::chains`]).
     use_chains: bool,
+    /// Use the obstacle chains cached in the obstacle region (else rebuild them per call).
+    cached_chains: bool,
     /// Scratch chains of the obstacle region and of the shape.
     ochains: Chains,
     schains: Chains,
@@ -140,6 +141,7 @@ impl CspaceSlice {
             diff: Vec::new(),
             use_diff: width >= DIFF_MIN_WIDTH,
             use_chains: true,
+            cached_chains: true,
             ochains: Chains::default(),
             schains: Chains::default(),
             lo: Vec::new(),
@@ -220,26 +222,36 @@ impl CspaceSlice {
             .max()
             .unwrap_or(0)
             .max(obstacles.width());
-        let narrow = (i64::from(reach) < I16_REACH).then_some(reach as i32);
-        self.ochains
-            .build((0..oh).map(|y| (y, obstacles.row(y))), 1, narrow);
+        let narrow = i64::from(reach) < I16_REACH;
+        // Narrow: the obstacle chains cached in the region (built on first use), else built here.
+        let cached = narrow && self.cached_chains;
+        if !cached {
+            self.ochains
+                .build((0..oh).map(|y| (y, obstacles.row(y))), 1, narrow);
+        }
         self.schains.build(srows.iter().copied(), 0, narrow);
+        self.schains.reverse(narrow);
         let mut out = Out {
             bits: &mut self.bits,
             row_full: &mut self.row_full,
-            full_rows: &mut self.full_rows,
             words: self.words,
             width: self.width as i32,
             height: i64::from(self.height),
             intervals: 0,
         };
-        let (o, s) = (&self.ochains, &self.schains);
-        let pairs = if narrow.is_some() {
+        let o = if cached {
+            obstacles.obstacle_chains()
+        } else {
+            &self.ochains
+        };
+        let s = &self.schains;
+        let pairs = if narrow {
             merge_chains(
                 o,
                 (&o.lo16, &o.hi16),
                 s,
                 (&s.lo16, &s.hi16),
+                (&s.lo16_rev, &s.hi16_rev),
                 (&mut self.lo16, &mut self.hi16),
                 &mut out,
             )
@@ -249,6 +261,7 @@ impl CspaceSlice {
                 (&o.lo, &o.hi),
                 s,
                 (&s.lo, &s.hi),
+                (&s.lo_rev, &s.hi_rev),
                 (&mut self.lo, &mut self.hi),
                 &mut out,
             )
@@ -423,17 +436,26 @@ impl CspaceSlice {
 
     /// The current contents as a region (the slice stays usable).
     pub fn to_region(&self) -> Region {
-        // Room for two runs per row before the run buffer grows.
-        let mut w = RowWriter::with_capacity(self.width, self.height, 2 * self.height as usize);
+        // Run ends, start after end, row after row (two runs per row before the buffer grows).
+        let mut edges = Vec::with_capacity(4 * self.height as usize);
+        let mut offsets = Vec::with_capacity(self.height as usize + 1);
+        offsets.push(0u32);
         for y in 0..self.height as usize {
             if self.row_full[y] {
-                w.push_sorted(0, self.width as i32);
+                edges.extend([0, self.width as i32]);
             } else {
-                bits_to_runs(&self.bits[y * self.words..(y + 1) * self.words], &mut w);
+                // Bits past the width are clear, and the spare words end every row with a
+                // clear bit: each row gives whole runs.
+                bit_row_edges(&self.bits[y * self.words..(y + 1) * self.words], &mut edges);
             }
-            w.end_row();
+            offsets.push((edges.len() / 2) as u32);
         }
-        w.finish()
+        let runs = edges
+            .chunks_exact(2)
+            .map(|e| Run::new(e[0], e[1]))
+            .collect();
+        // Runs from bit rows are sorted, inside the grid and separated by clear cells.
+        Region::from_parts(self.width, self.height, offsets, runs)
     }
 }
 
@@ -441,7 +463,6 @@ impl CspaceSlice {
 struct Out<'a> {
     bits: &'a mut [u64],
     row_full: &'a mut [bool],
-    full_rows: &'a mut u32,
     words: usize,
     width: i32,
     height: i64,
@@ -455,6 +476,7 @@ fn merge_chains<T: Lane>(
     (oa, ob): (&[T], &[T]),
     s: &Chains,
     (sc, sd): (&[T], &[T]),
+    (sc_rev, sd_rev): (&[T], &[T]),
     (lo, hi): (&mut Vec<T>, &mut Vec<T>),
     out: &mut Out<'_>,
 ) -> u64 {
@@ -464,6 +486,7 @@ fn merge_chains<T: Lane>(
         let pr = (p.padded(oa), p.padded(ob), p.len as usize);
         for q in &s.chains {
             let qr = (q.of(sc), q.of(sd));
+            let qr_rev = (q.padded(sc_rev), q.padded(sd_rev));
             let (np, nq) = (i64::from(p.len), i64::from(q.len));
             // Output row of index t: y = ymin + t.
             let ymin = i64::from(p.y0) - i64::from(q.y0) - (nq - 1);
@@ -478,7 +501,7 @@ fn merge_chains<T: Lane>(
                 hi.resize(n, T::MIN);
             }
             let (t_lo, t_hi) = (t_lo as usize, t_hi as usize);
-            pairs += chain_pair(pr, qr, (t_lo, t_hi), lo, hi);
+            pairs += chain_pair(pr, qr, qr_rev, (t_lo, t_hi), lo, hi);
             // Output rows y0 .. y0 + (t_hi - t_lo), all inside 0..h by the choice of t_lo, t_hi.
             let y0 = (ymin + t_lo as i64) as usize;
             let rows = &mut out.bits[y0 * words..(y0 + t_hi - t_lo) * words];
@@ -491,13 +514,10 @@ fn merge_chains<T: Lane>(
             {
                 let (l, r): (i32, i32) = (l.into(), r.into());
                 let (l, r) = (l.max(0), r.min(width));
+                // Rows filled here are marked by `mark_full_rows` afterwards.
                 if r > l && !*f {
                     out.intervals += 1;
                     set_bits_wide(row, l as usize, r as usize);
-                    if l == 0 && r == width {
-                        *f = true;
-                        *out.full_rows += 1;
-                    }
                 }
             }
         }
@@ -528,6 +548,16 @@ pub fn cspace_obstacle(obstacles: &Region, shape: &Shape) -> (Region, CspaceStat
 pub fn cspace_obstacle_per_pair(obstacles: &Region, shape: &Shape) -> (Region, CspaceStats) {
     let mut s = CspaceSlice::new(obstacles.width(), obstacles.height());
     s.use_chains = false;
+    s.add_obstacle(obstacles, shape);
+    s.finish_with_stats()
+}
+
+/// [`cspace_obstacle`] with the obstacle chains rebuilt instead of taken from the region's
+/// cache, for the benchmarks' first-use figure.
+#[doc(hidden)]
+pub fn cspace_obstacle_uncached(obstacles: &Region, shape: &Shape) -> (Region, CspaceStats) {
+    let mut s = CspaceSlice::new(obstacles.width(), obstacles.height());
+    s.cached_chains = false;
     s.add_obstacle(obstacles, shape);
     s.finish_with_stats()
 }
@@ -573,6 +603,11 @@ mod tests {
             let (c, sc) = run(false, true);
             assert_eq!(a, b, "{w}x{h}");
             assert_eq!(a, c, "{w}x{h}");
+            // The cached obstacle chains (built by the calls above) and rebuilt ones agree.
+            for sh in [&shape, &Shape::disk(2.0)] {
+                assert_eq!(cspace_obstacle(&o, sh), cspace_obstacle_uncached(&o, sh));
+                assert_eq!(cspace_obstacle(&o, sh), cspace_obstacle(&o.clone(), sh));
+            }
             assert!(sa.run_pairs > 0 && sb.run_pairs > 0 && sc.run_pairs > 0);
             assert!(sc.intervals > 0 && sc.intervals <= sc.run_pairs);
             assert_eq!(

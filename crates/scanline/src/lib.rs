@@ -43,7 +43,9 @@ mod region;
 mod shape;
 
 pub use connect::{Labels, StackHit, StackSearch, StackStep, components, flood_fill};
-pub use cspace::{CspaceSlice, CspaceStats, cspace_obstacle, cspace_obstacle_per_pair};
+pub use cspace::{
+    CspaceSlice, CspaceStats, cspace_obstacle, cspace_obstacle_per_pair, cspace_obstacle_uncached,
+};
 pub use error::ScanlineError;
 pub use frame::{Frame, MAX_CELLS, MAX_SIDE};
 pub use morph::{dilate_disk, erode_disk};

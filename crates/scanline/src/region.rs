@@ -1,7 +1,10 @@
 //! [`Region`]: a set of cells of a W×H grid stored as run-length rows, and [`RegionBuilder`].
 
+use std::sync::{Arc, OnceLock};
+
 use crate::MAX_SIDE;
 use crate::bits::{bits_to_runs, set_bits};
+use crate::chains::Chains;
 
 /// A half-open run of cells `start <= i < end` in one row. Runs stored in a [`Region`] are
 /// non-empty.
@@ -66,6 +69,26 @@ pub struct Region {
     /// `height + 1` entries; row `j` is `runs[offsets[j]..offsets[j+1]]`.
     offsets: Vec<u32>,
     runs: Vec<Run>,
+    /// The region's obstacle chains, built on first use as an obstacle of a C-space slice.
+    chains: ChainCache,
+}
+
+/// Lazily built obstacle chains of a region (see [`crate::chains`]), kept with it so that
+/// every C-space slice against the same obstacles reuses them (shared by clones). Not part of
+/// the region's value: equal and hashed alike whether built or not.
+#[derive(Clone, Default)]
+struct ChainCache(OnceLock<Arc<Chains>>);
+
+impl PartialEq for ChainCache {
+    fn eq(&self, _: &ChainCache) -> bool {
+        true
+    }
+}
+
+impl Eq for ChainCache {}
+
+impl std::hash::Hash for ChainCache {
+    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
 }
 
 impl std::fmt::Debug for Region {
@@ -105,6 +128,7 @@ impl Region {
             height,
             offsets: vec![0; height as usize + 1],
             runs: Vec::new(),
+            chains: ChainCache::default(),
         }
     }
 
@@ -119,6 +143,7 @@ impl Region {
             height,
             offsets: (0..=height).collect(),
             runs: vec![Run::new(0, width as i32); height as usize],
+            chains: ChainCache::default(),
         }
     }
 
@@ -333,7 +358,16 @@ impl Region {
             height,
             offsets,
             runs,
+            chains: ChainCache::default(),
         }
+    }
+
+    /// The obstacle chains of this region, built on first use (`i16` layout: the width must be
+    /// below [`I16_REACH`](crate::chains::I16_REACH)).
+    pub(crate) fn obstacle_chains(&self) -> &Chains {
+        self.chains
+            .0
+            .get_or_init(|| Arc::new(Chains::for_obstacles(self)))
     }
 }
 

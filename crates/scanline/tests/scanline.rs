@@ -10,6 +10,10 @@ use handey_scanline::{
 };
 use proptest::prelude::*;
 
+/// The benchmark fixtures and baselines (checked in `baselines` below).
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 fn config() -> ProptestConfig {
     ProptestConfig::with_cases(64)
 }
@@ -485,7 +489,7 @@ mod cspace {
     }
 
     /// A tall ragged shape: 16..48 rows of one or two runs with random ends (long chains).
-    fn tall_shape_strategy() -> impl Strategy<Value = Shape> {
+    pub(super) fn tall_shape_strategy() -> impl Strategy<Value = Shape> {
         (
             -20i32..0,
             prop::collection::vec((-3i32..4, 1i32..9, 0i32..3), 16..48),
@@ -569,6 +573,64 @@ mod cspace {
         assert_eq!(s.stats().rows_skipped_full, 1);
         let (r, stats) = s.finish_with_stats();
         assert_eq!(stats.output_runs, r.run_count() as u64);
+    }
+}
+
+mod baselines {
+    //! The benchmark baselines (pair-packed FFT in f64 and f32, word-parallel bitmap, the plain
+    //! FFT) against the dense loop: they compute the same C-space slice.
+    use super::*;
+
+    fn check_all(o: &Region, shapes: &[&Shape]) -> Result<(), TestCaseError> {
+        let dense = Bitmap::from_region(o);
+        let want: Vec<Bitmap> = shapes.iter().map(|s| dense.cspace(s)).collect();
+        let reach = shapes.iter().map(|s| common::reach(s)).max().unwrap_or(0);
+        let max_run = shapes.iter().map(|s| common::max_run(s)).max().unwrap_or(0);
+        let mut p64 = common::PairFft::<f64>::new(o, reach);
+        let mut p32 = common::PairFft::<f32>::new(o, reach);
+        let bm = common::WordBitmap::new(o, reach, max_run);
+        let mut bits = Vec::new();
+        for (k, s) in shapes.iter().enumerate() {
+            // Paired with the next shape (itself when alone).
+            let (i, s2) = ((k + 1) % shapes.len(), shapes[(k + 1) % shapes.len()]);
+            for (a, b) in [p64.pair(s, s2), p32.pair(s, s2)] {
+                prop_assert_eq!(Bitmap::from_region(&a), want[k].clone());
+                prop_assert_eq!(Bitmap::from_region(&b), want[i].clone());
+            }
+            bm.slice_into(s, &mut bits);
+            prop_assert_eq!(bits.len(), bm.words() * o.height() as usize);
+            prop_assert_eq!(Bitmap::from_region(&bm.to_region(&bits)), want[k].clone());
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+
+        #[test]
+        fn baselines_match_dense(
+            (o, _) in sized_pair(),
+            s1 in shape_strategy(),
+            s2 in shape_strategy(),
+            tall in cspace::tall_shape_strategy(),
+        ) {
+            check_all(&o, &[&s1, &s2, &tall])?;
+        }
+    }
+
+    /// The benchmark scene at 256² (f32 rounding at a realistic transform size, runs longer
+    /// than a word, every bitmap level).
+    #[test]
+    fn baselines_match_dense_on_the_bench_scene() {
+        let s = common::scene(256);
+        let shapes: Vec<&Shape> = s.shapes.iter().map(|x| &x.1).collect();
+        assert!(shapes.iter().any(|sh| common::max_run(sh) > 16));
+        check_all(&s.obstacles, &shapes).unwrap();
+        for sh in &shapes {
+            // The run-length slice agrees too (it is checked against the dense loop above).
+            let mut fft = common::FftBaseline::new(&s.obstacles, common::reach(sh));
+            assert_eq!(fft.slice(sh), cspace_obstacle(&s.obstacles, sh).0);
+        }
     }
 }
 

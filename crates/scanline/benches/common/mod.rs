@@ -1,11 +1,18 @@
-//! Shared benchmark fixtures: a cluttered scene, a gripper-like shape, and the FFT baseline.
+//! Shared benchmark fixtures: a cluttered scene, a gripper-like shape, and the baselines (FFT,
+//! pair-packed FFT, word-parallel bitmap).
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use std::sync::Arc;
 
 use handey_scanline::{Coverage, Frame, Polygon, Region, Shape, rasterize_many};
+
+mod pair_fft;
+mod word_bitmap;
+
+pub use pair_fft::PairFft;
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
+pub use word_bitmap::WordBitmap;
 
 /// Side of the benchmark scene (metres).
 pub const SIDE: f64 = 1.0;
@@ -120,7 +127,7 @@ pub fn scene(n: u32) -> Scene {
 }
 
 /// Smallest 2^a 3^b 5^c >= n.
-fn smooth_at_least(n: usize) -> usize {
+pub fn smooth_at_least(n: usize) -> usize {
     let mut best = usize::MAX;
     let mut a = 1;
     while a < 2 * n {
@@ -260,6 +267,16 @@ impl FftBaseline {
         }
         out.build()
     }
+}
+
+/// Longest run of a shape.
+pub fn max_run(shape: &Shape) -> usize {
+    shape
+        .rows()
+        .flat_map(|r| r.1)
+        .map(|r| r.len() as usize)
+        .max()
+        .unwrap_or(0)
 }
 
 /// Largest |offset| of a shape.
