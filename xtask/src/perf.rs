@@ -196,6 +196,8 @@ fn plot_svg(grids: &[Value]) -> String {
     );
     let series = [
         ("run_length_s", "run-length scan-line", "#1f77b4", ""),
+        ("bitmap_word_s", "word-parallel bitmap", "#9467bd", "4 2"),
+        ("fft_pair_f32_s", "pair-packed FFT, f32", "#ff7f0e", "6 3"),
         ("fft_s", "FFT baseline (rustfft)", "#d62728", "8 4"),
         ("dense_s", "dense array baseline", "#2ca02c", "2 4"),
     ];
@@ -485,21 +487,48 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
     let targets = vec![
         Target {
             area: "scanline",
-            what: "C-space slice at 256² ≤ 50 µs (one core)".into(),
+            what: "C-space slice at 256² ≤ 30 µs (one core)".into(),
             measured: g_f(256, "run_length_s"),
-            limit: 50e-6,
+            limit: 30e-6,
             fastest: None,
             at_least: false,
             shown: g_f(256, "run_length_s").map_or("—".into(), fmt_s),
         },
         Target {
             area: "scanline",
-            what: "≥ 10× faster than the FFT baseline at 256²".into(),
+            what: "≥ 10× faster than the FFT baseline (f64, complex) at 256²".into(),
             measured: ratio(256, "fft_s"),
             limit: 10.0,
             fastest: None,
             at_least: true,
-            shown: ratio(256, "fft_s").map_or("—".into(), |r| format!("{r:.0}×")),
+            shown: ratio(256, "fft_s").map_or("—".into(), |r| format!("{r:.1}×")),
+        },
+        Target {
+            area: "scanline",
+            what: "faster than the pair-packed FFT (f64) at 256² (ratio as measured)".into(),
+            measured: ratio(256, "fft_pair_f64_s"),
+            limit: 1.0,
+            fastest: None,
+            at_least: true,
+            shown: ratio(256, "fft_pair_f64_s").map_or("—".into(), |r| format!("{r:.1}×")),
+        },
+        Target {
+            area: "scanline",
+            what: "faster than the pair-packed FFT (f32) at 256² (ratio as measured)".into(),
+            measured: ratio(256, "fft_pair_f32_s"),
+            limit: 1.0,
+            fastest: None,
+            at_least: true,
+            shown: ratio(256, "fft_pair_f32_s").map_or("—".into(), |r| format!("{r:.1}×")),
+        },
+        Target {
+            area: "scanline",
+            what: "faster than the word-parallel bitmap at 256² (ratio as measured)".into(),
+            measured: ratio(256, "bitmap_word_s"),
+            limit: 1.0,
+            fastest: None,
+            at_least: true,
+            shown: ratio(256, "bitmap_word_s").map_or("—".into(), |r| format!("{r:.1}×")),
         },
         Target {
             area: "scanline",
@@ -773,15 +802,17 @@ fn report_md(
     // Scanline.
     let _ = writeln!(
         s,
-        "\n## 1. C-space slices: run-length scan-line vs FFT vs dense array\n"
+        "\n## 1. C-space slices: run-length scan-line vs word-parallel bitmap, FFT and dense array\n"
     );
     let _ = writeln!(
         s,
         "`cargo bench -p handey-scanline --bench cspace_report` (its own harness: best of ten batch \
-         means, the same slices for every method, each run-length result checked equal to the FFT \
-         and dense results in the same run: {}). Scene: 1 m², 18 non-convex obstacles rasterised \
-         conservatively; shape: two fingers and a palm at θ = 0, 0.6, 1.3, 2.4 rad; mean per slice. \
-         {}\n",
+         means, the same slices for every method, each run-length result checked equal to the \
+         bitmap, FFT, pair-packed FFT and dense results in the same run: {}). Scene: 1 m², 18 \
+         non-convex obstacles rasterised conservatively; shape: two fingers and a palm at θ = 0, \
+         0.6, 1.3, 2.4 rad; mean per slice. Ratios are baseline time / run-length time. The \
+         run-length slice reuses the obstacle region's chains (built on its first use, as the FFT \
+         reuses the obstacle transform); \"chains rebuilt\" is its first-use time. {}\n",
         if agree_all {
             "all agree"
         } else {
@@ -792,23 +823,34 @@ fn report_md(
     let _ = writeln!(s, "![time per slice against N](perf/scanline-vs-n.svg)\n");
     let _ = writeln!(
         s,
-        "| grid | run-length | FFT | dense | FFT / RL | dense / RL | previous per-pair merge |"
+        "| grid | run-length | chains rebuilt | bitmap (word) | FFT pair f32 | FFT pair f64 | FFT | dense | bitmap / RL | FFT pair f32 / RL | FFT pair f64 / RL | FFT / RL | dense / RL | previous per-pair merge |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for g in scan["grids"].as_array().into_iter().flatten() {
-        let rl = g["run_length_s"].as_f64().unwrap_or(f64::NAN);
-        let f = g["fft_s"].as_f64().unwrap_or(f64::NAN);
+        let v = |k: &str| g[k].as_f64().unwrap_or(f64::NAN);
+        let rl = v("run_length_s");
         let d = g["dense_s"].as_f64();
+        let r = |x: f64| format!("{:.1}×", x / rl);
         let _ = writeln!(
             s,
-            "| {}² | {} | {} | {} | {:.0}× | {} | {} |",
+            "| {}² | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             g["n"],
             fmt_s(rl),
-            fmt_s(f),
+            fmt_s(v("run_length_chains_rebuilt_s")),
+            fmt_s(v("bitmap_word_s")),
+            fmt_s(v("fft_pair_f32_s")),
+            fmt_s(v("fft_pair_f64_s")),
+            fmt_s(v("fft_s")),
             d.map_or("not run".into(), fmt_s),
-            f / rl,
+            r(v("bitmap_word_s")),
+            r(v("fft_pair_f32_s")),
+            r(v("fft_pair_f64_s")),
+            r(v("fft_s")),
             d.map_or("—".into(), |d| format!("{:.0}×", d / rl)),
-            fmt_s(g["per_pair_merge_s"].as_f64().unwrap_or(f64::NAN)),
+            fmt_s(v("per_pair_merge_s")),
         );
     }
     let _ = writeln!(
@@ -1074,7 +1116,13 @@ fn report_md(
           on the median, the fastest is shown because the machine is shared. The scanline report: \
           best of ten batch means (≥ 200 ms of batches per method and slice; the dense loop once).\n\
           - **Baselines.** FFT: padded complex 2-D transform (rustfft), obstacle transform reused \
-          across θ, per slice one kernel transform, product and inverse. Dense array: for every cell, \
+          across θ, per slice one kernel transform, product and inverse. Pair-packed FFT (f64 and \
+          f32): two slices' kernels in the real and imaginary parts of one complex transform (the \
+          real-input saving, on two slices at once), row passes only over the kernel's non-zero \
+          rows and the kept output rows, plans and obstacle transform reused; its time is half a \
+          pair's. Word-parallel bitmap: 64 cells per `u64`, every shape run OR-ed in as two \
+          shifted rows of a doubling table of the obstacle rows (built once), output left as bit \
+          rows. Dense array: for every cell, \
           every shape cell tested (the obvious quadruple loop). Per-pair merge: the previous \
           run-length merge, one bit-row write per run pair (the current one merges chains of runs). \
           Sampling baseline (planner): every grid cell × slice centre tested with IK and exact \

@@ -1,4 +1,5 @@
-//! Divan benchmarks: run-length C-space slice vs dense reference vs FFT baseline, rasterisation.
+//! Divan benchmarks: run-length C-space slice vs dense reference, word-parallel bitmap, FFT and
+//! pair-packed FFT baselines, rasterisation.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 mod common;
@@ -76,6 +77,64 @@ fn cspace_fft(bencher: divan::Bencher, n: u32) {
     bencher.bench_local(|| {
         k = (k + 1) % s.shapes.len();
         fft.slice(&s.shapes[k].1)
+    });
+}
+
+/// Run-length with the obstacle chains rebuilt per slice (first use of an obstacle region).
+#[divan::bench(args = [128, 256, 512, 1024, 2048])]
+fn cspace_run_length_chains_rebuilt(bencher: divan::Bencher, n: u32) {
+    let s = common::scene(n);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % s.shapes.len();
+        handey_scanline::cspace_obstacle_uncached(&s.obstacles, &s.shapes[k].1)
+    });
+}
+
+/// Word-parallel bitmap (output left as bit rows).
+#[divan::bench(args = [128, 256, 512, 1024, 2048])]
+fn cspace_bitmap_word(bencher: divan::Bencher, n: u32) {
+    let s = common::scene(n);
+    let reach = s
+        .shapes
+        .iter()
+        .map(|x| common::reach(&x.1))
+        .max()
+        .unwrap_or(0);
+    let max_run = s
+        .shapes
+        .iter()
+        .map(|x| common::max_run(&x.1))
+        .max()
+        .unwrap_or(0);
+    let b = common::WordBitmap::new(&s.obstacles, reach, max_run);
+    let mut bits = Vec::new();
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % s.shapes.len();
+        b.slice_into(&s.shapes[k].1, &mut bits);
+        bits.len()
+    });
+}
+
+/// Pair-packed FFT: one iteration is one pair of slices (two orientations).
+#[divan::bench(types = [f64, f32], args = [128, 256, 512, 1024], sample_count = 10, sample_size = 1)]
+fn cspace_fft_pair<T: rustfft::FftNum + rustfft::num_traits::Float>(
+    bencher: divan::Bencher,
+    n: u32,
+) {
+    let s = common::scene(n);
+    let reach = s
+        .shapes
+        .iter()
+        .map(|x| common::reach(&x.1))
+        .max()
+        .unwrap_or(0);
+    let mut fft = common::PairFft::<T>::new(&s.obstacles, reach);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 2) % s.shapes.len();
+        fft.pair(&s.shapes[k].1, &s.shapes[k + 1].1)
     });
 }
 

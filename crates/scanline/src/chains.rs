@@ -487,11 +487,11 @@ mod tests {
             for t in t_lo..t_hi {
                 // Pairs (k, j) with k + nq - 1 - j = t.
                 let (mut want_lo, mut want_hi) = (i32::MAX, i32::MIN);
-                for k in 0..np {
+                for (k, orow) in orows.iter().enumerate() {
                     let Some(j) = (k + nq - 1).checked_sub(t).filter(|&j| j < nq) else {
                         continue;
                     };
-                    let (a, b) = (orows[k][0], srows[j][0]);
+                    let (a, b) = (orow[0], srows[j][0]);
                     want_lo = want_lo.min(a.start - b.end + 1);
                     want_hi = want_hi.max(a.end - b.start);
                 }

@@ -233,7 +233,7 @@ impl CspaceSlice {
         self.schains.reverse(narrow);
         let mut out = Out {
             bits: &mut self.bits,
-            row_full: &mut self.row_full,
+            row_full: &self.row_full,
             words: self.words,
             width: self.width as i32,
             height: i64::from(self.height),
@@ -462,7 +462,7 @@ impl CspaceSlice {
 /// The bit rows being written by [`merge_chains`].
 struct Out<'a> {
     bits: &'a mut [u64],
-    row_full: &'a mut [bool],
+    row_full: &'a [bool],
     words: usize,
     width: i32,
     height: i64,
@@ -505,21 +505,23 @@ fn merge_chains<T: Lane>(
             // Output rows y0 .. y0 + (t_hi - t_lo), all inside 0..h by the choice of t_lo, t_hi.
             let y0 = (ymin + t_lo as i64) as usize;
             let rows = &mut out.bits[y0 * words..(y0 + t_hi - t_lo) * words];
-            let full = &mut out.row_full[y0..y0 + t_hi - t_lo];
-            for (((row, f), &l), &r) in rows
+            let full = &out.row_full[y0..y0 + t_hi - t_lo];
+            let mut intervals = 0;
+            for (((row, &f), &l), &r) in rows
                 .chunks_exact_mut(words)
-                .zip(full.iter_mut())
+                .zip(full)
                 .zip(&lo[t_lo..t_hi])
                 .zip(&hi[t_lo..t_hi])
             {
                 let (l, r): (i32, i32) = (l.into(), r.into());
                 let (l, r) = (l.max(0), r.min(width));
                 // Rows filled here are marked by `mark_full_rows` afterwards.
-                if r > l && !*f {
-                    out.intervals += 1;
+                if r > l && !f {
+                    intervals += 1;
                     set_bits_wide(row, l as usize, r as usize);
                 }
             }
+            out.intervals += intervals;
         }
     }
     pairs
