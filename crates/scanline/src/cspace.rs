@@ -440,13 +440,15 @@ impl CspaceSlice {
         let mut edges = Vec::with_capacity(4 * self.height as usize);
         let mut offsets = Vec::with_capacity(self.height as usize + 1);
         offsets.push(0u32);
+        let used = self.width as usize / 64 + 1;
         for y in 0..self.height as usize {
             if self.row_full[y] {
                 edges.extend([0, self.width as i32]);
             } else {
-                // Bits past the width are clear, and the spare words end every row with a
-                // clear bit: each row gives whole runs.
-                bit_row_edges(&self.bits[y * self.words..(y + 1) * self.words], &mut edges);
+                // Bits past the width are clear, so the words up to the one holding bit
+                // `width` give whole runs.
+                let row = &self.bits[y * self.words..(y + 1) * self.words];
+                bit_row_edges(&row[..used], &mut edges);
             }
             offsets.push((edges.len() / 2) as u32);
         }
