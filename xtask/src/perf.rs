@@ -1192,14 +1192,17 @@ planner                         fastest       │ slowest       │ median      
     }
 
     #[test]
-    fn plot_has_three_series_and_log_ticks() {
+    fn plot_has_five_series_and_log_ticks() {
         let grids = vec![
-            json!({"n": 128, "run_length_s": 1.6e-5, "fft_s": 1.9e-4, "dense_s": 1.4e-3}),
-            json!({"n": 256, "run_length_s": 3.9e-5, "fft_s": 9.4e-4, "dense_s": 1.7e-2}),
-            json!({"n": 512, "run_length_s": 8.4e-5, "fft_s": 4.8e-3, "dense_s": null}),
+            json!({"n": 128, "run_length_s": 1.6e-5, "bitmap_word_s": 2.0e-5,
+                   "fft_pair_f32_s": 8.0e-5, "fft_s": 1.9e-4, "dense_s": 1.4e-3}),
+            json!({"n": 256, "run_length_s": 3.9e-5, "bitmap_word_s": 1.2e-4,
+                   "fft_pair_f32_s": 3.0e-4, "fft_s": 9.4e-4, "dense_s": 1.7e-2}),
+            json!({"n": 512, "run_length_s": 8.4e-5, "bitmap_word_s": 4.6e-4,
+                   "fft_pair_f32_s": 1.5e-3, "fft_s": 4.8e-3, "dense_s": null}),
         ];
         let svg = plot_svg(&grids);
-        assert_eq!(svg.matches("<polyline").count(), 3);
+        assert_eq!(svg.matches("<polyline").count(), 5);
         assert!(svg.contains(">10 µs<") && svg.contains(">100 ms<"));
         assert!(svg.contains("dense: run up to 256² only"));
     }
