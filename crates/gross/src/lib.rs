@@ -65,6 +65,9 @@ mod rng;
 mod rrt;
 
 pub use error::{Endpoint, GrossError, Result};
-pub use model::{Body, CollisionModel, Contact, Resolution, SELF_CHECK_LINKS};
+pub use model::{
+    Body, CLEARANCE_FLOOR_M, CLEARANCE_MARGIN_M, CollisionModel, Contact, MAX_PROBES, Resolution,
+    SELF_CHECK_LINKS,
+};
 pub use path::{JointPath, joint_distance};
-pub use rrt::{PlannerSettings, plan};
+pub use rrt::{MotionCheck, PlannerSettings, plan};

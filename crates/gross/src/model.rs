@@ -12,6 +12,9 @@ use parry3d_f64::shape::Shape;
 
 use crate::error::{Endpoint, GrossError, Result};
 
+mod clearance;
+pub use clearance::{CLEARANCE_FLOOR_M, CLEARANCE_MARGIN_M, MAX_PROBES};
+
 /// A moving body of the model, for messages.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Body {
@@ -133,6 +136,10 @@ pub struct CollisionModel {
     /// Per link, per collision shape: a sphere containing the shape (centre in the link
     /// frame, radius): the broad phase against the obstacles' boxes.
     link_spheres: Vec<Vec<(DVec3, f64)>>,
+    /// Every moving body prepared for [`CollisionModel::motion_certified`].
+    movers: Vec<clearance::Mover>,
+    /// Per obstacle: its convex hull when it is not convex (object frame).
+    obstacle_hulls: Vec<Option<parry3d_f64::shape::SharedShape>>,
 }
 
 impl std::fmt::Debug for CollisionModel {
@@ -189,8 +196,16 @@ impl CollisionModel {
                         .collect()
                 })
                 .collect(),
+            movers: Vec::new(),
+            obstacle_hulls: Vec::new(),
         };
+        model.obstacle_hulls = model
+            .obstacles
+            .iter()
+            .map(|o| clearance::hull_of(o.shape().as_ref()))
+            .collect();
         model.sweep_radii = model.compute_sweep_radii();
+        model.movers = model.compute_movers();
         Ok(model)
     }
 
@@ -226,6 +241,7 @@ impl CollisionModel {
             });
         }
         self.sweep_radii = self.compute_sweep_radii();
+        self.movers = self.compute_movers();
         Ok(self)
     }
 
@@ -263,6 +279,7 @@ impl CollisionModel {
             pose_flange_body: pose_flange_part,
         });
         self.sweep_radii = self.compute_sweep_radii();
+        self.movers = self.compute_movers();
         Ok(self)
     }
 

@@ -17,8 +17,23 @@ pub struct PlannerSettings {
     pub step: f64,
     /// Random shortcut attempts after a path is found (0: none).
     pub shortcut_attempts: usize,
-    /// Resolution of every motion check.
+    /// Resolution of every motion check ([`MotionCheck::Sampled`]; the certified check needs
+    /// none).
     pub resolution: Resolution,
+    /// How every straight motion of the planner is checked.
+    pub check: MotionCheck,
+}
+
+/// How the planner checks a straight joint-space motion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MotionCheck {
+    /// [`CollisionModel::motion_certified`]: free at every configuration of the motion, by
+    /// conservative advancement with clearance bounds (the default).
+    #[default]
+    Certified,
+    /// [`CollisionModel::motion_free`]: free at the configurations sampled at
+    /// [`PlannerSettings::resolution`] (the dense check, kept as the baseline).
+    Sampled,
 }
 
 impl Default for PlannerSettings {
@@ -29,11 +44,20 @@ impl Default for PlannerSettings {
             step: 0.3,
             shortcut_attempts: 150,
             resolution: Resolution::default(),
+            check: MotionCheck::default(),
         }
     }
 }
 
 impl PlannerSettings {
+    /// Whether the straight motion `qa → qb` passes this planner's check.
+    fn free(&self, model: &CollisionModel, qa: &[f64; 6], qb: &[f64; 6]) -> bool {
+        match self.check {
+            MotionCheck::Certified => model.motion_certified(qa, qb),
+            MotionCheck::Sampled => model.motion_free(qa, qb, &self.resolution),
+        }
+    }
+
     fn validate(&self) -> Result<()> {
         self.resolution.validate()?;
         if !(self.step.is_finite() && self.step > 0.0) {
@@ -96,7 +120,7 @@ impl Tree {
         } else {
             (lerp(&q_near, target, settings.step / d), false)
         };
-        if !model.motion_free(&q_near, &q_new, &settings.resolution) {
+        if !settings.free(model, &q_near, &q_new) {
             return Extend::Trapped;
         }
         self.nodes.push(q_new);
@@ -141,7 +165,10 @@ impl Tree {
 /// Plans a collision-free joint-space path from `start` to `goal`: RRT-Connect with
 /// uniform seeded samples within the joint limits (a direct motion is tried first), then
 /// `shortcut_attempts` random shortcuts. Every segment of the returned path passes
-/// [`CollisionModel::motion_free`] at `settings.resolution`.
+/// `settings.check`: with [`MotionCheck::Certified`] it is free at every configuration (and
+/// so a shortcut's pieces along the old path need no check of their own), with
+/// [`MotionCheck::Sampled`] it passes [`CollisionModel::motion_free`] at
+/// `settings.resolution`.
 ///
 /// # Errors
 /// [`GrossError::NonFinite`], [`GrossError::OutsideLimits`] or [`GrossError::InCollision`]
@@ -156,8 +183,7 @@ pub fn plan(
     settings.validate()?;
     model.check_endpoint(Endpoint::Start, start)?;
     model.check_endpoint(Endpoint::Goal, goal)?;
-    let resolution = &settings.resolution;
-    if model.motion_free(start, goal, resolution) {
+    if settings.free(model, start, goal) {
         return JointPath::new(vec![*start, *goal]);
     }
     let mut rng = SplitMix64::new(settings.seed);
@@ -208,7 +234,9 @@ fn shortcut(
     settings: &PlannerSettings,
     rng: &mut SplitMix64,
 ) -> Vec<[f64; 6]> {
-    let resolution = &settings.resolution;
+    // A certified segment is free at every configuration, so are its pieces: only the new
+    // shortcut needs a check (sampled checks see other configurations on the pieces).
+    let pieces_free = settings.check == MotionCheck::Certified;
     for _ in 0..settings.shortcut_attempts {
         if path.len() < 3 {
             break;
@@ -237,9 +265,8 @@ fn shortcut(
         let (Some(pi), Some(pj1)) = (path.get(i).copied(), path.get(j + 1).copied()) else {
             continue;
         };
-        if model.motion_free(&qa, &qb, resolution)
-            && model.motion_free(&pi, &qa, resolution)
-            && model.motion_free(&qb, &pj1, resolution)
+        if settings.free(model, &qa, &qb)
+            && (pieces_free || (settings.free(model, &pi, &qa) && settings.free(model, &qb, &pj1)))
         {
             let mut next = Vec::with_capacity(path.len());
             next.extend_from_slice(path.get(..=i).unwrap_or(&[]));
@@ -253,7 +280,7 @@ fn shortcut(
     // Drop waypoints whose neighbours see each other directly (shortcuts add two each).
     let mut i = 0;
     while let (Some(a), Some(c)) = (path.get(i).copied(), path.get(i + 2).copied()) {
-        if model.motion_free(&a, &c, resolution) {
+        if settings.free(model, &a, &c) {
             path.remove(i + 1);
         } else {
             i += 1;

@@ -645,3 +645,83 @@ fn in_a_joint_space_slot_the_empty_arm_passes_and_the_holding_arm_does_not() {
         "{e}"
     );
 }
+
+/// The fig6 fixture's pickup world (empty gripper) and holding world (part in the gripper).
+fn fig6_models() -> [CollisionModel; 2] {
+    let scene = handey_scene::Scene::load(format!("{FIXTURES}/scenes/fig6-sample.ron")).unwrap();
+    let robot = robot();
+    let base = scene.robot.base.to_affine();
+    let g = &scene.gripper;
+    let pickup = World::new(&scene, Placement::Pickup).unwrap();
+    let holding = World::new(&scene, Placement::Holding).unwrap();
+    let empty = CollisionModel::new(&robot, base, &pickup)
+        .unwrap()
+        .with_gripper(g, 0.046)
+        .unwrap();
+    let pose_gripper_part = DAffine3::from_translation(-scene.part.solid.centre_of_mass());
+    let held = CollisionModel::new(&robot, base, &holding)
+        .unwrap()
+        .with_gripper(g, 0.03)
+        .unwrap()
+        .with_held_part(
+            &scene.part.name,
+            &scene.part.solid,
+            g.pose_flange_gripper(),
+            pose_gripper_part,
+        )
+        .unwrap();
+    [empty, held]
+}
+
+/// The certified motion check against the dense sampled check at a 4× finer resolution on
+/// random motions near the fig6 table: it never calls a motion free that the dense check finds
+/// colliding (nor one whose start collides); how often it refuses a motion the dense check
+/// passes is printed.
+#[test]
+fn certified_motion_is_never_free_where_the_dense_check_collides() {
+    let fine = Resolution {
+        max_joint_step: 0.0025,
+        max_point_step: 0.00125,
+    };
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for model in fig6_models() {
+        let limits = *model.robot().joint_limits();
+        let (mut both_free, mut both_blocked, mut refused) = (0, 0, 0);
+        for _ in 0..300 {
+            // Around the hand-down pose over the table, so that many motions graze something.
+            let q = |next: &mut dyn FnMut() -> f64| -> [f64; 6] {
+                std::array::from_fn(|i| {
+                    let v = START[i] + 0.9 * (2.0 * next() - 1.0);
+                    v.clamp(limits.lower[i], limits.upper[i])
+                })
+            };
+            let qa = q(&mut next);
+            let qb = q(&mut next);
+            let certified = model.motion_certified(&qa, &qb);
+            let dense = model.is_free(&qa) && model.motion_collision(&qa, &qb, &fine).is_none();
+            assert!(
+                !certified || dense,
+                "certified free, dense collides: {qa:?} → {qb:?}"
+            );
+            match (certified, dense) {
+                (true, true) => both_free += 1,
+                (false, false) => both_blocked += 1,
+                _ => refused += 1,
+            }
+        }
+        println!(
+            "certified vs dense (4x finer): {both_free} both free, {both_blocked} both blocked, \
+             {refused} refused by the certified check only"
+        );
+        assert!(
+            both_free > 20 && both_blocked > 20,
+            "the sample covers both outcomes"
+        );
+    }
+}

@@ -163,6 +163,17 @@ impl LinkShape {
         }
     }
 
+    /// A sphere containing the shape, in the link frame: (centre, radius). A cheap first test
+    /// before an exact one: place the centre with world ← link, no parry pose needed.
+    pub fn bounding_sphere_link(&self) -> (DVec3, f64) {
+        let sphere = self.shape.compute_local_bounding_sphere();
+        (
+            self.pose_link_parry_shape()
+                .transform_point3(sphere.center()),
+            sphere.radius(),
+        )
+    }
+
     /// World ← parry shape frame, given world ← link (e.g. from [`Chain::link_poses`]).
     pub fn parry_pose_world_shape(&self, pose_world_link: &DAffine3) -> parry3d_f64::math::Pose {
         // One rotation-to-quaternion conversion per call (the composition is done on matrices).
@@ -965,6 +976,41 @@ fn build_chain(
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bounding_sphere_contains_the_placed_shape() {
+        let urdf = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/puma560.urdf"
+        );
+        let chain = Chain::from_urdf_file(urdf).unwrap();
+        let q = [0.3, -0.7, 1.1, 0.4, -0.9, 2.0];
+        let poses = chain.link_poses(&q);
+        let mut count = 0;
+        for (pose_link, shapes) in poses.iter().zip(chain.link_collision_shapes()) {
+            for s in shapes {
+                let (centre, radius) = s.bounding_sphere_link();
+                let c = pose_link.transform_point3(centre);
+                // The shape placed by the parry pose: its extreme points along many
+                // directions lie in the sphere placed by world ← link.
+                let pose = s.parry_pose_world_shape(pose_link);
+                let map = s.shape.as_support_map().unwrap();
+                for k in 0..64 {
+                    let (a, b) = (f64::from(k) * 0.7, f64::from(k) * 1.3);
+                    let dir = DVec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos());
+                    let local_dir = pose.rotation.inverse() * dir;
+                    let support = pose.transform_point(map.local_support_point(local_dir));
+                    assert!(
+                        support.distance(c) <= radius + 1e-12,
+                        "{}: {support} outside",
+                        s.urdf_link
+                    );
+                }
+                count += 1;
+            }
+        }
+        assert!(count >= 6);
+    }
 
     #[test]
     fn wrap_joint_picks_in_range_representative() {

@@ -148,6 +148,20 @@ fn complete_plan() -> usize {
     outcome.plan.map_or(0, |p| p.segments.len())
 }
 
+/// The same complete plan with the gross planner's previous motion check, the dense sampled one
+/// ([`handey_gross::MotionCheck::Sampled`] at its default resolution, shortcut pieces checked
+/// again): the baseline of `complete_plan`, side by side in the same run.
+#[divan::bench(sample_count = 20)]
+fn complete_plan_sampled_checks() -> usize {
+    let f = fixture();
+    let mut options = PlanOptions::default();
+    options.motion.gross.check = handey_gross::MotionCheck::Sampled;
+    let outcome = Planner::new(&f.scene, Some(arm(f, true)), options)
+        .plan()
+        .unwrap();
+    outcome.plan.map_or(0, |p| p.segments.len())
+}
+
 /// The one-regrasp plan of regrasp-turn-over, complete motion of both legs included (the
 /// single-grasp attempt, the search over intermediate placements, the chain planned again).
 #[divan::bench(sample_count = 5)]

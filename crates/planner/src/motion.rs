@@ -15,6 +15,7 @@ use crate::error::PlannerError;
 use crate::search::Candidate;
 use crate::verify::{
     ArmModel, CLOSED_GAP_M, PathCheck, Verification, Verifier, VerifyOptions, link_hit,
+    sphere_meets_any,
 };
 
 /// Tunables of the complete motion.
@@ -648,7 +649,14 @@ impl<'a> Motions<'a> {
         }
         let pose_world_flange = links.last().copied()?;
         let pose_world_gripper = pose_world_flange * self.scene.gripper.pose_flange_gripper();
-        if let Some((part, hit)) = world.gripper_hit(
+        // Bounding spheres first (each contains its body, so a sphere clear of every solid's
+        // box is a body clear of every solid: the same answers as the exact tests alone).
+        let (gripper_centre, gripper_radius) = gripper_sphere(&self.scene.gripper, opening);
+        if sphere_meets_any(
+            world,
+            pose_world_gripper.transform_point3(gripper_centre),
+            gripper_radius,
+        ) && let Some((part, hit)) = world.gripper_hit(
             &self.scene.gripper,
             &GripperPart::ALL,
             &pose_world_gripper,
@@ -659,7 +667,12 @@ impl<'a> Motions<'a> {
         let pose_gripper_part = held?;
         let pose_world_part = pose_world_gripper * pose_gripper_part;
         let pose_part = affine_to_parry(&pose_world_part);
-        if !exempt && let Some(hit) = world.moving_hit(&self.part, &pose_part) {
+        let part_sphere = self.part.shape().compute_local_bounding_sphere();
+        let part_centre = pose_part.transform_point(part_sphere.center());
+        if !exempt
+            && sphere_meets_any(world, part_centre, part_sphere.radius())
+            && let Some(hit) = world.moving_hit(&self.part, &pose_part)
+        {
             return Some(format!(
                 "the held part '{}' hits '{}'",
                 self.scene.part.name,
@@ -673,6 +686,15 @@ impl<'a> Motions<'a> {
                 continue;
             };
             for ls in link_shapes {
+                let (centre, radius) = ls.bounding_sphere_link();
+                let r = radius + part_sphere.radius();
+                if pose_link
+                    .transform_point3(centre)
+                    .distance_squared(part_centre)
+                    > r * r
+                {
+                    continue;
+                }
                 let p = ls.parry_pose_world_shape(pose_link);
                 if intersection_test(
                     &pose_part,
@@ -692,6 +714,19 @@ impl<'a> Motions<'a> {
         }
         None
     }
+}
+
+/// A sphere containing the gripper's four boxes at `opening`, in the gripper frame: (centre,
+/// radius).
+fn gripper_sphere(gripper: &handey_scene::Gripper, opening: f64) -> (DVec3, f64) {
+    let boxes = GripperPart::ALL.map(|p| gripper.part_box(p, opening));
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for b in &boxes {
+        lo = lo.min(b.centre - b.half_extents);
+        hi = hi.max(b.centre + b.half_extents);
+    }
+    let centre = 0.5 * (lo + hi);
+    (centre, (hi - centre).length())
 }
 
 /// Which end of a held-part segment rests on the support (not checked against the world).

@@ -534,6 +534,12 @@ pub(crate) fn link_hit<'r, 'w>(
     let shapes = robot.link_collision_shapes();
     for (k, (pose_link, link_shapes)) in links.iter().zip(shapes.iter()).enumerate().skip(1) {
         for ls in link_shapes {
+            // The shape lies in its bounding sphere: a sphere clear of every solid's box is
+            // clear of every solid, without the exact test (same answer, cheaper).
+            let (centre, radius) = ls.bounding_sphere_link();
+            if !sphere_meets_any(world, pose_link.transform_point3(centre), radius) {
+                continue;
+            }
             let p = ls.parry_pose_world_shape(pose_link);
             let points: Vec<glam::DVec3> = piece_points(ls.shape.as_ref())
                 .into_iter()
@@ -545,6 +551,15 @@ pub(crate) fn link_hit<'r, 'w>(
         }
     }
     None
+}
+
+/// Whether the ball of `radius` about the world point `centre` meets (or touches) the world box
+/// of a solid of `world`.
+pub(crate) fn sphere_meets_any(world: &World, centre: glam::DVec3, radius: f64) -> bool {
+    world.solids().iter().any(|s| {
+        let b = s.aabb();
+        (centre.clamp(b.mins, b.maxs) - centre).length_squared() <= radius * radius
+    })
 }
 
 /// Distance from `p` to the segment `a b` (a point when `a == b`).
