@@ -613,9 +613,9 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
         },
         Target {
             area: "gross motion",
-            what: "complete pick-and-place, fig6-sample (all five segments, with lift-off and set-down) ≤ 200 ms".into(),
+            what: "complete pick-and-place, fig6-sample (all five segments, with lift-off and set-down) ≤ 20 ms".into(),
             measured: complete.as_ref().map(|e| e.median),
-            limit: 200e-3,
+            limit: 20e-3,
             fastest: complete.as_ref().map(|e| e.fastest),
             at_least: false,
             shown: complete
@@ -1032,13 +1032,13 @@ fn report_md(
         Some(e) => {
             let _ = writeln!(
                 s,
-                "| complete pick-and-place, fig6-sample (the five segments plus lift-off and set-down, each checked; target ≤ 200 ms) | {} | {} |",
+                "| complete pick-and-place, fig6-sample (the five segments plus lift-off and set-down, each checked; target ≤ 20 ms) | {} | {} |",
                 fmt_s(e.fastest),
                 fmt_s(e.median)
             );
         }
         None => {
-            s += "| complete pick-and-place, fig6-sample (the five segments plus lift-off and set-down, each checked; target ≤ 200 ms) | — | no `complete_plan` entry in `crates/planner/benches/planner.rs` yet; `cargo xtask perf` picks it up when it exists |\n";
+            s += "| complete pick-and-place, fig6-sample (the five segments plus lift-off and set-down, each checked; target ≤ 20 ms) | — | no `complete_plan` entry in `crates/planner/benches/planner.rs` yet; `cargo xtask perf` picks it up when it exists |\n";
         }
     }
     s += &row(

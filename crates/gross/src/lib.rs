@@ -7,9 +7,12 @@
 //!   held part ([`CollisionModel::with_held_part`]), tested exactly (parry3d-f64) against
 //!   the solids of a [`handey_world::World`] with the world crate's one exact overlap test; [`CollisionModel::collision`] at a configuration,
 //!   [`CollisionModel::motion_collision`] along a straight joint-space motion at a stated
-//!   [`Resolution`] (max joint step and a rigorous bound on every point's displacement).
+//!   [`Resolution`] (max joint step and a rigorous bound on every point's displacement), and
+//!   [`CollisionModel::motion_certified`]: free at *every* configuration of the motion, by
+//!   bisection with clearance bounds (cheap bounding spheres and boxes per body, parry's exact
+//!   distance only for the closest pairs), the planner's default check ([`MotionCheck`]).
 //! - [`plan`]: RRT-Connect between a start and a goal ([`PlannerSettings`]: seed, iteration
-//!   bound, step, shortcut attempts), returning a [`JointPath`] (configurations with the
+//!   bound, step, shortcut attempts, motion check), returning a [`JointPath`] (configurations with the
 //!   time-free parameter s ∈ [0, 1] by cumulative joint distance). Deterministic: the same
 //!   seed and inputs give the same path. Bad endpoints give a [`GrossError`] naming the start
 //!   or goal and why ([`Endpoint`], [`Body`]).
@@ -48,6 +51,8 @@
 //! assert_eq!((path.start(), path.goal()), (start, goal));
 //! assert_eq!((path.s()[0], path.s()[path.s().len() - 1]), (0.0, 1.0));
 //! for w in path.configurations().windows(2) {
+//!     // Certified free, so free at any sampling resolution.
+//!     assert!(model.motion_certified(&w[0], &w[1]));
 //!     assert!(model.motion_free(&w[0], &w[1], &Resolution::default()));
 //! }
 //! // The hand lowered into the table: a clear error about the start.

@@ -140,6 +140,8 @@ pub struct CollisionModel {
     movers: Vec<clearance::Mover>,
     /// Per obstacle: its convex hull when it is not convex (object frame).
     obstacle_hulls: Vec<Option<parry3d_f64::shape::SharedShape>>,
+    /// The box around every obstacle's box (`None` without obstacles).
+    obstacles_box: Option<Aabb>,
 }
 
 impl std::fmt::Debug for CollisionModel {
@@ -198,6 +200,11 @@ impl CollisionModel {
                 .collect(),
             movers: Vec::new(),
             obstacle_hulls: Vec::new(),
+            obstacles_box: world
+                .solids()
+                .iter()
+                .map(|o| *o.aabb())
+                .reduce(|u, b| u.merged(&b)),
         };
         model.obstacle_hulls = model
             .obstacles

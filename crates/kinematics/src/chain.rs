@@ -487,6 +487,13 @@ impl Chain {
         &self.shapes
     }
 
+    /// The unit axis of each joint in its own frame: joint `i`'s axis in the base frame is this
+    /// vector turned by link `i + 1`'s pose ([`Chain::link_poses`]), through that frame's
+    /// origin (as [`Chain::joint_axes`] gives it).
+    pub fn joint_axes_local(&self) -> [DVec3; 6] {
+        self.axes
+    }
+
     /// Joint axes in the base frame at configuration `q`: (a point on the axis, unit direction).
     pub fn joint_axes(&self, q: &[f64; 6]) -> [(DVec3, DVec3); 6] {
         let poses = self.link_poses(q);
@@ -976,6 +983,23 @@ fn build_chain(
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn local_axes_placed_by_the_link_poses_are_the_joint_axes() {
+        let urdf = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/robots/puma560.urdf"
+        );
+        let chain = Chain::from_urdf_file(urdf).unwrap();
+        let q = [0.3, -0.7, 1.1, 0.4, -0.9, 2.0];
+        let poses = chain.link_poses(&q);
+        let local = chain.joint_axes_local();
+        for (i, (point, dir)) in chain.joint_axes(&q).into_iter().enumerate() {
+            assert!(poses[i + 1].translation.distance(point) < 1e-12);
+            assert!(poses[i + 1].transform_vector3(local[i]).distance(dir) < 1e-12);
+            assert!((local[i].length() - 1.0).abs() < 1e-12);
+        }
+    }
 
     #[test]
     fn bounding_sphere_contains_the_placed_shape() {

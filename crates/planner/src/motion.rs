@@ -568,6 +568,10 @@ impl<'a> Motions<'a> {
         };
         let limits = self.robot.joint_limits();
         let total = qs.len();
+        let spheres = Spheres {
+            gripper: gripper_sphere(&self.scene.gripper, opening),
+            part: self.part.shape().compute_local_bounding_sphere(),
+        };
         let record = |q: &[f64; 6], at_end: Option<bool>, check: &mut SegmentCheck| {
             check.samples += 1;
             if let Some(j) =
@@ -585,7 +589,7 @@ impl<'a> Motions<'a> {
                 (held, at_end),
                 (Some((_, Exempt::First)), Some(false)) | (Some((_, Exempt::Last)), Some(true))
             );
-            self.config_hit(q, opening, held.map(|h| h.0), exempt, world)
+            self.config_hit(q, opening, held.map(|h| h.0), exempt, world, &spheres)
         };
         let mut fail_at = None;
         if let Some(q0) = qs.first() {
@@ -642,6 +646,7 @@ impl<'a> Motions<'a> {
         held: Option<DAffine3>,
         exempt: bool,
         world: &World,
+        spheres: &Spheres,
     ) -> Option<String> {
         let links = self.robot.link_poses_world(&self.pose_world_base, q);
         if let Some((link, hit)) = link_hit(world, self.robot, &links) {
@@ -651,7 +656,7 @@ impl<'a> Motions<'a> {
         let pose_world_gripper = pose_world_flange * self.scene.gripper.pose_flange_gripper();
         // Bounding spheres first (each contains its body, so a sphere clear of every solid's
         // box is a body clear of every solid: the same answers as the exact tests alone).
-        let (gripper_centre, gripper_radius) = gripper_sphere(&self.scene.gripper, opening);
+        let (gripper_centre, gripper_radius) = spheres.gripper;
         if sphere_meets_any(
             world,
             pose_world_gripper.transform_point3(gripper_centre),
@@ -667,7 +672,7 @@ impl<'a> Motions<'a> {
         let pose_gripper_part = held?;
         let pose_world_part = pose_world_gripper * pose_gripper_part;
         let pose_part = affine_to_parry(&pose_world_part);
-        let part_sphere = self.part.shape().compute_local_bounding_sphere();
+        let part_sphere = &spheres.part;
         let part_centre = pose_part.transform_point(part_sphere.center());
         if !exempt
             && sphere_meets_any(world, part_centre, part_sphere.radius())
@@ -714,6 +719,13 @@ impl<'a> Motions<'a> {
         }
         None
     }
+}
+
+/// Bounding spheres of the gripper (gripper frame: centre, radius) and of the held part (part
+/// frame), for the independent check's first tests.
+struct Spheres {
+    gripper: (DVec3, f64),
+    part: parry3d_f64::bounding_volume::BoundingSphere,
 }
 
 /// A sphere containing the gripper's four boxes at `opening`, in the gripper frame: (centre,

@@ -72,8 +72,8 @@ struct Placed {
     pose: DAffine3,
     centre: DVec3,
     aabb: Aabb,
-    /// Metres of displacement bound per unit of the motion parameter.
-    rate: f64,
+    /// How far any point of it can move.
+    bound: Displacement,
     parry: Option<Pose>,
 }
 
@@ -178,12 +178,13 @@ impl CollisionModel {
     pub fn motion_certified(&self, qa: &[f64; 6], qb: &[f64; 6]) -> bool {
         let dq: [f64; 6] = std::array::from_fn(|i| (qb[i] - qa[i]).abs());
         let mut probes = 0usize;
+        let mut scratch = Scratch::default();
         let mut probe = |t: f64, need: f64| -> Option<f64> {
             probes += 1;
             if probes > MAX_PROBES {
                 return None;
             }
-            match self.probe(&lerp(qa, qb, t), &dq, need) {
+            match self.probe(&lerp(qa, qb, t), &dq, need, &mut scratch) {
                 Probe::Free(dt) => Some(dt),
                 Probe::Collision | Probe::Uncertifiable => None,
             }
@@ -217,6 +218,40 @@ impl CollisionModel {
         true
     }
 
+    /// Every mover placed at `q`, with its displacement bound for joint displacements `dq`.
+    fn place(&self, q: &[f64; 6], dq: &[f64; 6], placed: &mut Vec<Placed>) {
+        let links = self.robot.link_poses_world(&self.pose_world_base, q);
+        let axes = self.robot.chain().joint_axes_local();
+        placed.clear();
+        placed.extend(self.movers.iter().map(|m| {
+            let pose = links[m.frame] * m.pose_frame_shape;
+            let centre = links[m.frame].transform_point3(m.sphere_centre);
+            let c = pose.transform_point3(m.box_centre);
+            let half = pose.matrix3.abs() * m.box_half;
+            // Joint i moves the body when i < frame; S_i: the displacement bound per unit
+            // of the joints after i, which move the body relative to joint i's axis.
+            let mut a = 0.0;
+            let mut b = 0.0;
+            let mut after = 0.0;
+            for i in (0..m.frame.min(6)).rev() {
+                let (o, d) = (links[i + 1].translation, links[i + 1].matrix3 * axes[i]);
+                let v = centre - o;
+                let off_axis = (v - v.dot(d) * d).length();
+                a += dq[i] * (off_axis + m.sphere_radius);
+                b += dq[i] * after;
+                after += dq[i] * m.radii[i];
+            }
+            let rate = (0..6).map(|i| dq[i] * m.radii[i]).sum::<f64>();
+            Placed {
+                pose,
+                centre,
+                aabb: Aabb::new(c - half, c + half),
+                bound: Displacement { rate, a, b },
+                parry: None,
+            }
+        }));
+    }
+
     /// Probes configuration `q` of a motion with joint displacements `dq` (absolute, per unit
     /// of the motion parameter): collision, or how far in the parameter the configuration's
     /// clearance certifies the motion; bounds beyond `need` are not refined.
@@ -225,60 +260,52 @@ impl CollisionModel {
     /// of their cheap spans, until the next cheap span is no shorter than the shortest refined
     /// one (a pair whose cheap bound does not clear it is always refined, so every possible
     /// contact is tested exactly).
-    fn probe(&self, q: &[f64; 6], dq: &[f64; 6], need: f64) -> Probe {
-        let links = self.robot.link_poses_world(&self.pose_world_base, q);
-        let mut placed: Vec<Placed> = self
-            .movers
-            .iter()
-            .map(|m| {
-                let pose = links[m.frame] * m.pose_frame_shape;
-                let centre = links[m.frame].transform_point3(m.sphere_centre);
-                let c = pose.transform_point3(m.box_centre);
-                let half = pose.matrix3.abs() * m.box_half;
-                let rate = (0..6).map(|i| dq[i] * m.radii[i]).sum::<f64>();
-                Placed {
-                    pose,
-                    centre,
-                    aabb: Aabb::new(c - half, c + half),
-                    rate,
-                    parry: None,
-                }
-            })
-            .collect();
-        // The parameter span a clearance `c` certifies at displacement `rate` per unit.
-        let span = |c: f64, rate: f64| -> f64 {
+    fn probe(&self, q: &[f64; 6], dq: &[f64; 6], need: f64, scratch: &mut Scratch) -> Probe {
+        let Scratch { placed, pairs } = scratch;
+        pairs.clear();
+        self.place(q, dq, placed);
+        // The parameter span a clearance `c` certifies for a body moving within `bound`.
+        let span = |c: f64, bound: &Displacement| -> f64 {
             let c = c - CLEARANCE_MARGIN_M;
-            if c <= 0.0 {
-                0.0
-            } else if rate <= 0.0 {
-                f64::INFINITY
-            } else {
-                c / rate
-            }
+            if c <= 0.0 { 0.0 } else { bound.span(c) }
         };
-        // (cheap span, cheap bound, rate, mover, obstacle or `None` with the link mover).
-        let mut pairs: Vec<(f64, f64, f64, usize, Pair)> = Vec::new();
-        for (mi, (m, p)) in self.movers.iter().zip(&placed).enumerate() {
+        // (cheap span, cheap bound, displacement bound, mover, obstacle or arm link).
+        for (mi, (m, p)) in self.movers.iter().zip(placed.iter()).enumerate() {
+            // A body whose box is farther from every obstacle's box than it can move over
+            // the stretch still to certify needs no pair of its own (squared, no roots).
+            let far = p.bound.displacement(need) + CLEARANCE_MARGIN_M;
+            let far2 = far * far;
+            let near_obstacles = self
+                .obstacles_box
+                .as_ref()
+                .is_some_and(|u| box_box_gap2(&p.aabb, u) < far2);
             for (oi, o) in self.obstacles.iter().enumerate() {
+                if !near_obstacles || box_box_gap2(&p.aabb, o.aabb()) >= far2 {
+                    continue;
+                }
                 let lb = (sphere_box_distance(p.centre, o.aabb()) - m.sphere_radius)
                     .max(box_box_distance(&p.aabb, o.aabb()));
-                let s = span(lb, p.rate);
+                let s = span(lb, &p.bound);
                 if s < need {
-                    pairs.push((s, lb, p.rate, mi, Pair::Obstacle(oi)));
+                    pairs.push((s, lb, p.bound, mi, Pair::Obstacle(oi)));
                 }
             }
             if m.role != Role::Attached {
                 continue;
             }
             // The gripper and held part against links 1..=SELF_CHECK_LINKS.
-            for (li, (l, pl)) in self.movers.iter().zip(&placed).enumerate() {
+            for (li, (l, pl)) in self.movers.iter().zip(placed.iter()).enumerate() {
                 if l.role != Role::Link || l.frame > SELF_CHECK_LINKS {
                     continue;
                 }
-                let rate = p.rate + pl.rate;
+                let rate = p.bound.plus(&pl.bound);
+                let far = rate.displacement(need) + CLEARANCE_MARGIN_M;
+                if box_box_gap2(&p.aabb, &pl.aabb) >= far * far {
+                    continue;
+                }
                 let lb = (p.centre.distance(pl.centre) - m.sphere_radius - l.sphere_radius)
                     .max(box_box_distance(&p.aabb, &pl.aabb));
-                let s = span(lb, rate);
+                let s = span(lb, &rate);
                 if s < need {
                     pairs.push((s, lb, rate, mi, Pair::Link(li)));
                 }
@@ -286,7 +313,7 @@ impl CollisionModel {
         }
         pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         let mut best = need;
-        for &(cheap, lb, rate, mi, pair) in &pairs {
+        for &(cheap, lb, rate, mi, pair) in pairs.iter() {
             if cheap >= best && cheap > 0.0 {
                 break;
             }
@@ -295,46 +322,42 @@ impl CollisionModel {
             let c = match pair {
                 Pair::Obstacle(oi) => {
                     let o = &self.obstacles[oi];
-                    let points: Vec<DVec3> =
-                        m.points.iter().map(|v| pose.transform_point(*v)).collect();
-                    if o.overlaps(
-                        m.shape.as_ref(),
-                        &pose,
-                        &placed[mi].aabb.loosened(1e-12),
-                        &points,
-                    ) {
-                        return Probe::Collision;
-                    }
-                    self.exact_distance(
+                    let hull = self.obstacle_hulls.get(oi).and_then(Option::as_ref);
+                    pair_clearance(
                         (&pose, m.shape.as_ref(), m.hull.as_ref()),
-                        (
-                            o.pose(),
-                            o.shape().as_ref(),
-                            self.obstacle_hulls.get(oi).and_then(Option::as_ref),
-                        ),
-                        best * rate,
+                        (o.pose(), o.shape().as_ref(), hull),
+                        rate.displacement(best),
+                        || {
+                            let points: Vec<DVec3> =
+                                m.points.iter().map(|v| pose.transform_point(*v)).collect();
+                            let aabb = placed[mi].aabb.loosened(1e-12);
+                            o.overlaps(m.shape.as_ref(), &pose, &aabb, &points)
+                        },
                     )
                 }
                 Pair::Link(li) => {
                     let l = &self.movers[li];
                     let pl = placed[li].parry_pose();
-                    let touches = intersection_test(&pose, m.shape.as_ref(), &pl, l.shape.as_ref())
-                        .map_or(true, |r| r.intersecting);
-                    let inside = l
-                        .points
-                        .first()
-                        .is_some_and(|v| m.shape.contains_point(&pose, pl.transform_point(*v)));
-                    if touches || inside {
-                        return Probe::Collision;
-                    }
-                    self.exact_distance(
+                    pair_clearance(
                         (&pose, m.shape.as_ref(), m.hull.as_ref()),
                         (&pl, l.shape.as_ref(), l.hull.as_ref()),
-                        best * rate,
+                        rate.displacement(best),
+                        || {
+                            let touches =
+                                intersection_test(&pose, m.shape.as_ref(), &pl, l.shape.as_ref())
+                                    .map_or(true, |r| r.intersecting);
+                            touches
+                                || l.points.first().is_some_and(|v| {
+                                    m.shape.contains_point(&pose, pl.transform_point(*v))
+                                })
+                        },
                     )
                 }
             };
-            let s = span(c.max(lb), rate);
+            let Some(c) = c else {
+                return Probe::Collision;
+            };
+            let s = span(c.max(lb), &rate);
             if s < best {
                 if c.max(lb) - CLEARANCE_MARGIN_M <= CLEARANCE_FLOOR_M {
                     return Probe::Uncertifiable;
@@ -346,6 +369,62 @@ impl CollisionModel {
     }
 }
 
+/// A bound on how far any point of a body (or, added, a pair of bodies relative to each
+/// other) moves when the motion parameter changes by `τ` from a probed configuration: the
+/// smaller of `rate · τ` (the configuration-independent radii) and `a τ + b τ² / 2`.
+///
+/// The second: a point's speed is at most `Σᵢ |Δqᵢ| ρᵢ`, `ρᵢ` its distance from joint `i`'s
+/// axis; at the probe `ρᵢ` is at most the body's sphere centre's distance from the axis plus
+/// the sphere's radius (their sum over `i`, weighted, is `a`), and it grows no faster than the
+/// point moves relative to that axis, which only the later joints do, at most
+/// `Sᵢ = Σ_{j>i} |Δq_j| R_j` per unit (`b = Σᵢ |Δqᵢ| Sᵢ`). Integrating gives `a τ + b τ² / 2`.
+#[derive(Clone, Copy)]
+struct Displacement {
+    rate: f64,
+    a: f64,
+    b: f64,
+}
+
+impl Displacement {
+    fn plus(&self, other: &Displacement) -> Displacement {
+        Displacement {
+            rate: self.rate + other.rate,
+            a: self.a + other.a,
+            b: self.b + other.b,
+        }
+    }
+
+    /// The bound at parameter change `tau`.
+    fn displacement(&self, tau: f64) -> f64 {
+        (self.rate * tau).min(self.a * tau + 0.5 * self.b * tau * tau)
+    }
+
+    /// The largest parameter change whose displacement bound is at most `c > 0`.
+    fn span(&self, c: f64) -> f64 {
+        let linear = if self.rate > 0.0 {
+            c / self.rate
+        } else {
+            f64::INFINITY
+        };
+        // a τ + b τ²/2 = c, in the form without cancellation.
+        let root = self.a + (self.a * self.a + 2.0 * self.b * c).sqrt();
+        let quadratic = if root > 0.0 {
+            2.0 * c / root
+        } else {
+            f64::INFINITY
+        };
+        linear.max(quadratic)
+    }
+}
+
+/// Buffers of one motion check, reused by its probes.
+#[derive(Default)]
+struct Scratch {
+    placed: Vec<Placed>,
+    /// (cheap span, cheap bound, displacement bound, mover, obstacle or arm link).
+    pairs: Vec<(f64, f64, Displacement, usize, Pair)>,
+}
+
 /// The other member of a pair: an obstacle, or an arm link's mover (self-check).
 #[derive(Clone, Copy)]
 enum Pair {
@@ -353,27 +432,38 @@ enum Pair {
     Link(usize),
 }
 
-impl CollisionModel {
-    /// A lower bound of the distance between two shapes that do not overlap (each: world
-    /// pose, shape, convex hull when non-convex): the distance between the hulls when it
-    /// is at least `enough` or 1 mm, else parry's exact distance (0 when parry cannot tell).
-    #[allow(clippy::unused_self)]
-    fn exact_distance(
-        &self,
-        (pa, sa, ha): (&Pose, &dyn Shape, Option<&SharedShape>),
-        (pb, sb, hb): (&Pose, &dyn Shape, Option<&SharedShape>),
-        enough: f64,
-    ) -> f64 {
-        if ha.is_some() || hb.is_some() {
-            let hull_a = ha.map_or(sa, |h| h.as_ref());
-            let hull_b = hb.map_or(sb, |h| h.as_ref());
-            let c = distance(pa, hull_a, pb, hull_b).map_or(0.0, |r| r.distance);
-            if c - CLEARANCE_MARGIN_M >= enough || c >= HULL_ENOUGH_M {
-                return c;
-            }
-        }
-        distance(pa, sa, pb, sb).map_or(0.0, |r| r.distance)
+/// A lower bound of the distance between two shapes (each: world pose, shape, convex hull
+/// when non-convex), or `None` when they overlap as the model's exact test says (`overlap`,
+/// run only when needed). `enough`: a bound this large needs no refinement.
+///
+/// The convex stand-ins (the shapes themselves when convex, else their hulls) contain the
+/// shapes, so their distance bounds the shapes' from below, and a positive one proves the
+/// shapes apart. For two convex shapes it is the exact distance (0 when they overlap or
+/// touch). Only when a hull is involved and its distance is small is the exact test run, then
+/// parry's distance between the shapes themselves (a triangle mesh counts as the closed solid
+/// it bounds: a shape outside it is as far from the solid as from its surface).
+fn pair_clearance(
+    (pa, sa, ha): (&Pose, &dyn Shape, Option<&SharedShape>),
+    (pb, sb, hb): (&Pose, &dyn Shape, Option<&SharedShape>),
+    enough: f64,
+    overlap: impl FnOnce() -> bool,
+) -> Option<f64> {
+    let hull_a = ha.map_or(sa, |h| h.as_ref());
+    let hull_b = hb.map_or(sb, |h| h.as_ref());
+    let c = distance(pa, hull_a, pb, hull_b).map_or(0.0, |r| r.distance);
+    let convex = ha.is_none() && hb.is_none();
+    if convex {
+        // 0 (touching, overlapping or not measurable): reported as a collision, which the
+        // certified check treats as "not free" like any clearance under the floor.
+        return (c > 0.0).then_some(c);
     }
+    if c - CLEARANCE_MARGIN_M >= enough || c >= HULL_ENOUGH_M {
+        return Some(c);
+    }
+    if overlap() {
+        return None;
+    }
+    Some(c.max(distance(pa, sa, pb, sb).map_or(0.0, |r| r.distance)))
 }
 
 /// A hull distance at least this (metres) is used as the clearance without the exact one.
@@ -405,6 +495,100 @@ fn sphere_box_distance(p: DVec3, aabb: &Aabb) -> f64 {
 
 /// Distance between two boxes (0 when they meet).
 fn box_box_distance(a: &Aabb, b: &Aabb) -> f64 {
-    let gap = (a.mins - b.maxs).max(b.mins - a.maxs).max(DVec3::ZERO);
-    gap.length()
+    box_box_gap2(a, b).sqrt()
+}
+
+/// The squared distance between two boxes.
+fn box_box_gap2(a: &Aabb, b: &Aabb) -> f64 {
+    (a.mins - b.maxs)
+        .max(b.mins - a.maxs)
+        .max(DVec3::ZERO)
+        .length_squared()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
+mod tests {
+    use super::*;
+    use handey_kinematics::Robot;
+    use handey_world::{Placement, World};
+
+    /// Along random motions, no point of any moving body (points of the shapes: their extreme
+    /// points along many directions of their own frames) travels farther than the displacement bound, measured by
+    /// the length of its path sampled finely.
+    #[test]
+    fn displacement_bound_holds_along_random_motions() {
+        let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
+        let robot = Robot::from_urdf_file(format!("{fixtures}/robots/puma560.urdf")).unwrap();
+        let gripper =
+            handey_scene::Gripper::load(format!("{fixtures}/grippers/parallel-jaw.ron").as_ref())
+                .unwrap();
+        let world = World::from_solids(Placement::Holding, Vec::new());
+        let model = CollisionModel::new(&robot, DAffine3::IDENTITY, &world)
+            .unwrap()
+            .with_gripper(&gripper, 0.03)
+            .unwrap();
+        let dirs: Vec<DVec3> = (0..26)
+            .map(|k| {
+                let (a, b) = (f64::from(k) * 2.4, f64::from(k) * 0.9 + 0.3);
+                DVec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos())
+            })
+            .collect();
+        let points = |q: &[f64; 6]| -> Vec<DVec3> {
+            let links = robot.link_poses_world(&DAffine3::IDENTITY, q);
+            let mut out = Vec::new();
+            for m in &model.movers {
+                // Material points: the extreme points along fixed directions of the body's
+                // own frame.
+                let pose = links[m.frame] * m.pose_frame_shape;
+                let map = m.shape.as_support_map().unwrap();
+                for d in &dirs {
+                    out.push(pose.transform_point3(map.local_support_point(*d)));
+                }
+            }
+            out
+        };
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut placed = Vec::new();
+        let mut worst_ratio = 0.0f64;
+        for _ in 0..40 {
+            let qa: [f64; 6] = std::array::from_fn(|_| 6.0 * next() - 3.0);
+            let qb: [f64; 6] = std::array::from_fn(|i| qa[i] + 1.6 * next() - 0.8);
+            let dq: [f64; 6] = std::array::from_fn(|i| (qb[i] - qa[i]).abs());
+            let (t0, tau) = (next(), next());
+            model.place(&lerp(&qa, &qb, t0), &dq, &mut placed);
+            // Forwards and backwards from t0 by tau.
+            for sign in [1.0, -1.0] {
+                let steps = 400;
+                let mut travelled = vec![0.0; points(&qa).len()];
+                let mut prev = points(&lerp(&qa, &qb, t0));
+                for k in 1..=steps {
+                    let t = t0 + sign * tau * f64::from(k) / f64::from(steps);
+                    let now = points(&lerp(&qa, &qb, t));
+                    for (acc, (p, n)) in travelled.iter_mut().zip(prev.iter().zip(&now)) {
+                        *acc += p.distance(*n);
+                    }
+                    prev = now;
+                }
+                let per = dirs.len();
+                for (mi, p) in placed.iter().enumerate() {
+                    let bound = p.bound.displacement(tau);
+                    for d in &travelled[mi * per..(mi + 1) * per] {
+                        assert!(*d <= bound + 1e-9, "mover {mi}: {d} > {bound}");
+                        if bound > 0.0 {
+                            worst_ratio = worst_ratio.max(d / bound);
+                        }
+                    }
+                }
+            }
+        }
+        println!("largest travelled / bound: {worst_ratio:.3}");
+        assert!(worst_ratio > 0.05, "the bound is not vacuous");
+    }
 }
