@@ -74,6 +74,9 @@ struct Placed {
     aabb: Aabb,
     /// How far any point of it can move.
     bound: Displacement,
+    /// Per joint `i`: the bound from joints `i..` alone, how far it moves relative to link
+    /// frame `i` (for the self pairs: joints before a link move it and the hand together).
+    from: [Displacement; 7],
     parry: Option<Pose>,
 }
 
@@ -168,7 +171,7 @@ impl CollisionModel {
     /// else the exact test and parry's distance), and no point of the body moves more than
     /// `Σᵢ |Δqᵢ| Rᵢ` per unit of `t` (`Rᵢ` bounds the distance from joint `i`'s axis to the
     /// body, as in [`CollisionModel::sweep_radii`], per body), so the pair stays apart while
-    /// the motion moves the body less than `c` (for a self pair, both bodies' bounds added):
+    /// the motion moves the body less than `c` (for a self pair, the hand body's motion relative to the link's frame, from the later joints):
     /// the probe certifies the stretch of `t` around it where that holds for every pair.
     /// Collisions count as at [`CollisionModel::collision`] (touching collides).
     ///
@@ -230,9 +233,9 @@ impl CollisionModel {
             let half = pose.matrix3.abs() * m.box_half;
             // Joint i moves the body when i < frame; S_i: the displacement bound per unit
             // of the joints after i, which move the body relative to joint i's axis.
-            let mut a = 0.0;
-            let mut b = 0.0;
-            let mut after = 0.0;
+            // from[i]: the bound of joints i.. alone (the body's motion relative to frame i).
+            let mut from = [Displacement::ZERO; 7];
+            let (mut a, mut b, mut after) = (0.0, 0.0, 0.0);
             for i in (0..m.frame.min(6)).rev() {
                 let (o, d) = (links[i + 1].translation, links[i + 1].matrix3 * axes[i]);
                 let v = centre - o;
@@ -240,13 +243,14 @@ impl CollisionModel {
                 a += dq[i] * (off_axis + m.sphere_radius);
                 b += dq[i] * after;
                 after += dq[i] * m.radii[i];
+                from[i] = Displacement { rate: after, a, b };
             }
-            let rate = (0..6).map(|i| dq[i] * m.radii[i]).sum::<f64>();
             Placed {
                 pose,
                 centre,
                 aabb: Aabb::new(c - half, c + half),
-                bound: Displacement { rate, a, b },
+                bound: from[0],
+                from,
                 parry: None,
             }
         }));
@@ -298,7 +302,9 @@ impl CollisionModel {
                 if l.role != Role::Link || l.frame > SELF_CHECK_LINKS {
                     continue;
                 }
-                let rate = p.bound.plus(&pl.bound);
+                // Distances within link frame `l.frame` do not change with the joints before
+                // it, which carry the link and the hand rigidly together.
+                let rate = p.from[l.frame.min(6)];
                 let far = rate.displacement(need) + CLEARANCE_MARGIN_M;
                 if box_box_gap2(&p.aabb, &pl.aabb) >= far * far {
                     continue;
@@ -369,8 +375,8 @@ impl CollisionModel {
     }
 }
 
-/// A bound on how far any point of a body (or, added, a pair of bodies relative to each
-/// other) moves when the motion parameter changes by `τ` from a probed configuration: the
+/// A bound on how far any point of a body (or a hand body relative to an arm link's frame)
+/// moves when the motion parameter changes by `τ` from a probed configuration: the
 /// smaller of `rate · τ` (the configuration-independent radii) and `a τ + b τ² / 2`.
 ///
 /// The second: a point's speed is at most `Σᵢ |Δqᵢ| ρᵢ`, `ρᵢ` its distance from joint `i`'s
@@ -386,13 +392,11 @@ struct Displacement {
 }
 
 impl Displacement {
-    fn plus(&self, other: &Displacement) -> Displacement {
-        Displacement {
-            rate: self.rate + other.rate,
-            a: self.a + other.a,
-            b: self.b + other.b,
-        }
-    }
+    const ZERO: Displacement = Displacement {
+        rate: 0.0,
+        a: 0.0,
+        b: 0.0,
+    };
 
     /// The bound at parameter change `tau`.
     fn displacement(&self, tau: f64) -> f64 {
@@ -514,8 +518,9 @@ mod tests {
     use handey_world::{Placement, World};
 
     /// Along random motions, no point of any moving body (points of the shapes: their extreme
-    /// points along many directions of their own frames) travels farther than the displacement bound, measured by
-    /// the length of its path sampled finely.
+    /// points along many directions of their own frames) travels farther than the
+    /// displacement bound, in the world and relative to each arm link 1..=4 (the self pairs'
+    /// bound), measured by the length of its path sampled finely.
     #[test]
     fn displacement_bound_holds_along_random_motions() {
         let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
@@ -534,8 +539,14 @@ mod tests {
                 DVec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos())
             })
             .collect();
-        let points = |q: &[f64; 6]| -> Vec<DVec3> {
+        // Points in the frame of link `l` (0: the world).
+        let points_in = |q: &[f64; 6], l: usize| -> Vec<DVec3> {
             let links = robot.link_poses_world(&DAffine3::IDENTITY, q);
+            let to_frame = if l == 0 {
+                DAffine3::IDENTITY
+            } else {
+                links[l].inverse()
+            };
             let mut out = Vec::new();
             for m in &model.movers {
                 // Material points: the extreme points along fixed directions of the body's
@@ -543,7 +554,10 @@ mod tests {
                 let pose = links[m.frame] * m.pose_frame_shape;
                 let map = m.shape.as_support_map().unwrap();
                 for d in &dirs {
-                    out.push(pose.transform_point3(map.local_support_point(*d)));
+                    out.push(
+                        to_frame
+                            .transform_point3(pose.transform_point3(map.local_support_point(*d))),
+                    );
                 }
             }
             out
@@ -563,9 +577,13 @@ mod tests {
             let dq: [f64; 6] = std::array::from_fn(|i| (qb[i] - qa[i]).abs());
             let (t0, tau) = (next(), next());
             model.place(&lerp(&qa, &qb, t0), &dq, &mut placed);
-            // Forwards and backwards from t0 by tau.
-            for sign in [1.0, -1.0] {
-                let steps = 400;
+            // Forwards and backwards from t0 by tau, in the world and relative to links 1-4.
+            for (sign, l) in [1.0, -1.0]
+                .into_iter()
+                .flat_map(|s| (0..=SELF_CHECK_LINKS).map(move |l| (s, l)))
+            {
+                let points = |q: &[f64; 6]| points_in(q, l);
+                let steps = 200;
                 let mut travelled = vec![0.0; points(&qa).len()];
                 let mut prev = points(&lerp(&qa, &qb, t0));
                 for k in 1..=steps {
@@ -578,7 +596,12 @@ mod tests {
                 }
                 let per = dirs.len();
                 for (mi, p) in placed.iter().enumerate() {
-                    let bound = p.bound.displacement(tau);
+                    // Relative to a link frame: the bodies it carries (the self pairs' case).
+                    if model.movers[mi].frame < l {
+                        continue;
+                    }
+                    let bound = p.from[l].displacement(tau);
+                    assert_eq!(p.from[0].displacement(tau), p.bound.displacement(tau));
                     for d in &travelled[mi * per..(mi + 1) * per] {
                         assert!(*d <= bound + 1e-9, "mover {mi}: {d} > {bound}");
                         if bound > 0.0 {
