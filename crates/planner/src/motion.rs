@@ -24,7 +24,8 @@ pub struct MotionOptions {
     /// How far (m) the part is lifted off its support at pickup, and lowered onto it at
     /// putdown, along a straight line before and after the transit.
     pub lift_m: f64,
-    /// The gross-motion planner (seed, iteration bound, its own check resolution).
+    /// The gross-motion planner (seed, iteration bound, its motion check: certified free at
+    /// every configuration by default, `handey_gross::MotionCheck`).
     pub gross: PlannerSettings,
     /// Try tilted lift-off and set-down directions when straight up is blocked (`false`:
     /// vertical only, the usual choice of a pick-and-place cell).
