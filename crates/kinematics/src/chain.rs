@@ -1094,13 +1094,17 @@ fn build_chain(
 mod tests {
     use super::*;
 
-    #[test]
-    fn local_axes_placed_by_the_link_poses_are_the_joint_axes() {
-        let urdf = concat!(
+    fn puma_chain() -> Chain {
+        Chain::from_urdf_file(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../fixtures/robots/puma560.urdf"
-        );
-        let chain = Chain::from_urdf_file(urdf).unwrap();
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn local_axes_placed_by_the_link_poses_are_the_joint_axes() {
+        let chain = puma_chain();
         let q = [0.3, -0.7, 1.1, 0.4, -0.9, 2.0];
         let poses = chain.link_poses(&q);
         let local = chain.joint_axes_local();
@@ -1113,11 +1117,7 @@ mod tests {
 
     #[test]
     fn bounding_sphere_contains_the_placed_shape() {
-        let urdf = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/robots/puma560.urdf"
-        );
-        let chain = Chain::from_urdf_file(urdf).unwrap();
+        let chain = puma_chain();
         let q = [0.3, -0.7, 1.1, 0.4, -0.9, 2.0];
         let poses = chain.link_poses(&q);
         let mut count = 0;

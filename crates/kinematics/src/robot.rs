@@ -652,27 +652,23 @@ impl Robot {
         let locked = chain
             .locked_joint()
             .ok_or_else(|| not_panda("the chain has no locked seventh joint".to_string()))?;
-        let seven = |n: usize| not_panda(format!("it has {n} joints with the locked one, not 7"));
-        let origins: [DAffine3; 7] = locked
-            .joint_origins
-            .clone()
-            .try_into()
-            .map_err(|v: Vec<DAffine3>| seven(v.len()))?;
-        let axes: [DVec3; 7] = locked
-            .axes
-            .clone()
-            .try_into()
-            .map_err(|v: Vec<DVec3>| seven(v.len()))?;
-        let lower: [f64; 7] = locked
-            .lower
-            .clone()
-            .try_into()
-            .map_err(|v: Vec<f64>| seven(v.len()))?;
-        let upper: [f64; 7] = locked
-            .upper
-            .clone()
-            .try_into()
-            .map_err(|v: Vec<f64>| seven(v.len()))?;
+        fn seven<T: Copy>(v: &[T]) -> std::result::Result<[T; 7], usize> {
+            v.try_into().map_err(|_| v.len())
+        }
+        let (origins, axes, lower, upper) = match (
+            seven(&locked.joint_origins),
+            seven(&locked.axes),
+            seven(&locked.lower),
+            seven(&locked.upper),
+        ) {
+            (Ok(o), Ok(a), Ok(l), Ok(u)) => (o, a, l, u),
+            _ => {
+                let n = locked.joint_origins.len();
+                return Err(not_panda(format!(
+                    "it has {n} joints with the locked one, not 7"
+                )));
+            }
+        };
         let q7 = locked.value;
         let arm = PandaArm::from_joint_frames(
             &origins,

@@ -11,6 +11,17 @@ use handey_kinematics::{
 };
 use proptest::prelude::*;
 
+/// Deterministic uniform numbers in [0, 1) (xorshift64) from a non-zero seed.
+fn xorshift(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A forward-kinematics function of N joint values.
 type Fk<const N: usize> = Box<dyn Fn(&[f64; N]) -> DAffine3>;
 
@@ -1174,13 +1185,7 @@ mod ur_robot {
     #[test]
     fn causes_agree_with_the_ik() {
         let robot = ur5();
-        let mut state = 29u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = xorshift(29);
         let (mut reachable, mut unreachable) = (0, 0);
         for _ in 0..2000 {
             let q: [f64; 6] = std::array::from_fn(|_| (next() - 0.5) * 6.0);
@@ -1349,13 +1354,7 @@ mod panda_robot {
     #[test]
     fn causes_agree_with_the_ik() {
         let robot = panda_at(None).unwrap();
-        let mut state = 31u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = xorshift(31);
         let limits = *robot.joint_limits();
         let (mut reachable, mut limited, mut unreachable) = (0, 0, 0);
         for _ in 0..2000 {

@@ -49,7 +49,8 @@ fn fixture(arm: &str) -> &'static Fixture {
     }
 }
 
-fn plan(arm: &str, complete_motion: bool) -> bool {
+/// The plan of `arm`'s fixture, arm collisions on.
+fn outcome(arm: &str, complete_motion: bool) -> handey_planner::PlanOutcome {
     let f = fixture(arm);
     let inputs = ArmInputs {
         robot: &f.robot,
@@ -63,26 +64,17 @@ fn plan(arm: &str, complete_motion: bool) -> bool {
     Planner::new(&f.scene, Some(inputs), options)
         .plan()
         .unwrap()
-        .plan
-        .is_some()
+}
+
+fn plan(arm: &str, complete_motion: bool) -> bool {
+    outcome(arm, complete_motion).plan.is_some()
 }
 
 fn main() {
     // What each arm's grasp plan did, printed next to the timings.
     for arm in ARMS {
         let f = fixture(arm);
-        let inputs = ArmInputs {
-            robot: &f.robot,
-            table: f.table.as_ref(),
-            arm_collisions: true,
-        };
-        let options = PlanOptions {
-            complete_motion: false,
-            ..PlanOptions::default()
-        };
-        let out = Planner::new(&f.scene, Some(inputs), options)
-            .plan()
-            .unwrap();
+        let out = outcome(arm, false);
         let c = &out.counts;
         println!(
             "{arm} ({}): plan {}, {} exact probes, {} candidates verified",
