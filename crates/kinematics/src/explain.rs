@@ -15,8 +15,9 @@ pub enum IkCause {
     Reachable {
         /// The branches that reach it (bit = [`Branch::index`]).
         branches: u8,
-        /// `|sin|` of joint 5 of the solution farthest from the wrist singularity (0 at the
-        /// singularity, where joints 4 and 6 turn about one axis).
+        /// `|sin|` of the wrist joint of the solution farthest from the wrist singularity (0 at
+        /// the singularity: joint 5 of an OPW or UR arm, where joints 4 and 6 turn about one
+        /// axis; joint 6 of a Panda, where joints 5 and 7 do).
         wrist_sine: f64,
         /// The joint (0-based) of the reaching solutions nearest its limit, and how near
         /// (radians), in the solution that keeps the largest such margin.
@@ -54,6 +55,8 @@ pub enum IkCause {
         value: f64,
         /// Its limits, radians.
         limits: [f64; 2],
+        /// The arm's family (names the branch).
+        family: crate::robot::ArmFamily,
     },
 }
 
@@ -66,7 +69,7 @@ impl std::fmt::Display for IkCause {
                 nearest_limit,
             } => write!(
                 f,
-                "reachable in {} branch(es) (|sin joint 5| up to {wrist_sine:.3}; joint {} within {:.3} rad of its limit)",
+                "reachable in {} branch(es) (|sin| of the wrist joint up to {wrist_sine:.3}; joint {} within {:.3} rad of its limit)",
                 branches.count_ones(),
                 nearest_limit.0 + 1,
                 nearest_limit.1
@@ -89,12 +92,14 @@ impl std::fmt::Display for IkCause {
                 joint,
                 value,
                 limits,
+                family,
             } => write!(
                 f,
-                "joint limit: joint {} would be at {value:.3} rad, outside [{:.3}, {:.3}] (branch {branch}, the closest)",
+                "joint limit: joint {} would be at {value:.3} rad, outside [{:.3}, {:.3}] (branch {}, the closest)",
                 joint + 1,
                 limits[0],
-                limits[1]
+                limits[1],
+                family.branch_name(*branch)
             ),
         }
     }
@@ -243,6 +248,7 @@ fn limit_cause(
             joint,
             value,
             limits: [limits.lower[joint], limits.upper[joint]],
+            family,
         },
         (None, Some(reach)) => IkCause::OutOfReach {
             distance: f64::NAN,

@@ -75,7 +75,12 @@ pub(crate) fn rejection_cause(r: &Rejected<'_>) -> Option<String> {
                 nearest_limit: (joint, margin),
                 ..
             } => {
-                if wrist_sine < SINGULAR_SINE {
+                if r.robot.opw_parameters().is_none() {
+                    // No raster proves reach for such an arm: the exact probes decided.
+                    format!(
+                        "reachable here ({cause}), but no probed grasp was also free for the links with free straight retreats at both ends"
+                    )
+                } else if wrist_sine < SINGULAR_SINE {
                     format!(
                         "wrist singularity: joint 5 is within {:.3} rad of 0 (joints 4 and 6 turn about one axis), so no branch holds over a whole θ slice",
                         wrist_sine.asin()
@@ -108,7 +113,7 @@ pub(crate) fn rejection_cause(r: &Rejected<'_>) -> Option<String> {
                     return Some(format!(
                         "{at}, θ = {t:.4} rad, {}, branch {}): arm collision: link '{link}' hits '{obstacle}'",
                         phase.name(),
-                        sol.branch
+                        r.robot.branch_name(sol.branch)
                     ));
                 }
             }
