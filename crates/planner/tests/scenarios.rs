@@ -39,25 +39,29 @@ fn arm() -> &'static Arm {
     ARM.get_or_init(|| {
         let scene = Scene::load(scene_path("fig6-sample")).unwrap();
         let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
-        let fingerprint = scene.gripper.fingerprint();
-        let tool = ToolSpec {
-            name: "scenario-test".to_string(),
-            fingerprint,
-            source: "fixtures/grippers/parallel-jaw.ron".to_string(),
-            pose_flange_gripper: scene.gripper.pose_flange_gripper(),
-        };
-        // A small table (a tenth of a second): the kinematic constraint is exact at the
-        // planner's resolution whatever the table (it proves what the table leaves open), so
-        // a coarse table plans the same grasps as the default one, only more slowly.
-        let settings = TableSettings {
-            cell: 0.2,
-            normals: 24,
-            theta_bins: 8,
-            refine: 0,
-        };
-        let table = Table::build(&robot, &tool, &settings, |_| {}).unwrap();
+        let table = small_table(&robot, &scene);
         Arm { robot, table }
     })
+}
+
+/// A small table for `robot` and the scene's gripper (a tenth of a second): the kinematic
+/// constraint is exact at the planner's resolution whatever the table (it proves what the
+/// table leaves open), so a coarse table plans the same grasps as the default one, only more
+/// slowly.
+fn small_table(robot: &Robot, scene: &Scene) -> Table {
+    let tool = ToolSpec {
+        name: "scenario-test".to_string(),
+        fingerprint: scene.gripper.fingerprint(),
+        source: "fixtures/grippers/parallel-jaw.ron".to_string(),
+        pose_flange_gripper: scene.gripper.pose_flange_gripper(),
+    };
+    let settings = TableSettings {
+        cell: 0.2,
+        normals: 24,
+        theta_bins: 8,
+        refine: 0,
+    };
+    Table::build(robot, &tool, &settings, |_| {}).unwrap()
 }
 
 /// The naive grasp: the most stable feature pair, the gripper at the slice whose θ points the
@@ -714,19 +718,7 @@ fn wide_elbow_arm() -> &'static Arm {
             .unwrap();
         assert_eq!(robot.joint_limits().lower[2], -4.6);
         let scene = Scene::load(scene_path("fig5-joint-limits")).unwrap();
-        let tool = ToolSpec {
-            name: "scenario-test".to_string(),
-            fingerprint: scene.gripper.fingerprint(),
-            source: "fixtures/grippers/parallel-jaw.ron".to_string(),
-            pose_flange_gripper: scene.gripper.pose_flange_gripper(),
-        };
-        let settings = TableSettings {
-            cell: 0.2,
-            normals: 24,
-            theta_bins: 8,
-            refine: 0,
-        };
-        let table = Table::build(&robot, &tool, &settings, |_| {}).unwrap();
+        let table = small_table(&robot, &scene);
         Arm { robot, table }
     })
 }

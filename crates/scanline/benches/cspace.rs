@@ -66,12 +66,7 @@ fn cspace_dense(bencher: divan::Bencher, n: u32) {
 #[divan::bench(args = [128, 256, 512, 1024], sample_count = 10, sample_size = 1)]
 fn cspace_fft(bencher: divan::Bencher, n: u32) {
     let s = common::scene(n);
-    let reach = s
-        .shapes
-        .iter()
-        .map(|x| common::reach(&x.1))
-        .max()
-        .unwrap_or(0);
+    let reach = s.reach();
     let mut fft = common::FftBaseline::new(&s.obstacles, reach);
     let mut k = 0;
     bencher.bench_local(|| {
@@ -95,18 +90,8 @@ fn cspace_run_length_chains_rebuilt(bencher: divan::Bencher, n: u32) {
 #[divan::bench(args = [128, 256, 512, 1024, 2048])]
 fn cspace_bitmap_word(bencher: divan::Bencher, n: u32) {
     let s = common::scene(n);
-    let reach = s
-        .shapes
-        .iter()
-        .map(|x| common::reach(&x.1))
-        .max()
-        .unwrap_or(0);
-    let max_run = s
-        .shapes
-        .iter()
-        .map(|x| common::max_run(&x.1))
-        .max()
-        .unwrap_or(0);
+    let reach = s.reach();
+    let max_run = s.max_run();
     let b = common::WordBitmap::new(&s.obstacles, reach, max_run);
     let mut bits = Vec::new();
     let mut k = 0;
@@ -124,12 +109,7 @@ fn cspace_fft_pair<T: rustfft::FftNum + rustfft::num_traits::Float>(
     n: u32,
 ) {
     let s = common::scene(n);
-    let reach = s
-        .shapes
-        .iter()
-        .map(|x| common::reach(&x.1))
-        .max()
-        .unwrap_or(0);
+    let reach = s.reach();
     let mut fft = common::PairFft::<T>::new(&s.obstacles, reach);
     let mut k = 0;
     bencher.bench_local(|| {

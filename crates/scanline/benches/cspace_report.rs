@@ -100,18 +100,8 @@ fn main() {
             continue;
         }
         let s = common::scene(n);
-        let reach = s
-            .shapes
-            .iter()
-            .map(|x| common::reach(&x.1))
-            .max()
-            .unwrap_or(0);
-        let max_run = s
-            .shapes
-            .iter()
-            .map(|x| common::max_run(&x.1))
-            .max()
-            .unwrap_or(0);
+        let reach = s.reach();
+        let max_run = s.max_run();
         let mut fft = common::FftBaseline::new(&s.obstacles, reach);
         let mut p64 = common::PairFft::<f64>::new(&s.obstacles, reach);
         let mut p32 = common::PairFft::<f32>::new(&s.obstacles, reach);

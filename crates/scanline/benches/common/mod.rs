@@ -105,6 +105,18 @@ pub struct Scene {
     pub shapes: Vec<(f64, Shape)>,
 }
 
+impl Scene {
+    /// The largest [`reach`] of the scene's shapes (the baselines' kernel size).
+    pub fn reach(&self) -> usize {
+        self.shapes.iter().map(|x| reach(&x.1)).max().unwrap_or(0)
+    }
+
+    /// The longest run of the scene's shapes ([`max_run`]).
+    pub fn max_run(&self) -> usize {
+        self.shapes.iter().map(|x| max_run(&x.1)).max().unwrap_or(0)
+    }
+}
+
 pub fn scene(n: u32) -> Scene {
     let cell = SIDE / f64::from(n);
     let frame = Frame::new([0.0, 0.0], cell, n, n).unwrap();
