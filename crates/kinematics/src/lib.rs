@@ -12,8 +12,10 @@
 //! - [`GraspPlaneReach`]: the interval IK (outward-rounded [`Interval`] arithmetic over the
 //!   same closed form): for a whole patch of a grasp plane (a rectangle of reference points ×
 //!   a θ interval), the branches that reach every pose, those that reach none, and the rest
-//!   unsure ([`BranchReach`]); [`Robot::arm_ik_square`] bounds joints 1–3 over a patch of
-//!   wrist centres (the arm constraint).
+//!   unsure ([`BranchReach`]), for an OPW arm through its wrist centre and for a Universal
+//!   Robots arm through its wrist point ([`Robot::has_interval_ik`]);
+//!   [`Robot::arm_ik_square`] bounds joints 1–3 over a patch of wrist centres (the arm
+//!   constraint).
 //! - [`Table`]: the paper's pre-computed orientation-range tables, three-valued and
 //!   conservative over whole cells of the arm's reach ([`TableRegion`], derived from the
 //!   robot): per (r, z) cell, normal and θ bin, which branches surely reach, which never;
@@ -59,6 +61,7 @@ mod sphere;
 mod table;
 mod tree;
 mod ur;
+mod ur_reach;
 
 pub use chain::{
     Chain, JointLimits, JointLock, JointMotionLimits, LinkShape, LockedJoint, ShapeGeometry,

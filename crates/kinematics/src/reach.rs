@@ -59,6 +59,7 @@ use crate::error::KinematicsError;
 use crate::interval::{Angle, Dual, Harmonic, Interval, Scalar, Tri};
 use crate::opw::{ACOS_SLACK, Opw};
 use crate::robot::{Branch, Robot};
+use crate::ur_reach::UrPlane;
 
 /// Margin of the three-valued joint-limit tests, radians: a joint interval counts as within
 /// its limits only `1e-9` inside them, as outside only `1e-9` beyond.
@@ -194,12 +195,12 @@ struct Eval<T> {
 }
 
 /// Base ← flange rotation enclosure, row-major (`r[i][j]` = component `i` of axis `j`).
-type Rot<T> = [[T; 3]; 3];
+pub(crate) type Rot<T> = [[T; 3]; 3];
 
 /// Wrist centre and flange rotation of a pose set, from the set's parameters.
 pub(crate) struct PoseSet<T> {
-    wrist: [T; 3],
-    rotation: Rot<T>,
+    pub(crate) wrist: [T; 3],
+    pub(crate) rotation: Rot<T>,
 }
 
 /// The constants of a grasp plane: the wrist centre and the flange rotation of a gripper pose
@@ -259,7 +260,7 @@ impl PlaneMap {
 
     /// The wrist centre and flange rotation for reference points `x·u + y·v` (+ the
     /// constant) and θ, in any number type (rotation columns 0 and 1 only with `full`).
-    fn pose_set<T: Scalar>(&self, x: T, y: T, theta: T, full: bool) -> PoseSet<T> {
+    pub(crate) fn pose_set<T: Scalar>(&self, x: T, y: T, theta: T, full: bool) -> PoseSet<T> {
         let offset = std::array::from_fn(|i| x.mul_f(self.u[i]) + y.mul_f(self.v[i]));
         self.pose_set_at(offset, theta, full, 0.0, 0.0)
     }
@@ -578,6 +579,47 @@ fn flip_of(q5: Interval) -> Option<bool> {
     }
 }
 
+/// A quantity's plain enclosure `p` intersected with its mean-value form: `c` evaluated at
+/// the box centre, `d` (value and derivative enclosures) over the box of half-widths
+/// `radius`; `angle` for an unwrapped angle (arcs aligned by a multiple of 2π first).
+pub(crate) fn mean_value<const N: usize>(
+    p: Interval,
+    d: &Dual<N>,
+    c: Interval,
+    radius: &[f64; N],
+    angle: bool,
+) -> Interval {
+    use std::f64::consts::{PI, TAU};
+    let base = p.intersect(d.v).unwrap_or(p);
+    if !c.is_finite() {
+        return base;
+    }
+    // Σ_j G_j·[−r_j, r_j] = [−Σ |G_j|·r_j, Σ |G_j|·r_j] (rounded up).
+    let mut spread = 0.0f64;
+    for (g, r) in d.d.iter().zip(radius) {
+        spread = (spread + (g.mag() * r).next_up()).next_up();
+    }
+    let mv = c.widen(spread);
+    if !mv.is_finite() {
+        return base;
+    }
+    if !angle {
+        return base.intersect(mv).unwrap_or(base);
+    }
+    // Unwrapped arcs of one continuous angle, each up to a multiple of 2π: a full turn
+    // says nothing; two arcs under a half turn each that share the true range have
+    // midpoints less than π apart once aligned, so rounding finds the alignment.
+    if base.width() >= TAU {
+        return if mv.width() < TAU { mv } else { base };
+    }
+    if base.width() >= PI || mv.width() >= PI {
+        return base;
+    }
+    let k = ((base.mid() - mv.mid()) / TAU).round();
+    let mv = mv.add_f(k * TAU);
+    base.intersect(mv).unwrap_or(base)
+}
+
 /// Intersects every quantity of the plain evaluation `plain` with its mean-value form: `at_c`
 /// evaluated at the box centre, `dual` over the box of half-widths `radius`.
 fn tighten<const N: usize>(
@@ -588,36 +630,8 @@ fn tighten<const N: usize>(
     arms: u8,
     wrist: bool,
 ) -> Eval<Interval> {
-    use std::f64::consts::{PI, TAU};
     let one = |p: Interval, d: &Dual<N>, c: Interval, angle: bool| -> Interval {
-        let base = p.intersect(d.v).unwrap_or(p);
-        if !c.is_finite() {
-            return base;
-        }
-        // Σ_j G_j·[−r_j, r_j] = [−Σ |G_j|·r_j, Σ |G_j|·r_j] (rounded up).
-        let mut spread = 0.0f64;
-        for (g, r) in d.d.iter().zip(radius) {
-            spread = (spread + (g.mag() * r).next_up()).next_up();
-        }
-        let mv = c.widen(spread);
-        if !mv.is_finite() {
-            return base;
-        }
-        if !angle {
-            return base.intersect(mv).unwrap_or(base);
-        }
-        // Unwrapped arcs of one continuous angle, each up to a multiple of 2π: a full turn
-        // says nothing; two arcs under a half turn each that share the true range have
-        // midpoints less than π apart once aligned, so rounding finds the alignment.
-        if base.width() >= TAU {
-            return if mv.width() < TAU { mv } else { base };
-        }
-        if base.width() >= PI || mv.width() >= PI {
-            return base;
-        }
-        let k = ((base.mid() - mv.mid()) / TAU).round();
-        let mv = mv.add_f(k * TAU);
-        base.intersect(mv).unwrap_or(base)
+        mean_value(p, d, c, radius, angle)
     };
     let mut out = *plain;
     out.radial2 = one(plain.radial2, &dual.radial2, at_c.radial2, false);
@@ -650,7 +664,7 @@ fn tighten<const N: usize>(
 #[derive(Clone, Debug)]
 pub struct GraspPlaneReach<'r> {
     robot: &'r Robot,
-    opw: &'r Opw,
+    model: PlaneModel<'r>,
     map: PlaneMap,
     pose_base_grasp: DAffine3,
     pose_flange_gripper: DAffine3,
@@ -658,31 +672,54 @@ pub struct GraspPlaneReach<'r> {
 }
 
 impl<'r> GraspPlaneReach<'r> {
-    /// The evaluator of the grasp frame base ← grasp for the tool flange ← gripper.
+    /// The evaluator of the grasp frame base ← grasp for the tool flange ← gripper: the
+    /// interval IK through the wrist centre for an OPW arm, through the wrist point `p5` for
+    /// a Universal Robots arm (`ur_reach.rs`).
     ///
     /// # Errors
-    /// [`KinematicsError::NeedsOpw`] for an arm without a spherical wrist (the interval IK
-    /// works on the wrist centre).
+    /// [`KinematicsError::NeedsOpw`] for an arm with neither closed form in interval form (a
+    /// Franka Panda).
     pub fn new(
         robot: &'r Robot,
         pose_base_grasp: DAffine3,
         pose_flange_gripper: &DAffine3,
     ) -> Result<GraspPlaneReach<'r>, KinematicsError> {
+        let limits = robot.chain().joint_limits();
+        let need_t6 = limits.upper[5] - limits.lower[5] < std::f64::consts::TAU;
+        if let Some(arm) = robot.ur_arm() {
+            let ur = UrPlane::new(arm, &pose_base_grasp, pose_flange_gripper);
+            return Ok(GraspPlaneReach {
+                robot,
+                model: PlaneModel::Ur(Box::new(ur)),
+                // Unused for a UR arm (its plane map lives in `UrPlane`, in DH frames).
+                map: PlaneMap::new(&pose_base_grasp, 0.0, pose_flange_gripper),
+                pose_base_grasp,
+                pose_flange_gripper: *pose_flange_gripper,
+                need_t6,
+            });
+        }
         let model = robot.opw_model().ok_or_else(|| KinematicsError::NeedsOpw {
             what: "the interval IK of the grasp plane",
             robot: robot.name().to_string(),
             family: robot.family().name(),
             fix: "decide reach by exact IK (Robot::ik) at the configurations asked about",
         })?;
-        let limits = robot.chain().joint_limits();
         Ok(GraspPlaneReach {
             robot,
-            opw: &model.ik,
+            model: PlaneModel::Opw(&model.ik),
             map: PlaneMap::new(&pose_base_grasp, model.params.c4, pose_flange_gripper),
             pose_base_grasp,
             pose_flange_gripper: *pose_flange_gripper,
-            need_t6: limits.upper[5] - limits.lower[5] < std::f64::consts::TAU,
+            need_t6,
         })
+    }
+
+    /// The OPW closed form, `None` for a UR arm.
+    pub(crate) fn opw(&self) -> Option<&'r Opw> {
+        match self.model {
+            PlaneModel::Opw(o) => Some(o),
+            PlaneModel::Ur(_) => None,
+        }
     }
 
     /// The robot.
@@ -760,7 +797,9 @@ impl<'r> GraspPlaneReach<'r> {
     /// pose whose arm solution exists (`Sure`), for none (`Never`), or unknown. Plain interval
     /// arithmetic on the position sub-problem.
     pub fn joint1(&self, x: [f64; 2], y: [f64; 2], theta: [f64; 2]) -> [Tri; 2] {
-        let o = self.opw;
+        let Some(o) = self.opw() else {
+            return [Tri::Unsure; 2];
+        };
         let limits = self.robot.chain().joint_limits();
         let (x, y, t) = (ordered(x), ordered(y), ordered(theta));
         let set = self.map.pose_set(x, y, t, false);
@@ -782,8 +821,18 @@ impl<'r> GraspPlaneReach<'r> {
         mean_value: MeanValue,
         open: u8,
     ) -> BranchReach {
-        let o = self.opw;
         let limits = self.robot.chain().joint_limits();
+        let o = match &self.model {
+            PlaneModel::Opw(o) => *o,
+            PlaneModel::Ur(ur) => {
+                let mean = match mean_value {
+                    MeanValue::Off => None,
+                    MeanValue::Full => Some(true),
+                    MeanValue::Theta => Some(false),
+                };
+                return ur.reach(limits, ordered(x), ordered(y), ordered(theta), open, mean);
+            }
+        };
         let need_t6 = self.need_t6;
         let map = &self.map;
         let (x, y, t) = (ordered(x), ordered(y), ordered(theta));
@@ -845,6 +894,15 @@ impl<'r> GraspPlaneReach<'r> {
     }
 }
 
+/// The closed form a [`GraspPlaneReach`] evaluates.
+#[derive(Clone, Debug)]
+enum PlaneModel<'r> {
+    /// An OPW arm, through its wrist centre.
+    Opw(&'r Opw),
+    /// A Universal Robots arm, through its wrist point `p5`.
+    Ur(Box<UrPlane<'r>>),
+}
+
 /// Which mean-value form [`GraspPlaneReach`] adds to plain interval arithmetic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum MeanValue {
@@ -901,6 +959,13 @@ pub(crate) fn reach_local(
 }
 
 impl Robot {
+    /// Whether [`GraspPlaneReach`] proves reach for this arm: an OPW arm (through its wrist
+    /// centre) or a Universal Robots arm (through its wrist point); not a Franka Panda, whose
+    /// reach is decided by exact IK at the configurations asked about.
+    pub fn has_interval_ik(&self) -> bool {
+        self.opw_model().is_some() || self.ur_arm().is_some()
+    }
+
     /// Three-valued reachability of every branch over a grasp-plane patch (see the module
     /// docs for the proof), for the tool flange ← gripper `pose_flange_gripper`: plain
     /// interval arithmetic first, the mean-value form for the branches left unsure. (For many

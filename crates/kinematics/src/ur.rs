@@ -562,6 +562,25 @@ impl UrArm {
         &self.params
     }
 
+    /// DH base ← URDF base.
+    pub(crate) fn pose_dh_base(&self) -> DAffine3 {
+        self.pose_dh_base
+    }
+
+    /// URDF flange ← DH frame 6.
+    pub(crate) fn pose_flange_dh6(&self) -> DAffine3 {
+        self.pose_flange_dh6
+    }
+
+    /// The URDF joint value enclosure of joint `i` at DH angles `t`.
+    pub(crate) fn joint_interval(&self, i: usize, t: crate::Interval) -> crate::Interval {
+        let (sign, offset) = (
+            self.signs.get(i).copied().unwrap_or(1.0),
+            self.map.offsets.get(i).copied().unwrap_or(0.0),
+        );
+        t.add_f(-offset).mul_f(sign)
+    }
+
     /// The URDF-to-DH map.
     pub fn frame_map(&self) -> &UrFrameMap {
         &self.map

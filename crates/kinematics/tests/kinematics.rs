@@ -27,6 +27,13 @@ fn robots() -> Vec<Robot> {
     vec![puma(), irb120()]
 }
 
+/// The arms with an interval IK of the grasp plane: the OPW arms and a Universal Robots arm
+/// (no wrist centre: through its wrist point p5).
+fn interval_ik_robots() -> Vec<Robot> {
+    let ur5 = Robot::from_urdf_file(fixture("ur5.urdf")).unwrap();
+    vec![puma(), irb120(), ur5]
+}
+
 /// A configuration strictly within the robot's limits from unit samples in [0, 1].
 fn within_limits(robot: &Robot, u: &[f64; 6]) -> [f64; 6] {
     let l = robot.joint_limits();
@@ -589,7 +596,7 @@ mod tables {
     /// small patches are mostly decided.
     #[test]
     fn interval_ik_answers_hold_at_sampled_poses() {
-        for robot in robots() {
+        for robot in interval_ik_robots() {
             let mut rng = Rng(0x1a7 ^ robot.fingerprint());
             let (mut decided, mut asked) = (0u64, 0u64);
             for case in 0..300 {

@@ -38,6 +38,11 @@ pub struct RobotConstraints<'s> {
     lazy: [Option<handey_armspace::LazyWristPlane>; 2],
     /// Per (phase, slice, arm branch): the mask cells asked so far and their forbidden cells.
     arm_cache: Vec<Option<(Region, Region)>>,
+    /// Arm collisions asked for an arm without wrist circles (a UR or a Panda): every unit is
+    /// unsure for the links, forbidden in the rasters and decided by the exact probes.
+    links_unsure: bool,
+    /// Units (cell × slice × branch) left unsure that way.
+    links_unsure_units: u64,
     build_ms: f64,
 }
 
@@ -81,6 +86,8 @@ impl<'s> RobotConstraints<'s> {
             exact_only_units: 0,
             lazy: [None, None],
             arm_cache: vec![None; 2 * num_slices * 4],
+            links_unsure: arm.arm_collisions && arm.robot.opw_parameters().is_none(),
+            links_unsure_units: 0,
             build_ms: 0.0,
         }
     }
@@ -94,6 +101,10 @@ impl<'s> RobotConstraints<'s> {
         b: usize,
         mask: &Region,
     ) -> Result<Option<Region>, PlannerError> {
+        if self.links_unsure {
+            self.links_unsure_units += mask.area();
+            return Ok(Some(mask.clone()));
+        }
         let Some(spaces) = self.arm_spaces.as_deref_mut() else {
             return Ok(None);
         };
@@ -225,8 +236,8 @@ impl GraspPlaneConstraints for RobotConstraints<'_> {
     ) -> Result<Option<Region>, PlannerError> {
         let t0 = std::time::Instant::now();
         let pi = phase_index(phase)?;
-        if self.robot.opw_parameters().is_none() {
-            // No interval IK without a wrist centre: every unit is unsure, forbidden here and
+        if !self.robot.has_interval_ik() {
+            // No interval IK for this arm (a Panda): every unit is unsure, forbidden here and
             // decided by the exact probes of the configurations the search visits.
             self.exact_only_units += mask.area();
             return Ok(Some(mask.clone()));
@@ -255,7 +266,7 @@ impl RobotConstraints<'_> {
         mask: &Region,
     ) -> Result<Region, PlannerError> {
         let pi = phase_index(phase)?;
-        if self.robot.opw_parameters().is_none() {
+        if !self.robot.has_interval_ik() {
             return Ok(mask.clone());
         }
         let theta = slice_range(k, self.num_slices);
@@ -264,6 +275,13 @@ impl RobotConstraints<'_> {
             .ok_or(PlannerError::Internal {
                 what: "kinematic branch index",
             })
+    }
+
+    /// Units (cell × slice × branch) the arm constraint left unsure because the arm has no
+    /// wrist circles (a UR or a Panda with arm collisions): forbidden in the rasters, decided
+    /// by the exact probes' link checks.
+    pub fn links_unsure_units(&self) -> u64 {
+        self.links_unsure_units
     }
 
     /// Work counters of the kinematic constraint, summed over both phases.

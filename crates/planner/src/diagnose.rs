@@ -75,7 +75,7 @@ pub(crate) fn rejection_cause(r: &Rejected<'_>) -> Option<String> {
                 nearest_limit: (joint, margin),
                 ..
             } => {
-                if r.robot.opw_parameters().is_none() {
+                if !r.robot.has_interval_ik() {
                     // No raster proves reach for such an arm: the exact probes decided.
                     format!(
                         "reachable here ({cause}), but no probed grasp was also free for the links with free straight retreats at both ends"

@@ -208,10 +208,12 @@ fn a_ur5_grasp_plan_is_the_same_twice() {
     assert_eq!(strip(&a), strip(&b));
 }
 
-/// Without a wrist centre nothing is proven reachable by a raster: every unit of every slice,
-/// branch and phase is left unsure (forbidden), so that only the exact probes decide.
+/// Without wrist circles no raster claims the links free: every unit of every slice, branch
+/// and phase is left unsure for the arm (forbidden, counted), so the exact probes' link checks
+/// decide. The Panda (no interval IK) also leaves every kinematic unit unsure; the UR's
+/// interval IK proves its reachable interior (its soundness: `tests/kinematic.rs`).
 #[test]
-fn arms_without_a_wrist_centre_leave_every_kinematic_unit_to_the_exact_probes() {
+fn arms_without_wrist_circles_leave_the_links_to_the_exact_probes() {
     use handey_planner::testing::{GraspPlaneConstraints, RobotConstraints};
     use handey_scanline::Region;
     for name in ["ur5-fig6", "panda-fig6"] {
@@ -232,18 +234,28 @@ fn arms_without_a_wrist_centre_leave_every_kinematic_unit_to_the_exact_probes() 
         let n = scene.resolution.theta_slices as usize;
         let mut c = RobotConstraints::new(&scene, &arm, &projection, poses, n, None);
         let mask = Region::rect(frame.width, frame.height, 3, 4, 40, 30);
+        let mut allowed = 0u64;
         for phase in Phase::ENDS {
             for k in [0, n / 3, n - 1] {
                 for b in 0..c.branches() {
                     let f = c.kinematic_within(phase, k, b, &mask).unwrap().unwrap();
-                    assert_eq!(f, mask, "{name} {phase:?} slice {k} branch {b}");
+                    allowed += mask.difference(&f).area();
                     let one = c.kinematic_branch_within(phase, k, b, &mask).unwrap();
-                    assert_eq!(one, mask);
+                    assert!(one.difference(&f).is_empty());
+                    let links = c.arm_within(phase, k, b, &mask).unwrap().unwrap();
+                    assert_eq!(links, mask, "{name} {phase:?} slice {k} branch {b}");
                 }
             }
         }
+        assert_eq!(c.links_unsure_units(), 2 * 3 * 8 * mask.area());
         let stats = c.kinematic_stats();
-        assert_eq!(stats.units, stats.unsure_units);
-        assert_eq!(stats.units, 2 * 3 * 8 * mask.area());
+        if robot.has_interval_ik() {
+            assert!(allowed > 0, "{name}: the interval IK proves nothing");
+            assert!(stats.unsure_units < stats.units);
+        } else {
+            assert_eq!(allowed, 0);
+            assert_eq!(stats.units, stats.unsure_units);
+            assert_eq!(stats.units, 2 * 3 * 8 * mask.area());
+        }
     }
 }
