@@ -470,6 +470,19 @@ impl Tri {
     }
 }
 
+/// Whether every value of `x` is below 0 (`Some(true)`) or every value is above 0
+/// (`Some(false)`); `None` when the interval holds 0 (or is not finite).
+#[inline]
+pub(crate) fn strictly_negative(x: Interval) -> Option<bool> {
+    if x.hi() < 0.0 {
+        Some(true)
+    } else if x.lo() > 0.0 {
+        Some(false)
+    } else {
+        None
+    }
+}
+
 impl Add for Interval {
     type Output = Interval;
     #[inline]

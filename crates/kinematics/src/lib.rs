@@ -12,8 +12,8 @@
 //! - [`GraspPlaneReach`]: the interval IK (outward-rounded [`Interval`] arithmetic over the
 //!   same closed form): for a whole patch of a grasp plane (a rectangle of reference points ×
 //!   a θ interval), the branches that reach every pose, those that reach none, and the rest
-//!   unsure ([`BranchReach`]), for an OPW arm through its wrist centre and for a Universal
-//!   Robots arm through its wrist point ([`Robot::has_interval_ik`]);
+//!   unsure ([`BranchReach`]), for an OPW arm through its wrist centre, a Universal Robots
+//!   arm through its wrist point, a Panda through its frame 6 ([`Robot::has_interval_ik`]);
 //!   [`Robot::arm_ik_square`] bounds joints 1–3 over a patch of wrist centres (the arm
 //!   constraint).
 //! - [`Table`]: the paper's pre-computed orientation-range tables, three-valued and
@@ -54,6 +54,7 @@ mod opw;
 mod opw_derive;
 mod packages;
 mod panda;
+mod panda_reach;
 mod reach;
 mod read;
 mod robot;

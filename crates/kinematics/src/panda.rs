@@ -593,6 +593,35 @@ impl PandaArm {
         Self::new(params, map, limits)
     }
 
+    /// DH base ← URDF base.
+    pub(crate) fn pose_dh_base(&self) -> DAffine3 {
+        self.pose_dh_base
+    }
+
+    /// URDF flange ← DH flange.
+    pub(crate) fn pose_flange_dh(&self) -> DAffine3 {
+        self.pose_flange_dh
+    }
+
+    /// The DH angle of joint 7 at URDF value `q7`.
+    pub(crate) fn joint7_dh(&self, q7: f64) -> f64 {
+        self.signs[6] * q7 + self.map.offsets[6]
+    }
+
+    /// |(a4, d3)|, |(a5, d5)| and β (see [`PandaElbow`]).
+    pub(crate) fn elbow_lengths(&self) -> (f64, f64, f64) {
+        (self.l24, self.l46, self.beta)
+    }
+
+    /// The URDF joint value enclosure of joint `i` at DH angles `t`.
+    pub(crate) fn joint_interval(&self, i: usize, t: crate::Interval) -> crate::Interval {
+        let (sign, offset) = (
+            self.signs.get(i).copied().unwrap_or(1.0),
+            self.map.offsets.get(i).copied().unwrap_or(0.0),
+        );
+        t.add_f(-offset).mul_f(sign)
+    }
+
     /// The DH parameters.
     pub fn parameters(&self) -> &PandaParameters {
         &self.params

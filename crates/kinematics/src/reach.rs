@@ -58,6 +58,7 @@ use crate::chain::JointLimits;
 use crate::error::KinematicsError;
 use crate::interval::{Angle, Dual, Harmonic, Interval, Scalar, Tri};
 use crate::opw::{ACOS_SLACK, Opw};
+use crate::panda_reach::PandaPlane;
 use crate::robot::{Branch, Robot};
 use crate::ur_reach::UrPlane;
 
@@ -579,6 +580,45 @@ fn flip_of(q5: Interval) -> Option<bool> {
     }
 }
 
+/// Whether every value of `q`, moved by some multiple of 2π, lies within `[lower, upper]`
+/// (by [`LIMIT_MARGIN`]): `Sure`; whether no value of it does for any multiple: `Never`.
+pub(crate) fn within_wrapped(q: Interval, lower: f64, upper: f64) -> Tri {
+    use std::f64::consts::TAU;
+    if !q.is_finite() {
+        return if upper - lower >= TAU + 2.0 * LIMIT_MARGIN {
+            Tri::Sure
+        } else {
+            Tri::Unsure
+        };
+    }
+    let (lo, hi) = (lower + LIMIT_MARGIN, upper - LIMIT_MARGIN);
+    // Every single value fits once the range spans a full turn.
+    if hi - lo >= TAU {
+        return Tri::Sure;
+    }
+    if wrap_within(q, lower, upper).is_some() {
+        return Tri::Sure;
+    }
+    // Some shift meets the range (with the exact code's slack): unsure; none: never.
+    let slack = 1e-9;
+    let k_first = ((lower - slack - q.hi()) / TAU).ceil();
+    let meets = q.add_f(k_first * TAU).lo() <= upper + slack;
+    if meets { Tri::Unsure } else { Tri::Never }
+}
+
+/// `q` moved by the multiple of 2π that puts all of it within `[lower, upper]` (by
+/// [`LIMIT_MARGIN`]), if one does.
+fn wrap_within(q: Interval, lower: f64, upper: f64) -> Option<Interval> {
+    use std::f64::consts::TAU;
+    let (lo, hi) = (lower + LIMIT_MARGIN, upper - LIMIT_MARGIN);
+    if !q.is_finite() || q.width() > hi - lo {
+        return None;
+    }
+    let k = ((lo - q.lo()) / TAU).ceil();
+    let shifted = q.add_f(k * TAU);
+    (shifted.lo() >= lo && shifted.hi() <= hi).then_some(shifted)
+}
+
 /// A quantity's plain enclosure `p` intersected with its mean-value form: `c` evaluated at
 /// the box centre, `d` (value and derivative enclosures) over the box of half-widths
 /// `radius`; `angle` for an unwrapped angle (arcs aligned by a multiple of 2π first).
@@ -674,11 +714,12 @@ pub struct GraspPlaneReach<'r> {
 impl<'r> GraspPlaneReach<'r> {
     /// The evaluator of the grasp frame base ← grasp for the tool flange ← gripper: the
     /// interval IK through the wrist centre for an OPW arm, through the wrist point `p5` for
-    /// a Universal Robots arm (`ur_reach.rs`).
+    /// a Universal Robots arm (`ur_reach.rs`), through frame 6 for a Panda
+    /// (`panda_reach.rs`).
     ///
     /// # Errors
-    /// [`KinematicsError::NeedsOpw`] for an arm with neither closed form in interval form (a
-    /// Franka Panda).
+    /// [`KinematicsError::NeedsOpw`] for an arm without an interval form (none `Robot`
+    /// loads today).
     pub fn new(
         robot: &'r Robot,
         pose_base_grasp: DAffine3,
@@ -686,6 +727,18 @@ impl<'r> GraspPlaneReach<'r> {
     ) -> Result<GraspPlaneReach<'r>, KinematicsError> {
         let limits = robot.chain().joint_limits();
         let need_t6 = limits.upper[5] - limits.lower[5] < std::f64::consts::TAU;
+        if let Some((arm, q7)) = robot.panda_arm() {
+            let panda = PandaPlane::new(arm, q7, &pose_base_grasp, pose_flange_gripper);
+            return Ok(GraspPlaneReach {
+                robot,
+                model: PlaneModel::Panda(Box::new(panda)),
+                // Unused for a Panda (its plane map lives in `PandaPlane`, in DH frames).
+                map: PlaneMap::new(&pose_base_grasp, 0.0, pose_flange_gripper),
+                pose_base_grasp,
+                pose_flange_gripper: *pose_flange_gripper,
+                need_t6,
+            });
+        }
         if let Some(arm) = robot.ur_arm() {
             let ur = UrPlane::new(arm, &pose_base_grasp, pose_flange_gripper);
             return Ok(GraspPlaneReach {
@@ -718,7 +771,7 @@ impl<'r> GraspPlaneReach<'r> {
     pub(crate) fn opw(&self) -> Option<&'r Opw> {
         match self.model {
             PlaneModel::Opw(o) => Some(o),
-            PlaneModel::Ur(_) => None,
+            PlaneModel::Ur(_) | PlaneModel::Panda(_) => None,
         }
     }
 
@@ -832,6 +885,14 @@ impl<'r> GraspPlaneReach<'r> {
                 };
                 return ur.reach(limits, ordered(x), ordered(y), ordered(theta), open, mean);
             }
+            PlaneModel::Panda(panda) => {
+                let mean = match mean_value {
+                    MeanValue::Off => None,
+                    MeanValue::Full => Some(true),
+                    MeanValue::Theta => Some(false),
+                };
+                return panda.reach(ordered(x), ordered(y), ordered(theta), open, mean);
+            }
         };
         let need_t6 = self.need_t6;
         let map = &self.map;
@@ -901,6 +962,8 @@ enum PlaneModel<'r> {
     Opw(&'r Opw),
     /// A Universal Robots arm, through its wrist point `p5`.
     Ur(Box<UrPlane<'r>>),
+    /// A Franka Panda with joint 7 held, through the origin of its frame 6.
+    Panda(Box<PandaPlane<'r>>),
 }
 
 /// Which mean-value form [`GraspPlaneReach`] adds to plain interval arithmetic.
@@ -960,10 +1023,10 @@ pub(crate) fn reach_local(
 
 impl Robot {
     /// Whether [`GraspPlaneReach`] proves reach for this arm: an OPW arm (through its wrist
-    /// centre) or a Universal Robots arm (through its wrist point); not a Franka Panda, whose
-    /// reach is decided by exact IK at the configurations asked about.
+    /// centre), a Universal Robots arm (through its wrist point) or a Franka Panda with joint
+    /// 7 held (through its frame 6); every arm `Robot` loads has one.
     pub fn has_interval_ik(&self) -> bool {
-        self.opw_model().is_some() || self.ur_arm().is_some()
+        self.opw_model().is_some() || self.ur_arm().is_some() || self.panda_arm().is_some()
     }
 
     /// Three-valued reachability of every branch over a grasp-plane patch (see the module

@@ -18,13 +18,11 @@
 //! outside `[−1, 1]` beyond it, or a joint value is outside its limits for every multiple of
 //! 2π. Otherwise unsure (the caller's exact IK decides).
 
-use std::f64::consts::TAU;
-
 use glam::DAffine3;
 
 use crate::chain::JointLimits;
 use crate::interval::{Dual, Interval, Scalar, Tri};
-use crate::reach::{BranchReach, LIMIT_MARGIN, PlaneMap, Rot, mean_value};
+use crate::reach::{BranchReach, PlaneMap, Rot, mean_value, within_wrapped};
 use crate::ur::{UrArm, UrBranch, UrElbow, UrShoulder, UrWrist};
 
 /// Margin of `|sin θ5|` above 0 for a sure answer (θ6 is taken from `atan2(∓zy, ±zx)`).
@@ -312,43 +310,6 @@ impl<'r> UrPlane<'r> {
         }
         out
     }
-}
-
-/// Whether every value of `q`, moved by some multiple of 2π, lies within `[lower, upper]`
-/// (by [`LIMIT_MARGIN`]): `Sure`; whether no value of it does for any multiple: `Never`.
-fn within_wrapped(q: Interval, lower: f64, upper: f64) -> Tri {
-    if !q.is_finite() {
-        return if upper - lower >= TAU + 2.0 * LIMIT_MARGIN {
-            Tri::Sure
-        } else {
-            Tri::Unsure
-        };
-    }
-    let (lo, hi) = (lower + LIMIT_MARGIN, upper - LIMIT_MARGIN);
-    // Every single value fits once the range spans a full turn.
-    if hi - lo >= TAU {
-        return Tri::Sure;
-    }
-    if wrap_within(q, lower, upper).is_some() {
-        return Tri::Sure;
-    }
-    // Some shift meets the range (with the exact code's slack): unsure; none: never.
-    let slack = 1e-9;
-    let k_first = ((lower - slack - q.hi()) / TAU).ceil();
-    let meets = q.add_f(k_first * TAU).lo() <= upper + slack;
-    if meets { Tri::Unsure } else { Tri::Never }
-}
-
-/// `q` moved by the multiple of 2π that puts all of it within `[lower, upper]` (by
-/// [`LIMIT_MARGIN`]), if one does.
-fn wrap_within(q: Interval, lower: f64, upper: f64) -> Option<Interval> {
-    let (lo, hi) = (lower + LIMIT_MARGIN, upper - LIMIT_MARGIN);
-    if !q.is_finite() || q.width() > hi - lo {
-        return None;
-    }
-    let k = ((lo - q.lo()) / TAU).ceil();
-    let shifted = q.add_f(k * TAU);
-    (shifted.lo() >= lo && shifted.hi() <= hi).then_some(shifted)
 }
 
 /// Every quantity of `plain` intersected with its mean-value form.

@@ -27,11 +27,13 @@ fn robots() -> Vec<Robot> {
     vec![puma(), irb120()]
 }
 
-/// The arms with an interval IK of the grasp plane: the OPW arms and a Universal Robots arm
-/// (no wrist centre: through its wrist point p5).
+/// The arms with an interval IK of the grasp plane: the OPW arms, a Universal Robots arm (no
+/// wrist centre: through its wrist point p5) and a Franka Panda with joint 7 held (through
+/// its frame 6).
 fn interval_ik_robots() -> Vec<Robot> {
     let ur5 = Robot::from_urdf_file(fixture("ur5.urdf")).unwrap();
-    vec![puma(), irb120(), ur5]
+    let panda = Robot::from_urdf_file(fixture("panda.urdf")).unwrap();
+    vec![puma(), irb120(), ur5, panda]
 }
 
 /// A configuration strictly within the robot's limits from unit samples in [0, 1].

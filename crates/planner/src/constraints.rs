@@ -32,8 +32,9 @@ pub struct RobotConstraints<'s> {
     /// The wrist centre in the gripper frame (`None` for an arm without a spherical wrist,
     /// which has no arm spaces).
     p_gripper_wrist: Option<DVec3>,
-    /// Units left unsure because the arm has no interval IK (no spherical wrist): forbidden
-    /// in the rasters and decided by the search's exact probes.
+    /// Units left unsure without evaluating the interval IK (an arm without wrist circles,
+    /// with arm collisions): forbidden in the rasters and decided by the search's exact
+    /// probes.
     exact_only_units: u64,
     lazy: [Option<handey_armspace::LazyWristPlane>; 2],
     /// Per (phase, slice, arm branch): the mask cells asked so far and their forbidden cells.
@@ -236,8 +237,15 @@ impl GraspPlaneConstraints for RobotConstraints<'_> {
     ) -> Result<Option<Region>, PlannerError> {
         let t0 = std::time::Instant::now();
         let pi = phase_index(phase)?;
+        if self.links_unsure {
+            // The arm constraint forbids every unit of such an arm (its links are decided by
+            // the exact probes): the rasters allow nothing whatever the kinematics says, so it
+            // is not evaluated (the units are counted unsure).
+            self.exact_only_units += mask.area();
+            return Ok(Some(mask.clone()));
+        }
         if !self.robot.has_interval_ik() {
-            // No interval IK for this arm (a Panda): every unit is unsure, forbidden here and
+            // No interval IK for this arm: every unit is unsure, forbidden here and
             // decided by the exact probes of the configurations the search visits.
             self.exact_only_units += mask.area();
             return Ok(Some(mask.clone()));

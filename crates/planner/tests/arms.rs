@@ -210,14 +210,16 @@ fn a_ur5_grasp_plan_is_the_same_twice() {
 
 /// Without wrist circles no raster claims the links free: every unit of every slice, branch
 /// and phase is left unsure for the arm (forbidden, counted), so the exact probes' link checks
-/// decide. The Panda (no interval IK) also leaves every kinematic unit unsure; the UR's
-/// interval IK proves its reachable interior (its soundness: `tests/kinematic.rs`).
+/// decide, and the kinematic constraint is not evaluated for the rasters (counted unsure).
+/// Figure 14's one-branch evaluation still proves the UR's reachable interior (soundness:
+/// `tests/kinematic.rs`).
 #[test]
 fn arms_without_wrist_circles_leave_the_links_to_the_exact_probes() {
     use handey_planner::testing::{GraspPlaneConstraints, RobotConstraints};
     use handey_scanline::Region;
     for name in ["ur5-fig6", "panda-fig6"] {
         let (scene, robot) = load(name);
+        assert!(robot.has_interval_ik());
         let pair = &scene.feature_pairs[0];
         let projection = handey_projection::project(&scene, pair).unwrap();
         let frame = projection.frame;
@@ -234,28 +236,27 @@ fn arms_without_wrist_circles_leave_the_links_to_the_exact_probes() {
         let n = scene.resolution.theta_slices as usize;
         let mut c = RobotConstraints::new(&scene, &arm, &projection, poses, n, None);
         let mask = Region::rect(frame.width, frame.height, 3, 4, 40, 30);
-        let mut allowed = 0u64;
+        let mut figure_allowed = 0u64;
         for phase in Phase::ENDS {
             for k in [0, n / 3, n - 1] {
                 for b in 0..c.branches() {
                     let f = c.kinematic_within(phase, k, b, &mask).unwrap().unwrap();
-                    allowed += mask.difference(&f).area();
+                    assert_eq!(f, mask, "{name} {phase:?} slice {k} branch {b}");
                     let one = c.kinematic_branch_within(phase, k, b, &mask).unwrap();
-                    assert!(one.difference(&f).is_empty());
+                    figure_allowed += mask.difference(&one).area();
                     let links = c.arm_within(phase, k, b, &mask).unwrap().unwrap();
                     assert_eq!(links, mask, "{name} {phase:?} slice {k} branch {b}");
                 }
             }
         }
-        assert_eq!(c.links_unsure_units(), 2 * 3 * 8 * mask.area());
+        let units = 2 * 3 * 8 * mask.area();
+        assert_eq!(c.links_unsure_units(), units);
         let stats = c.kinematic_stats();
-        if robot.has_interval_ik() {
-            assert!(allowed > 0, "{name}: the interval IK proves nothing");
-            assert!(stats.unsure_units < stats.units);
-        } else {
-            assert_eq!(allowed, 0);
-            assert_eq!(stats.units, stats.unsure_units);
-            assert_eq!(stats.units, 2 * 3 * 8 * mask.area());
+        assert!(stats.unsure_units >= units);
+        // (The Panda's reachable units lie elsewhere in this window: its interval IK is
+        // measured in `tests/kinematic.rs`.)
+        if name == "ur5-fig6" {
+            assert!(figure_allowed > 0, "{name}: the interval IK proves nothing");
         }
     }
 }

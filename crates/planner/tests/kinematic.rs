@@ -257,58 +257,63 @@ fn random_planes_constraint_is_sound_and_its_misses_are_measured() {
     assert!(counts.allowed_checked > 100, "{counts:?}");
 }
 
-/// The UR5 fixture scene (fig6 with a Universal Robots arm, no wrist centre): its own grasp
-/// planes and random ones, the constraint from the UR interval IK (no table).
+/// The arms without a wrist centre (fig6 with a UR5, and with a Panda, joint 7 held): their
+/// own grasp planes and random ones, the constraint from their interval IK (no table).
 #[test]
-fn ur5_constraint_is_sound_and_its_misses_are_measured() {
-    let scene = Scene::load(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/scenes/arms/ur5-fig6.ron"
-    ))
-    .unwrap();
-    let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
-    assert!(robot.ur_arm().is_some() && robot.has_interval_ik());
-    let pair = &scene.feature_pairs[0];
-    let own = [
-        scene.part.pickup.to_affine() * pair.frame.pose_object_grasp,
-        scene.part.putdown.to_affine() * pair.frame.pose_object_grasp,
-    ];
-    let world_base = scene.robot.base.to_affine();
-    let mut rng = Rng(0x0e5);
-    let mut counts = Counts::default();
-    for case in 0..12 {
-        let poses = if case < 4 {
-            own
-        } else {
-            let axis = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
-            let rot = DMat3::from_quat(DQuat::from_axis_angle(axis, rng.next() * 6.2));
-            let r = 0.2 + 0.6 * rng.next();
-            let phi = (rng.next() - 0.5) * 5.0;
-            let origin = DVec3::new(r * phi.cos(), r * phi.sin(), -0.2 + 0.9 * rng.next());
-            let pose = world_base * DAffine3::from_mat3_translation(rot, origin);
-            [pose, pose]
-        };
-        let i0 = (rng.next() * 120.0) as i64;
-        let j0 = (rng.next() * 120.0) as i64;
-        let slices: Vec<usize> = (0..2).map(|_| (rng.next() * 64.0) as usize).collect();
-        compare(
-            &scene,
-            &robot,
-            None,
-            poses,
-            (i0, j0, 24),
-            &slices,
-            &mut rng,
-            &mut counts,
+fn ur5_and_panda_constraints_are_sound_and_their_misses_are_measured() {
+    // The share of exactly reachable units each may forbid (measured: UR5 0.3 %, Panda 24 %;
+    // the Panda's interval form is looser, its chain of rotation products wider).
+    for (name, max_missed) in [("ur5-fig6", 0.05), ("panda-fig6", 0.35)] {
+        let scene = Scene::load(format!(
+            "{}/../../fixtures/scenes/arms/{name}.ron",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
+        assert!(robot.opw_parameters().is_none() && robot.has_interval_ik());
+        let pair = &scene.feature_pairs[0];
+        let own = [
+            scene.part.pickup.to_affine() * pair.frame.pose_object_grasp,
+            scene.part.putdown.to_affine() * pair.frame.pose_object_grasp,
+        ];
+        let world_base = scene.robot.base.to_affine();
+        let mut rng = Rng(0x0e5);
+        let mut counts = Counts::default();
+        for case in 0..12 {
+            let poses = if case < 4 {
+                own
+            } else {
+                let axis =
+                    DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
+                let rot = DMat3::from_quat(DQuat::from_axis_angle(axis, rng.next() * 6.2));
+                let r = 0.2 + 0.5 * rng.next();
+                let phi = (rng.next() - 0.5) * 5.0;
+                let origin = DVec3::new(r * phi.cos(), r * phi.sin(), -0.2 + 0.9 * rng.next());
+                let pose = world_base * DAffine3::from_mat3_translation(rot, origin);
+                [pose, pose]
+            };
+            let i0 = (rng.next() * 120.0) as i64;
+            let j0 = (rng.next() * 120.0) as i64;
+            let slices: Vec<usize> = (0..2).map(|_| (rng.next() * 64.0) as usize).collect();
+            compare(
+                &scene,
+                &robot,
+                None,
+                poses,
+                (i0, j0, 24),
+                &slices,
+                &mut rng,
+                &mut counts,
+            );
+        }
+        print(&format!("{name}, own and random grasp planes"), &counts);
+        assert!(counts.allowed_checked > 100, "{name}: {counts:?}");
+        // The interval IK decides the interior: most exactly reachable units are allowed.
+        assert!(
+            (counts.unit_missed as f64) < max_missed * counts.unit_feasible as f64,
+            "{name}: the constraint forbids {} of {} reachable units",
+            counts.unit_missed,
+            counts.unit_feasible
         );
     }
-    print("UR5, own and random grasp planes", &counts);
-    assert!(counts.allowed_checked > 100, "{counts:?}");
-    // The interval IK decides the interior: most exactly reachable units are allowed.
-    assert!(
-        counts.unit_missed * 4 < counts.unit_feasible,
-        "the UR constraint forbids {} of {} reachable units",
-        counts.unit_missed,
-        counts.unit_feasible
-    );
 }
