@@ -2,10 +2,14 @@
 //! plan (sizes as written: ten files, 2.2 MB) committed into a folder on the
 //! disk that holds the target folder (not tmpfs), each scheme in the same run.
 //!
+//! `commit`: the files staged at once, then committed. `commit_while_drawing`: as `handey plan`
+//! stages them, each after its figure is drawn (a fixed 2 ms of CPU per file stands in for
+//! the drawing), so a scheme that syncs in the background overlaps the disk with the drawing.
+//!
 //! `cargo bench -p handey --bench output`
 #![allow(clippy::expect_used)]
 
-use handey_cli::output::{OutputDir, Outputs, PLAN_OUTPUTS, SyncScheme};
+use handey_cli::output::{OutputDir, Outputs, PLAN_OUTPUTS, Staged, SyncScheme};
 
 fn main() {
     divan::main();
@@ -25,6 +29,14 @@ const FILES: &[(&str, usize)] = &[
     ("plan.svg", 26631),
 ];
 
+const SCHEMES: [SyncScheme; 5] = [
+    SyncScheme::Sequential,
+    SyncScheme::Parallel,
+    SyncScheme::Pipelined,
+    SyncScheme::FileSystem,
+    SyncScheme::NoSync,
+];
+
 fn outputs() -> Outputs {
     let mut o = Outputs::default();
     for (i, (name, size)) in FILES.iter().enumerate() {
@@ -33,7 +45,7 @@ fn outputs() -> Outputs {
     o
 }
 
-#[divan::bench(args = [SyncScheme::Sequential, SyncScheme::Parallel, SyncScheme::FileSystem, SyncScheme::NoSync], sample_count = 20)]
+#[divan::bench(args = SCHEMES, sample_count = 20)]
 fn commit(bencher: divan::Bencher, scheme: SyncScheme) {
     let base = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
     let dir = tempfile::tempdir_in(base).expect("a temporary folder under the target folder");
@@ -43,5 +55,34 @@ fn commit(bencher: divan::Bencher, scheme: SyncScheme) {
         files
             .commit_with(&out, PLAN_OUTPUTS, scheme)
             .expect("commit");
+    });
+}
+
+/// Busy CPU for `ms` milliseconds (a figure being drawn).
+fn draw_for(ms: f64) {
+    let t = std::time::Instant::now();
+    let mut x = 0u64;
+    while t.elapsed().as_secs_f64() * 1e3 < ms {
+        x = divan::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+    }
+}
+
+#[divan::bench(args = SCHEMES, sample_count = 20)]
+fn commit_while_drawing(bencher: divan::Bencher, scheme: SyncScheme) {
+    let base = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let dir = tempfile::tempdir_in(base).expect("a temporary folder under the target folder");
+    let out = OutputDir::lock(dir.path()).expect("lock");
+    let files: Vec<(&str, Vec<u8>)> = FILES
+        .iter()
+        .enumerate()
+        .map(|(i, (name, size))| (*name, vec![b'a' + (i % 26) as u8; *size]))
+        .collect();
+    bencher.bench_local(|| {
+        let mut staged = Staged::with_scheme(&out, scheme).expect("staging folder");
+        for (name, bytes) in &files {
+            draw_for(2.0);
+            staged.add(*name, bytes).expect("stage");
+        }
+        staged.commit(PLAN_OUTPUTS).expect("commit");
     });
 }

@@ -260,15 +260,9 @@ pub fn outputs(p: &PlannedScene) -> Result<Vec<(String, String)>, CliError> {
 /// [`CliError::Figure`] when a figure cannot be drawn.
 pub fn figures_only(p: &PlannedScene) -> Result<Vec<(String, String)>, CliError> {
     let scene = &p.scene;
-    // Figure 14 draws the constraints over the whole slice, as `handey plan` does.
-    let inputs = p.arm.as_ref().map(|a| ArmInputs {
-        robot: &a.robot,
-        table: a.table.as_ref(),
-        arm_collisions: p.arm_collisions,
-    });
-    let planner = Planner::new(scene, inputs, p.options);
-    let whole = crate::figures::constraints_everywhere(&planner, scene, &p.outcome);
-    let mut files = crate::figures(scene, &p.outcome, &whole);
+    // Figure 14 draws the arm constraints where the planner evaluated them, as `handey plan`
+    // does by default.
+    let mut files = crate::figures(scene, &p.outcome, &[None, None]);
     if let Some(arm) = p
         .arm
         .as_ref()

@@ -11,7 +11,6 @@ use handey_scanline::Region;
 use handey_scene::{GripperPart, Scene};
 
 use crate::error::CliError;
-use crate::figures::figures;
 use crate::output::{OutputDir, Outputs, Staged};
 use crate::tables::default_table;
 use handey_planner::report::ActionOut;
@@ -93,6 +92,11 @@ pub struct PlanArgs {
     /// goes to `leg-K/` (plan.json, figures, plan.html), the chain to plan.json's `regrasp`.
     #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "2")]
     pub regrasp: Option<usize>,
+    /// Draw Figure 14's arm constraints (kinematics and arm collisions at the grasp's slice and
+    /// branches) over the whole window, recomputed after planning (0.1-0.3 s); by default
+    /// they are drawn where the planner evaluated them: inside the gripper-free cells.
+    #[arg(long)]
+    pub whole_window_constraints: bool,
 }
 
 impl PlanArgs {
@@ -231,145 +235,282 @@ pub fn plan(args: &PlanArgs) -> Result<bool, CliError> {
     }
     options.motion.tilted_lifts = !args.vertical_lifts;
     let scene = &loaded.scene;
-    std::thread::scope(|threads| {
-        // Figure 15's map needs only the scene and the robot: it is computed on the second
-        // core while the plan is made (only when a complete motion will be drawn on it).
-        let shares = loaded
-            .robot
-            .as_ref()
-            .filter(|robot| {
-                let drawable = crate::joint_figure::drawable_for(robot);
-                if !drawable && options.complete_motion {
-                    crate::output::warn(format_args!(
-                        "note: no fig15-joint-space.svg for {}: its joint 1-3 region map needs an arm with a spherical wrist",
-                        crate::escape(robot.name())
-                    ));
-                }
-                options.complete_motion && drawable
-            })
-            .map(|robot| {
-                threads.spawn(move || {
-                    let t = std::time::Instant::now();
-                    let shares = crate::joint_figure::JointShares::new(scene, robot);
-                    (shares, t.elapsed().as_secs_f64() * 1e3)
-                })
-            });
-        let planner = Planner::new(scene, arm_inputs(&loaded, &args.problem), options);
-        let outcome = planner
-            .plan()
-            .map_err(CliError::planner(&args.problem.scene))?;
-        clock.lap("planning");
-        let regrasped = match args.regrasp {
-            Some(n) if outcome.plan.is_none() && n > 0 => Some(
-                handey_planner::regrasp::search_regrasps(
-                    scene,
-                    arm_inputs(&loaded, &args.problem),
-                    &options,
-                    &handey_planner::regrasp::RegraspOptions {
-                        max_regrasps: n,
-                        ..Default::default()
-                    },
-                    outcome.clone(),
-                )
-                .map_err(CliError::planner(&args.problem.scene))?,
-            ),
-            _ => None,
-        };
-        clock.lap("regrasping");
-        // Without --regrasp, a failed plan says whether one regrasp would do, when that is
-        // cheap to find (a bounded grasp-level search).
-        let hint = match args.regrasp {
-            None if outcome.plan.is_none() => Some(
-                handey_planner::regrasp::regrasp_hint(
-                    scene,
-                    arm_inputs(&loaded, &args.problem),
-                    &options,
-                    &outcome,
-                    REGRASP_HINT_LEGS,
-                )
-                .map_err(CliError::planner(&args.problem.scene))?,
-            ),
-            _ => None,
-        };
-        clock.lap("regrasp hint");
-        let mut report = PlanReport::new(scene, &outcome);
-        report.regrasp = regrasped
-            .as_ref()
-            .map(handey_planner::report::RegraspOut::new);
-        let json = to_json(&report)
-            .map_err(|e| CliError::Internal(format!("cannot format plan.json: {e}")))?;
-        let mut outputs = Outputs::default();
-        outputs.add("plan.json", format!("{json}\n"));
-        clock.lap("plan.json");
-        let whole = crate::figures::constraints_everywhere(&planner, scene, &outcome);
-        clock.lap("fig14 constraints");
-        for (name, svg) in figures(scene, &outcome, &whole) {
-            outputs.add(name, svg);
+    if let Some(robot) = loaded.robot.as_ref()
+        && options.complete_motion
+        && !crate::joint_figure::drawable_for(robot)
+    {
+        crate::output::warn(format_args!(
+            "note: no fig15-joint-space.svg for {}: its joint 1-3 region map needs an arm with a spherical wrist",
+            crate::escape(robot.name())
+        ));
+    }
+    let planner = Planner::new(scene, arm_inputs(&loaded, &args.problem), options);
+    let outcome = planner
+        .plan()
+        .map_err(CliError::planner(&args.problem.scene))?;
+    clock.lap("planning");
+    let regrasped = match args.regrasp {
+        Some(n) if outcome.plan.is_none() && n > 0 => Some(
+            handey_planner::regrasp::search_regrasps(
+                scene,
+                arm_inputs(&loaded, &args.problem),
+                &options,
+                &handey_planner::regrasp::RegraspOptions {
+                    max_regrasps: n,
+                    ..Default::default()
+                },
+                outcome.clone(),
+            )
+            .map_err(CliError::planner(&args.problem.scene))?,
+        ),
+        _ => None,
+    };
+    clock.lap("regrasping");
+    // Without --regrasp, a failed plan says whether one regrasp would do, when that is
+    // cheap to find (a bounded grasp-level search).
+    let hint = match args.regrasp {
+        None if outcome.plan.is_none() => Some(
+            handey_planner::regrasp::regrasp_hint(
+                scene,
+                arm_inputs(&loaded, &args.problem),
+                &options,
+                &outcome,
+                REGRASP_HINT_LEGS,
+            )
+            .map_err(CliError::planner(&args.problem.scene))?,
+        ),
+        _ => None,
+    };
+    clock.lap("regrasp hint");
+    let mut report = PlanReport::new(scene, &outcome);
+    report.regrasp = regrasped
+        .as_ref()
+        .map(handey_planner::report::RegraspOut::new);
+    clock.lap("report");
+    let whole = if args.whole_window_constraints {
+        crate::figures::constraints_everywhere(&planner, scene, &outcome)
+    } else {
+        [None, None]
+    };
+    clock.lap("fig14 constraints");
+    let explained = if args.explain {
+        crate::explain::explain(scene, &outcome)
+    } else {
+        Vec::new()
+    };
+    clock.lap("explain");
+    // The output folder is locked (created if missing) before the outputs are drawn, so that
+    // each is staged, and its sync started, as soon as it is drawn.
+    let out_dir = match early_lock {
+        Some(l) => l,
+        None => OutputDir::lock(&args.out)?,
+    };
+    clock.lap("locking");
+    let drawn = Drawing {
+        scene,
+        robot: loaded.robot.as_ref(),
+        outcome: &outcome,
+        whole: &whole,
+        regrasped: regrasped.as_ref(),
+        explained: &explained,
+    };
+    let written = drawn
+        .stage(&out_dir, &report, &mut clock)
+        .and_then(|(staged, json, files)| {
+            staged.commit(crate::output::PLAN_OUTPUTS)?;
+            Ok((json, files))
+        });
+    let (json, files) = match written {
+        Ok(w) => w,
+        Err(e) => {
+            out_dir.discard();
+            return Err(e);
         }
-        clock.lap("figures 9-14");
-        let explained = if args.explain {
-            crate::explain::explain(scene, &outcome)
-                .into_iter()
-                .map(|(name, svg, e)| {
-                    outputs.add(name, svg);
-                    e
-                })
+    };
+    clock.lap("writing");
+    if args.json {
+        crate::output::write_stdout(&format!("{json}\n"))?;
+    }
+    let explained: Vec<_> = explained.into_iter().map(|(_, _, e)| e).collect();
+    print_summary(&report, &args.out, files, load_ms, &clock);
+    if let Some(hint) = &hint {
+        print_hint(hint.as_ref());
+    }
+    crate::explain::print_summary(&explained, &args.out);
+    if let Some(r) = &regrasped {
+        crate::regrasp::print_summary(r, &args.out);
+        return Ok(r.feasible());
+    }
+    Ok(report.feasible)
+}
+
+/// What `handey plan` draws after planning: every output file but plan.json.
+struct Drawing<'a> {
+    scene: &'a Scene,
+    robot: Option<&'a Robot>,
+    outcome: &'a handey_planner::PlanOutcome,
+    /// Figure 14's constraints over the whole window (`--whole-window-constraints`).
+    whole: &'a [Option<Region>; 2],
+    regrasped: Option<&'a handey_planner::regrasp::RegraspOutcome>,
+    /// `--explain`'s figures, drawn already.
+    explained: &'a [(String, String, crate::explain::Explanation)],
+}
+
+/// One output of [`Drawing`]: its name in the wall-time breakdown and how it is drawn (the
+/// files it makes, relative to the output folder).
+type Part<'a> = (
+    String,
+    Box<dyn FnOnce() -> Result<Vec<(PathBuf, Vec<u8>)>, CliError> + Send + 'a>,
+);
+
+impl<'a> Drawing<'a> {
+    /// Every output but plan.json, one part per figure (in the order written).
+    fn parts(&self) -> Vec<Part<'a>> {
+        let Drawing {
+            scene,
+            robot,
+            outcome,
+            whole,
+            regrasped,
+            explained,
+        } = *self;
+        let mut parts: Vec<Part<'a>> = Vec::new();
+        let files = |v: Vec<(String, String)>| -> Vec<(PathBuf, Vec<u8>)> {
+            v.into_iter()
+                .map(|(n, s)| (n.into(), s.into_bytes()))
                 .collect()
-        } else {
-            Vec::new()
         };
-        clock.lap("explain");
-        // With regrasps, the 3-D view shows the whole chain (each leg's own is in leg-K/).
-        let html = match regrasped.as_ref().filter(|r| r.feasible()) {
-            Some(r) => {
-                let legs: Vec<_> = r.legs.iter().map(|l| (&l.scene, &l.outcome)).collect();
-                crate::view::chain_view(scene, loaded.robot.as_ref(), &legs)?
+        for f in crate::figures::Figure::ALL {
+            parts.push((
+                f.short_name().to_string(),
+                Box::new(move || {
+                    Ok(files(crate::figures::figures_of(
+                        scene,
+                        outcome,
+                        whole,
+                        &[f],
+                    )))
+                }),
+            ));
+        }
+        if !explained.is_empty() {
+            parts.push((
+                "explain".to_string(),
+                Box::new(move || {
+                    Ok(explained
+                        .iter()
+                        .map(|(n, s, _)| (n.into(), s.clone().into_bytes()))
+                        .collect())
+                }),
+            ));
+        }
+        parts.push((
+            "plan.html".to_string(),
+            Box::new(move || {
+                // With regrasps, the 3-D view shows the whole chain (each leg's own is in leg-K/).
+                let html = match regrasped.filter(|r| r.feasible()) {
+                    Some(r) => {
+                        let legs: Vec<_> = r.legs.iter().map(|l| (&l.scene, &l.outcome)).collect();
+                        crate::view::chain_view(scene, robot, &legs)?
+                    }
+                    None => crate::view::plan_view(scene, robot, outcome)?,
+                };
+                Ok(vec![("plan.html".into(), html.into_bytes())])
+            }),
+        ));
+        if let Some(robot) = robot.filter(|r| crate::joint_figure::drawable_for(r)) {
+            parts.push((
+                "fig15".to_string(),
+                Box::new(move || {
+                    let svg =
+                        crate::joint_figure::joint_figure_of(scene, robot, outcome.plan.as_ref())?;
+                    Ok(svg
+                        .map(|s| ("fig15-joint-space.svg".into(), s.into_bytes()))
+                        .into_iter()
+                        .collect())
+                }),
+            ));
+        }
+        parts.push((
+            "fig16".to_string(),
+            Box::new(move || {
+                let svg = crate::trajectory_figure::trajectory_figure(&scene.name, outcome)?;
+                Ok(svg
+                    .map(|s| (crate::trajectory_figure::FIGURE.into(), s.into_bytes()))
+                    .into_iter()
+                    .collect())
+            }),
+        ));
+        if let Some(r) = regrasped {
+            parts.push((
+                "regrasp outputs".to_string(),
+                Box::new(move || {
+                    let mut o = Outputs::default();
+                    crate::regrasp::add_outputs(&mut o, r, robot)?;
+                    Ok(o.into_files())
+                }),
+            ));
+        }
+        parts
+    }
+
+    /// Draws plan.json and every part on all cores, each staged in `out` as soon as it is
+    /// drawn; records the parallel section as the lap "outputs" of `clock` and each part's
+    /// own time within it. Returns the staged files, plan.json's text and the number of files.
+    fn stage<'o>(
+        &self,
+        out: &'o OutputDir,
+        report: &PlanReport,
+        clock: &mut crate::stopwatch::Stopwatch,
+    ) -> Result<(Staged<'o>, String, usize), CliError> {
+        use rayon::prelude::*;
+        let staged = std::sync::Mutex::new(Staged::new(out)?);
+        let stage = |files: Vec<(PathBuf, Vec<u8>)>| -> Result<usize, CliError> {
+            let mut s = staged
+                .lock()
+                .map_err(|_| CliError::Internal("a thread staging the outputs panicked".into()))?;
+            for (name, bytes) in &files {
+                s.add(name, bytes)?;
             }
-            None => crate::view::plan_view(scene, loaded.robot.as_ref(), &outcome)?,
+            Ok(files.len())
         };
-        outputs.add("plan.html", html);
-        clock.lap("plan.html");
-        if let Some(handle) = shares {
-            let (shares, ms) = handle
-                .join()
-                .map_err(|_| CliError::Internal("the Figure 15 thread panicked".into()))?;
-            clock.lap("fig15 map (rest)");
-            clock.within("fig15 map", ms);
-            if let Some(svg) =
-                crate::joint_figure::joint_figure(scene, &shares?, outcome.plan.as_ref())?
-            {
-                outputs.add("fig15-joint-space.svg", svg);
-            }
-            clock.lap("fig15");
+        let since = |t: std::time::Instant| t.elapsed().as_secs_f64() * 1e3;
+        let parts = self.parts();
+        let ((json, json_ms), drawn) = rayon::join(
+            || {
+                let t = std::time::Instant::now();
+                let json = to_json(report)
+                    .map_err(|e| CliError::Internal(format!("cannot format plan.json: {e}")))
+                    .and_then(|json| {
+                        stage(vec![("plan.json".into(), format!("{json}\n").into_bytes())])?;
+                        Ok(json)
+                    });
+                (json, since(t))
+            },
+            || {
+                parts
+                    .into_par_iter()
+                    .map(|(name, draw)| {
+                        let t = std::time::Instant::now();
+                        let r = draw().and_then(&stage);
+                        (name, r, since(t))
+                    })
+                    .collect::<Vec<_>>()
+            },
+        );
+        clock.lap("outputs");
+        let json = json?;
+        clock.within("plan.json", json_ms);
+        let mut files = 1;
+        for (name, r, ms) in drawn {
+            files += r?;
+            clock.within(&name, ms);
         }
-        if let Some(svg) = crate::trajectory_figure::trajectory_figure(&scene.name, &outcome)? {
-            outputs.add(crate::trajectory_figure::FIGURE, svg);
-        }
-        clock.lap("fig16");
-        if let Some(r) = &regrasped {
-            crate::regrasp::add_outputs(&mut outputs, r, loaded.robot.as_ref())?;
-        }
-        clock.lap("regrasp outputs");
-        let out_dir = match early_lock {
-            Some(l) => l,
-            None => OutputDir::lock(&args.out)?,
-        };
-        outputs.commit(&out_dir, crate::output::PLAN_OUTPUTS)?;
-        clock.lap("writing");
-        if args.json {
-            crate::output::write_stdout(&format!("{json}\n"))?;
-        }
-        print_summary(&report, &args.out, &outputs, load_ms, &clock);
-        if let Some(hint) = &hint {
-            print_hint(hint.as_ref());
-        }
-        crate::explain::print_summary(&explained, &args.out);
-        if let Some(r) = &regrasped {
-            crate::regrasp::print_summary(r, &args.out);
-            return Ok(r.feasible());
-        }
-        Ok(report.feasible)
-    })
+        let staged = staged
+            .into_inner()
+            .map_err(|_| CliError::Internal("a thread staging the outputs panicked".into()))?;
+        Ok((staged, json, files))
+    }
 }
 
 /// Grasp-only leg plans the "no plan" summary's regrasp hint may spend.
@@ -393,7 +534,7 @@ fn print_hint(placement: Option<&handey_scene::Pose>) {
 fn print_summary(
     report: &PlanReport,
     out: &Path,
-    outputs: &Outputs,
+    files: usize,
     load_ms: f64,
     clock: &crate::stopwatch::Stopwatch,
 ) {
@@ -401,7 +542,7 @@ fn print_summary(
     // object name cannot retitle or clear the terminal. A closed pipe (e.g. `| head`) must
     // not turn a finished plan into a panic.
     let mut text = Vec::new();
-    let _ = write_summary(&mut text, report, out, outputs, load_ms);
+    let _ = write_summary(&mut text, report, out, files, load_ms);
     let _ = std::io::Write::write_fmt(&mut text, format_args!("  {}\n", clock.line()));
     let text = String::from_utf8_lossy(&text);
     let escaped: Vec<String> = text.lines().map(crate::escape).collect();
@@ -413,7 +554,7 @@ fn write_summary(
     w: &mut impl std::io::Write,
     r: &PlanReport,
     out: &Path,
-    outputs: &Outputs,
+    files: usize,
     load_ms: f64,
 ) -> std::io::Result<()> {
     writeln!(
@@ -541,7 +682,7 @@ fn write_summary(
         c.exact_probes,
         c.candidates_verified
     )?;
-    writeln!(w, "  wrote {} files to {}", outputs.len(), out.display())?;
+    writeln!(w, "  wrote {files} files to {}", out.display())?;
     Ok(())
 }
 

@@ -33,8 +33,12 @@ pub enum SyncScheme {
     Sequential,
     /// Every file written first, then all `fsync`ed at once from parallel threads (the
     /// file system joins them into few journal commits).
-    #[default]
     Parallel,
+    /// Each file written and its `fsync` started on a thread of its own as soon as it is
+    /// staged ([`Staged::add`]), so that the disk works while the next output is drawn;
+    /// [`Staged::commit`] waits for them all.
+    #[default]
+    Pipelined,
     /// Every file written first, then one `syncfs` of the output folder's file system (Linux;
     /// elsewhere as [`SyncScheme::Parallel`]). Also waits for other programs' data there.
     FileSystem,
@@ -217,6 +221,11 @@ impl Outputs {
         self.files.is_empty()
     }
 
+    /// The staged files: (path relative to the output directory, bytes).
+    pub fn into_files(self) -> Vec<(PathBuf, Vec<u8>)> {
+        self.files
+    }
+
     /// The staged relative paths.
     pub fn paths(&self) -> impl Iterator<Item = &Path> {
         self.files.iter().map(|(p, _)| p.as_path())
@@ -284,6 +293,8 @@ pub struct Staged<'o> {
     files: Vec<(PathBuf, PathBuf)>,
     bytes: u64,
     scheme: SyncScheme,
+    /// The syncs started by [`SyncScheme::Pipelined`], not yet waited for.
+    pending: Vec<std::thread::JoinHandle<Result<(), CliError>>>,
 }
 
 impl<'o> Staged<'o> {
@@ -311,6 +322,7 @@ impl<'o> Staged<'o> {
             files: Vec::new(),
             bytes: 0,
             scheme,
+            pending: Vec::new(),
         })
     }
 
@@ -322,6 +334,11 @@ impl<'o> Staged<'o> {
     pub fn add(&mut self, relative: impl Into<PathBuf>, bytes: &[u8]) -> Result<(), CliError> {
         let tmp = self.staging.path().join(self.files.len().to_string());
         write_file(&tmp, bytes, self.scheme == SyncScheme::Sequential)?;
+        if self.scheme == SyncScheme::Pipelined {
+            let path = tmp.clone();
+            self.pending
+                .push(std::thread::spawn(move || sync_file(&path)));
+        }
         self.files.push((relative.into(), tmp));
         self.bytes += bytes.len() as u64;
         Ok(())
@@ -388,6 +405,10 @@ impl<'o> Staged<'o> {
             }
         }
         // 1. Every new file is already written in the staging folder: made durable now.
+        for h in self.pending {
+            h.join()
+                .map_err(|_| CliError::Internal("a sync thread panicked".into()))??;
+        }
         sync_staged(self.staging.path(), &self.files, self.scheme)?;
         // 2. The old files moved aside.
         let old = tempfile::Builder::new()
@@ -466,13 +487,9 @@ fn sync_staged(
     files: &[(PathBuf, PathBuf)],
     scheme: SyncScheme,
 ) -> Result<(), CliError> {
-    let sync = |p: &Path| {
-        std::fs::File::open(p)
-            .and_then(|f| f.sync_all())
-            .map_err(|e| CliError::io("sync", p, e))
-    };
+    let sync = |p: &Path| sync_file(p);
     match scheme {
-        SyncScheme::Sequential | SyncScheme::NoSync => Ok(()),
+        SyncScheme::Sequential | SyncScheme::Pipelined | SyncScheme::NoSync => Ok(()),
         #[cfg(target_os = "linux")]
         SyncScheme::FileSystem => {
             let d = std::fs::File::open(staging)
@@ -494,6 +511,13 @@ fn sync_staged(
             })
         }
     }
+}
+
+/// Makes a written, closed file durable.
+fn sync_file(p: &Path) -> Result<(), CliError> {
+    std::fs::File::open(p)
+        .and_then(|f| f.sync_all())
+        .map_err(|e| CliError::io("sync", p, e))
 }
 
 /// Syncs a folder's entries (its renames and new files) to disk. Where folders cannot be

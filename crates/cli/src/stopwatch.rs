@@ -70,7 +70,7 @@ impl Stopwatch {
         let within: Vec<String> = self
             .within
             .iter()
-            .map(|(n, t)| format!("{n} {t:.1} ms"))
+            .map(|(n, t)| format!("{n} {t:.1}"))
             .collect();
         format!(
             "wall {wall:.1} ms: {} ms{}; {:.1} % accounted for",
@@ -78,7 +78,7 @@ impl Stopwatch {
             if within.is_empty() {
                 String::new()
             } else {
-                format!(" (in parallel: {})", within.join(", "))
+                format!(" (in parallel: {} ms)", within.join(", "))
             },
             if wall > 0.0 {
                 100.0 * accounted / wall
@@ -114,5 +114,6 @@ mod tests {
         assert!(line.starts_with("wall "), "{line}");
         assert!(line.contains("a ") && line.contains("b "), "{line}");
         assert!(line.contains("(in parallel: c 1.5 ms)"), "{line}");
+        assert!(line.ends_with(" % accounted for"), "{line}");
     }
 }

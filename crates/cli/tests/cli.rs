@@ -385,18 +385,39 @@ fn tables_then_plan_with_the_robot() {
             .lines()
             .find(|l| l.trim_start().starts_with("wall "))
             .unwrap_or_else(|| panic!("no wall line: {stdout}"));
-        for part in [
-            "loading ",
-            "planning ",
-            "fig14 constraints",
-            "figures 9-14 ",
-            "plan.html ",
-            "fig16 ",
-            "writing ",
-            "(in parallel: fig15 ",
-        ] {
+        for part in ["loading ", "planning ", "outputs ", "writing "] {
             assert!(wall.contains(part), "{part:?} missing: {wall}");
         }
+        // Every output's own time, drawn in parallel within "outputs".
+        let parallel = wall
+            .split_once("(in parallel: ")
+            .and_then(|(_, p)| p.split_once(" ms)"))
+            .map(|(p, _)| p)
+            .unwrap_or_else(|| panic!("no parallel parts: {wall}"));
+        let names: Vec<&str> = parallel
+            .split(", ")
+            .map(|p| {
+                let (name, ms) = p.rsplit_once(' ').unwrap();
+                assert!(ms.parse::<f64>().unwrap() >= 0.0, "{wall}");
+                name
+            })
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "plan.json",
+                "fig09",
+                "fig10",
+                "fig11",
+                "fig12",
+                "fig14",
+                "plan.svg",
+                "plan.html",
+                "fig15",
+                "fig16"
+            ],
+            "{wall}"
+        );
         let share: f64 = wall
             .rsplit("; ")
             .next()

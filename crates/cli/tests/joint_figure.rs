@@ -69,3 +69,46 @@ fn fig6_plan_writes_the_joint_space_figure() {
     assert!(out2.join("plan.json").exists());
     assert!(!out2.join("fig15-joint-space.svg").exists());
 }
+
+/// Figure 14 draws the arm constraints where the planner evaluated them (inside the
+/// gripper-free cells, saying so) unless `--whole-window-constraints` asks for the whole
+/// window, recomputed after planning: only then is that time in the wall-time breakdown.
+#[test]
+fn fig14_whole_window_constraints_only_with_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let table = tmp.path().join("t.table");
+    common::build_small_table(handey(), &table);
+    let run = |name: &str, extra: &[&str]| {
+        let out = tmp.path().join(name);
+        let o = handey()
+            .arg("plan")
+            .arg("fixtures/scenes/fig6-sample.ron")
+            .arg("--table")
+            .arg(&table)
+            .arg("--no-motion")
+            .arg("--out")
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0));
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        let wall = stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with("wall "))
+            .unwrap()
+            .to_string();
+        let svg = std::fs::read_to_string(out.join("fig14-arm-constraints.svg")).unwrap();
+        (wall, svg)
+    };
+    let (wall, evaluated) = run("evaluated", &[]);
+    assert!(!wall.contains("fig14 constraints"), "{wall}");
+    assert!(evaluated.contains("gripper-free (arm evaluated inside)"));
+    assert!(evaluated.contains("--whole-window-constraints"));
+    let (wall, whole) = run("whole", &["--whole-window-constraints"]);
+    assert!(wall.contains("fig14 constraints"), "{wall}");
+    assert!(!whole.contains("arm evaluated inside"));
+    assert!(!whole.contains("--whole-window-constraints"));
+    // The two differ in the arm constraint drawn outside the gripper-free cells only.
+    assert_ne!(evaluated, whole);
+}

@@ -168,11 +168,12 @@ fn fig6_plan_html_shows_the_robot_and_draws_in_chromium() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     assert!(worst <= 1.01e-4, "held part {worst} m off the putdown pose");
-    // With the robot, Figure 14 shows the arm constraints over the whole slice (the
-    // gripper-free region outlined), not only where the planner evaluated them.
+    // With the robot, Figure 14 shows the arm constraints where the planner evaluated them
+    // (the gripper-free region outlined) and says so.
     let fig14 = std::fs::read_to_string(out.join("fig14-arm-constraints.svg")).unwrap();
     assert_eq!(fig14.matches("class=\"region-outline\"").count(), 4);
-    assert!(!fig14.contains("arm evaluated inside"));
+    assert!(fig14.contains("arm evaluated inside"));
+    assert!(fig14.contains("--whole-window-constraints"));
     assert_draws(
         "fig6_plan_html_shows_the_robot_and_draws_in_chromium",
         &out.join("plan.html"),

@@ -4,7 +4,9 @@ use crate::axes::{FONT, multiples, text_at, white_background};
 use crate::joint_map::Stroke;
 use crate::text::{trimmed, trimmed_px as fmt};
 use handey_scanline::{Frame, Polygon, Region};
+use std::fmt::Write as _;
 use svg::Document;
+use svg::node::Blob;
 use svg::node::element::{
     Circle, Group, Line, Path, Polygon as SvgPolygon, Polyline, Rectangle, Text, Title,
 };
@@ -627,37 +629,44 @@ impl Panel {
             }
             Item::Region { runs, fill, .. } => {
                 g = g.set("class", "region");
+                // One text node holding every run's element, written exactly as the svg
+                // crate writes an element (attributes sorted by name, one per line): an
+                // element object per run is slow to build and to write. The colours are
+                // `#rrggbb` constants, which need no escaping.
+                let mut runs_svg = String::with_capacity(runs.len() * 100);
+                let line_width = fmt(self.scan_line_width());
                 for &(j, a, b) in runs {
                     let x = f64::from(a) * cell_px;
                     let len = f64::from(b - a) * cell_px;
                     let y_top = h - f64::from(j + 1) * cell_px;
-                    match fill {
-                        Fill::Solid(c) => {
-                            g = g.add(
-                                Rectangle::new()
-                                    .set("x", fmt(x))
-                                    .set("y", fmt(y_top))
-                                    .set("width", fmt(len))
-                                    .set("height", fmt(cell_px))
-                                    .set("fill", *c)
-                                    .set("fill-opacity", 0.55),
-                            );
-                        }
-                        // Drawn by the arm above.
-                        Fill::Outline(_) => {}
-                        Fill::ScanLines(c) => {
-                            let y = y_top + cell_px / 2.0;
-                            g = g.add(
-                                Line::new()
-                                    .set("x1", fmt(x))
-                                    .set("y1", fmt(y))
-                                    .set("x2", fmt(x + len))
-                                    .set("y2", fmt(y))
-                                    .set("stroke", *c)
-                                    .set("stroke-width", fmt(self.scan_line_width())),
-                            );
-                        }
+                    if !runs_svg.is_empty() && !matches!(fill, Fill::Outline(_)) {
+                        runs_svg.push('\n');
                     }
+                    // Writing into a String cannot fail.
+                    let _ = match fill {
+                        Fill::Solid(c) => write!(
+                            runs_svg,
+                            r#"<rect fill="{c}" fill-opacity="0.55" height="{}" width="{}" x="{}" y="{}"/>"#,
+                            fmt(cell_px),
+                            fmt(len),
+                            fmt(x),
+                            fmt(y_top)
+                        ),
+                        // Drawn by the arm above.
+                        Fill::Outline(_) => Ok(()),
+                        Fill::ScanLines(c) => {
+                            let y = fmt(y_top + cell_px / 2.0);
+                            write!(
+                                runs_svg,
+                                r#"<line stroke="{c}" stroke-width="{line_width}" x1="{}" x2="{}" y1="{y}" y2="{y}"/>"#,
+                                fmt(x),
+                                fmt(x + len)
+                            )
+                        }
+                    };
+                }
+                if !runs_svg.is_empty() {
+                    g = g.add(Blob::new(runs_svg));
                 }
             }
             Item::Outline {

@@ -463,19 +463,24 @@ impl TimePlot {
                     .add(Title::new(self.joints[j].clone()));
                 for p in &self.pieces {
                     let values = if velocity { &p.qd } else { &p.q };
-                    let mut pts = Vec::with_capacity(p.t.len());
+                    let mut pts = String::with_capacity(p.t.len() * 14);
                     let mut last_x = f64::NEG_INFINITY;
                     for (i, (&t, v)) in p.t.iter().zip(values).enumerate() {
                         let x = x_of(t);
                         if x - last_x >= 0.5 || i + 1 == p.t.len() {
                             let y = y_of(v.get(j).copied().unwrap_or(0.0));
-                            pts.push(format!("{},{}", fmt(x), fmt(y)));
+                            if !pts.is_empty() {
+                                pts.push(' ');
+                            }
+                            pts.push_str(&fmt(x));
+                            pts.push(',');
+                            pts.push_str(&fmt(y));
                             last_x = x;
                         }
                     }
                     joint = joint.add(
                         Polyline::new()
-                            .set("points", pts.join(" "))
+                            .set("points", pts)
                             .set("fill", "none")
                             .set("stroke", joint_colour(j))
                             .set("stroke-width", 1.6)
