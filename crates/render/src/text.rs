@@ -30,7 +30,7 @@ fn fast_trimmed(v: f64, decimals: usize) -> Option<String> {
     const POWERS: [f64; 7] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6];
     let scale = *POWERS.get(decimals)?;
     let x = v * scale;
-    if !(x.abs() < 1e9) {
+    if x.is_nan() || x.abs() >= 1e9 {
         return None;
     }
     let floor = x.floor();
