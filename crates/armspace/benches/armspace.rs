@@ -66,6 +66,7 @@ fn setup() -> Setup {
 fn fig6_pickup_64_slices(bencher: divan::Bencher) {
     let s = setup();
     let slices = uniform_theta_slices(64);
+    let mut printed = false;
     bencher.bench_local(|| {
         let mut space = ArmSpace::new(
             &s.robot,
@@ -77,6 +78,17 @@ fn fig6_pickup_64_slices(bencher: divan::Bencher) {
         let c = space
             .arm_constraint(&s.pose_world_grasp, &s.frame, s.wrist, &slices)
             .unwrap();
+        if !printed {
+            printed = true;
+            let forbidden: u64 = (0..c.num_slices())
+                .flat_map(|k| ArmBranch::ALL.map(|a| c.forbidden_arm(k, a).map_or(0, |r| r.area())))
+                .sum();
+            eprintln!(
+                "legal wrist cells (frame cells) per arm branch {:?}, forbidden (cell, slice, arm) {forbidden}, stats {:?}",
+                ArmBranch::ALL.map(|a| c.wrist.wrist_ok(a).area()),
+                space.stats()
+            );
+        }
         divan::black_box(c);
     });
 }
@@ -322,5 +334,35 @@ fn fig6_pickup_lazy_setup_only(bencher: divan::Bencher) {
             .lazy_wrist_plane(&p.s.pose_world_grasp, &p.frame, p.s.wrist)
             .unwrap();
         divan::black_box((space, lazy));
+    });
+}
+
+/// Lazy over the whole projection window: one slice (θ = π/2), all four arm branches, the
+/// full window as the mask (a figure of one slice's arm constraint); fresh arm space every
+/// iteration.
+#[divan::bench(sample_count = 20)]
+fn fig6_pickup_lazy_whole_window_1_slice_4_arms(bencher: divan::Bencher) {
+    let p = planner_setup();
+    let full = handey_scanline::Region::full(p.frame.width, p.frame.height);
+    let theta = p.slices[1];
+    bencher.bench_local(|| {
+        let mut space = ArmSpace::new(
+            &p.s.robot,
+            p.s.pose_world_base,
+            &p.s.world,
+            ArmResolution::default(),
+        )
+        .unwrap();
+        let mut lazy = space
+            .lazy_wrist_plane(&p.s.pose_world_grasp, &p.frame, p.s.wrist)
+            .unwrap();
+        let mut area = 0;
+        for arm in ArmBranch::ALL {
+            area += lazy
+                .forbidden_arm(&mut space, theta, arm, &full)
+                .unwrap()
+                .area();
+        }
+        divan::black_box(area);
     });
 }
