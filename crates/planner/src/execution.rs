@@ -217,6 +217,10 @@ pub struct RobotIdentity {
     /// Tip link ← gripper (the tool frame: the gripper's reference point, x the closing
     /// direction, z the approach direction).
     pub pose_tip_gripper: DAffine3,
+    /// The analytic model the arm is driven by ([`handey_kinematics::ArmFamily::name`]).
+    pub family: &'static str,
+    /// A seventh joint held at a value (a Panda's joint 7): its name and value (rad).
+    pub held_joint: Option<(String, f64)>,
 }
 
 impl RobotIdentity {
@@ -232,6 +236,8 @@ impl RobotIdentity {
             tip_link: chain.tip_link().to_string(),
             pose_world_base: scene.robot.base.to_affine(),
             pose_tip_gripper: scene.gripper.pose_flange_gripper(),
+            family: robot.family().name(),
+            held_joint: chain.locked_joint().map(|l| (l.joint.clone(), l.value)),
         }
     }
 }

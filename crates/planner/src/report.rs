@@ -748,6 +748,21 @@ pub struct RobotOut {
     pub pose_world_base: PoseOut,
     /// The gripper frame on the tip link.
     pub tool_frame: ToolFrameOut,
+    /// The analytic model the arm is driven by: `"OPW"`, `"UR"` or `"Panda"`.
+    pub family: &'static str,
+    /// A seventh joint held at a value (a Panda's joint 7, `--joint7`); absent for a
+    /// six-joint arm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub held_joint: Option<HeldJointOut>,
+}
+
+/// A joint held at a value while the others move.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeldJointOut {
+    /// The joint's URDF name.
+    pub name: String,
+    /// Its value, radians.
+    pub value_rad: f64,
 }
 
 impl From<&RobotIdentity> for RobotOut {
@@ -769,6 +784,11 @@ impl From<&RobotIdentity> for RobotOut {
                 pose_parent_gripper: PoseOut::from_affine(&r.pose_tip_gripper),
                 description: "origin at the gripper's reference point (the centre of the finger pads, midway between the fingers); x the closing direction, z the approach direction (flange towards fingertips), y = z × x",
             },
+            family: r.family,
+            held_joint: r.held_joint.as_ref().map(|(name, value)| HeldJointOut {
+                name: name.clone(),
+                value_rad: *value,
+            }),
         }
     }
 }
