@@ -12,10 +12,11 @@
 //! rasters already searched, within [`SearchOptions::max_exact_probes`](crate::SearchOptions)
 //! probes per attempt.
 
-use handey_scanline::{Region, StackStep};
+use handey_projection::GraspPlaneProjection;
+use handey_scanline::{Frame, Region, StackStep, dilate_disk};
 use handey_world::Placement;
 
-use crate::cspace::{slice_centre, slice_of};
+use crate::cspace::{slice_centre, slice_of, slice_range};
 use crate::error::PlannerError;
 use crate::search::{Candidate, Config, Offer, PairSearch, Stage, along_axis};
 
@@ -31,6 +32,74 @@ pub trait ExactProbe {
     /// Whether the path through `waypoints` is free at `phase` in branch `branch` (the
     /// verifier's path check).
     fn path_free(&self, phase: Placement, waypoints: &[Config], branch: usize) -> bool;
+    /// The radius (m) of a disk about the reference point that lies inside a finger's
+    /// footprint at every θ, such that every point of the fingers' projection slabs `slabs`
+    /// ([`GraspPlaneProjection::slabs`]) along the normal lies in the finger closed at the
+    /// grasp or in the finger open by the approach clearance, both of which
+    /// [`grasp_branches`](Self::grasp_branches) tests: a solid in a finger's slab whose
+    /// projection meets that disk fails the probe. `None` (the default) when there is none.
+    fn finger_disk(&self, slabs: &[(f64, f64); 4]) -> Option<f64> {
+        let _ = slabs;
+        None
+    }
+    /// Whether no branch reaches any grasp of the patch `x × y × θ` (grasp-plane metres and
+    /// radians) at `phase` within the joint limits, proven (interval IK). `false` when not
+    /// proven, and by default.
+    fn surely_unreachable(
+        &self,
+        phase: Placement,
+        x: [f64; 2],
+        y: [f64; 2],
+        theta: [f64; 2],
+    ) -> bool {
+        let _ = (phase, x, y, theta);
+        false
+    }
+}
+
+/// The margin (m) by which a solid's projection must enter the finger disk of
+/// [`ExactProbe::finger_disk`] to count (beyond the rasters' rounding).
+const SURE_MARGIN_M: f64 = 1e-6;
+
+/// Per end (pickup, putdown), the cells in which every reference point, at every θ, fails
+/// the exact probe ([`ExactProbe::grasp_branches`]) on a finger: the cells within
+/// `r − 2h − margin` (centre to centre; `r` the finger disk's radius, `h` half a cell
+/// diagonal) of a cell the fingers' obstacles touch. A point `p` of such an obstacle cell
+/// lies within `h` of its centre, so within `r − margin` of every reference point of the
+/// cell: inside the finger disk, in a finger's slab. Empty regions without a finger disk
+/// or when the cells are too coarse for it.
+pub(crate) fn sure_blocked(
+    probe: Option<&dyn ExactProbe>,
+    projection: &GraspPlaneProjection,
+) -> [Region; 2] {
+    let frame = &projection.frame;
+    let empty = || Region::empty(frame.width, frame.height);
+    let Some(r) = probe.and_then(|p| p.finger_disk(&projection.slabs)) else {
+        return [empty(), empty()];
+    };
+    let reach = r - frame.cell * std::f64::consts::SQRT_2 - SURE_MARGIN_M;
+    if !(reach >= 0.0) {
+        return [empty(), empty()];
+    }
+    let cells = reach / frame.cell;
+    [&projection.pickup, &projection.putdown].map(|o| dilate_disk(&o.fingers(), cells))
+}
+
+/// The extent `(x, y)` (grasp-plane metres) of the cells of `region`, if any.
+pub(crate) fn extent(frame: &Frame, region: &Region) -> Option<([f64; 2], [f64; 2])> {
+    let mut lo = [i32::MAX, i32::MAX];
+    let mut hi = [i32::MIN, i32::MIN];
+    for (j, a, b) in region.runs() {
+        lo = [lo[0].min(a), lo[1].min(j)];
+        hi = [hi[0].max(b), hi[1].max(j + 1)];
+    }
+    if lo[0] > hi[0] {
+        return None;
+    }
+    let c0 = frame.cell_center(i64::from(lo[0]), i64::from(lo[1]));
+    let c1 = frame.cell_center(i64::from(hi[0]), i64::from(hi[1]));
+    let half = 0.5 * frame.cell;
+    Some(([c0[0] - half, c1[0] - half], [c0[1] - half, c1[1] - half]))
 }
 
 /// The ray steps per cell of the search for the end of a straight retreat.
@@ -42,6 +111,7 @@ impl PairSearch<'_, '_> {
     pub(crate) fn exact_tier(
         &mut self,
         tier: &Region,
+        sure_blocked: &Region,
         tried: &mut usize,
         accept: &mut impl FnMut(&Candidate) -> Result<bool, PlannerError>,
     ) -> Result<Option<Candidate>, PlannerError> {
@@ -51,9 +121,19 @@ impl PairSearch<'_, '_> {
         let n = self.num_slices();
         let frame = *self.frame();
         let nb = self.constraints.branches();
+        // Cells where every probe fails on a finger are not probed.
+        let open = tier.difference(sure_blocked);
+        let Some((x, y)) = extent(&frame, &open) else {
+            return Ok(None);
+        };
+        let unreachable =
+            |theta: [f64; 2]| Placement::ENDS.iter().any(|&at| probe.surely_unreachable(at, x, y, theta));
+        if unreachable([-std::f64::consts::PI, std::f64::consts::PI]) {
+            return Ok(None);
+        }
         // The tier's cells, the most stable first (ties in cell order: deterministic).
         let mut cells: Vec<(f64, i32, i32)> = Vec::new();
-        for (j, a, b) in tier.runs() {
+        for (j, a, b) in open.runs() {
             for i in a..b {
                 let c = frame.cell_center(i64::from(i), i64::from(j));
                 let d = -self.pair.stability(glam::DVec2::new(c[0], c[1]));
@@ -63,6 +143,11 @@ impl PairSearch<'_, '_> {
         cells.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.2, a.1).cmp(&(b.2, b.1))));
         let preferred = self.preferred_theta;
         for k in self.slice_order() {
+            // No probe of a slice no branch reaches at one end.
+            let (t0, t1) = slice_range(k, n);
+            if unreachable([t0, t1]) {
+                continue;
+            }
             // The cells the rasters searched in this slice: free at both ends in some branch
             // (only the slices the rasters built: probing must not build C-spaces).
             let mut up = Region::empty(tier.width(), tier.height());

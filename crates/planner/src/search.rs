@@ -7,7 +7,7 @@ use handey_scene::FeaturePair;
 
 use crate::cspace::{GraspPlaneConstraints, PhaseCspace, SliceShapes, slice_centre, slice_of};
 use crate::error::PlannerError;
-use crate::exact::ExactProbe;
+use crate::exact::{ExactProbe, extent};
 use handey_world::Placement;
 
 /// How far a pair got before it failed; later stages are better. Ordered.
@@ -325,10 +325,34 @@ impl<'p, 'c> PairSearch<'p, 'c> {
             GraspOrder::StabilityFirst => self.stability_tiers(&grasp_candidates),
             GraspOrder::ClearanceFirst => vec![grasp_candidates.clone()],
         };
+        // What the exact probes would surely refuse: grasps a finger cannot avoid at some θ
+        // (at either end), the whole pair out of reach at one end.
+        let sure = crate::exact::sure_blocked(self.exact, self.projection);
+        let sure_any = sure[0].union(&sure[1]);
+        if let Some(probe) = self.exact
+            && let Some((x, y)) = extent(self.frame(), &grasp_candidates.difference(&sure_any))
+        {
+            let turn = [-std::f64::consts::PI, std::f64::consts::PI];
+            for (at, stage) in [
+                (Placement::Pickup, Stage::KinematicallyInfeasibleAtPickup),
+                (Placement::Putdown, Stage::KinematicallyInfeasibleAtPutdown),
+            ] {
+                if probe.surely_unreachable(at, x, y, turn) {
+                    self.advance(stage);
+                    return Ok(None);
+                }
+            }
+        }
         let mut tried = 0usize;
         for tier in &tiers {
+            if tier.difference(&sure[0]).is_empty() {
+                // Every grasp of the tier puts a finger on a solid at pickup at every θ: the
+                // rasters would block it in every slice.
+                self.advance(Stage::GripperCollisionAtPickup);
+                continue;
+            }
             for k in self.slice_order() {
-                if let Some(c) = self.slice(k, tier, &mut tried, &mut accept)? {
+                if let Some(c) = self.slice(k, tier, &sure[1], &mut tried, &mut accept)? {
                     return Ok(Some(c));
                 }
                 if tried >= self.options.max_candidates {
@@ -336,7 +360,7 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                 }
             }
             // What the rasters block in this tier, resolved exactly before a less stable tier.
-            if let Some(c) = self.exact_tier(tier, &mut tried, &mut accept)? {
+            if let Some(c) = self.exact_tier(tier, &sure_any, &mut tried, &mut accept)? {
                 return Ok(Some(c));
             }
             if tried >= self.options.max_candidates {
@@ -351,6 +375,7 @@ impl<'p, 'c> PairSearch<'p, 'c> {
         &mut self,
         k: usize,
         tier: &Region,
+        sure_blocked_putdown: &Region,
         tried: &mut usize,
         accept: &mut impl FnMut(&Candidate) -> Result<bool, PlannerError>,
     ) -> Result<Option<Candidate>, PlannerError> {
@@ -359,6 +384,11 @@ impl<'p, 'c> PairSearch<'p, 'c> {
         let at_pickup = tier.difference(self.pickup.gripper_blocked(k, self.shapes)?);
         if at_pickup.is_empty() {
             self.advance(Stage::GripperCollisionAtPickup);
+            return Ok(None);
+        }
+        if at_pickup.difference(sure_blocked_putdown).is_empty() {
+            // A finger hits a solid at putdown at every θ (the rasters block them all).
+            self.advance(Stage::GripperCollisionAtPutdown);
             return Ok(None);
         }
         let both = at_pickup.difference(self.putdown.gripper_blocked(k, self.shapes)?);

@@ -520,6 +520,37 @@ impl crate::exact::ExactProbe for Verifier<'_> {
         };
         self.check_path("exact probe", phase, waypoints, b).passed
     }
+
+    fn finger_disk(&self, slabs: &[(f64, f64); 4]) -> Option<f64> {
+        // Along the normal the closed finger spans [d/2 + gap, d/2 + gap + t] (the positive
+        // one; the negative one mirrored), the open one [d/2 + c, d/2 + c + t]: every point
+        // of a slab within their union is inside one of them.
+        let g = self.gripper;
+        let (half_d, t, c) = (0.5 * self.feature_distance, g.finger.thickness, g.clearance);
+        let (lo, hi) = (half_d + CLOSED_GAP_M, half_d + c + t);
+        let covered = c <= CLOSED_GAP_M + t
+            && slabs[0].0 >= lo
+            && slabs[0].1 <= hi
+            && -slabs[1].1 >= lo
+            && -slabs[1].0 <= hi;
+        // The footprint [-l/2, l/2] × [-w/2, w/2] about the reference point holds the disk.
+        covered.then(|| 0.5 * g.finger.width.min(g.finger.length))
+    }
+
+    fn surely_unreachable(
+        &self,
+        phase: Placement,
+        x: [f64; 2],
+        y: [f64; 2],
+        theta: [f64; 2],
+    ) -> bool {
+        let (Some(arm), Some(part)) = (&self.arm, self.pose_world_part(phase)) else {
+            return false;
+        };
+        let pose_base_grasp = arm.pose_world_base.inverse() * part * self.frame.pose_object_grasp;
+        handey_kinematics::GraspPlaneReach::new(arm.robot, pose_base_grasp, &arm.pose_flange_gripper)
+            .is_ok_and(|reach| reach.reach(x, y, theta).never == 0xff)
+    }
 }
 
 /// The first moving robot link (URDF links 1–6: the paper's links 1-3 are links 1–4, up to the
