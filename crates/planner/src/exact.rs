@@ -126,8 +126,11 @@ impl PairSearch<'_, '_> {
         let Some((x, y)) = extent(&frame, &open) else {
             return Ok(None);
         };
-        let unreachable =
-            |theta: [f64; 2]| Placement::ENDS.iter().any(|&at| probe.surely_unreachable(at, x, y, theta));
+        let unreachable = |theta: [f64; 2]| {
+            Placement::ENDS
+                .iter()
+                .any(|&at| probe.surely_unreachable(at, x, y, theta))
+        };
         if unreachable([-std::f64::consts::PI, std::f64::consts::PI]) {
             return Ok(None);
         }

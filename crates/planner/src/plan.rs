@@ -90,6 +90,9 @@ pub struct PairDetail {
     pub blocked: [Vec<(usize, handey_scanline::Region)>; 2],
     /// Branch-free slices that were built, per phase (slice, branch, region).
     pub free: [Vec<(usize, usize, handey_scanline::Region)>; 2],
+    /// Whether its "no plan" is proven for every resolution by exact disproofs (so no finer
+    /// attempt is made).
+    pub proven: bool,
 }
 
 /// The chosen plan, at full precision (the report rounds it).
@@ -311,6 +314,7 @@ impl<'p, 'a> Run<'p, 'a> {
             let (mut detail, found) = self.attempt(scene, level as usize, rank, pair.clone())?;
             let finer = refined_resolution(&base.resolution, level + 1);
             let retry = found.is_none()
+                && !detail.proven
                 && level < self.planner.options.refine_levels
                 && detail.stage.resolution_sensitive()
                 && finer.is_some();
@@ -449,6 +453,7 @@ impl<'p, 'a> Run<'p, 'a> {
             exact_budget: planner.options.search.max_exact_probes,
             exact_probes: 0,
             exact_exhausted: false,
+            proven: false,
         };
         let mut check = GraspCheck {
             pair: &pair,
@@ -481,6 +486,7 @@ impl<'p, 'a> Run<'p, 'a> {
         self.counts.add(&search.putdown.counts);
         self.counts.exact_probes += search.exact_probes as u64;
         let exact_exhausted = search.exact_exhausted;
+        let proven = search.proven;
         let mut stage = search.stage;
         if found.is_none() && check.pair_motion_failures > 0 {
             stage = stage.max(Stage::MotionFailed);
@@ -547,6 +553,7 @@ impl<'p, 'a> Run<'p, 'a> {
             candidate: found.clone(),
             blocked,
             free,
+            proven,
         };
         Ok((detail, found.and(last)))
     }

@@ -234,6 +234,10 @@ pub struct PairSearch<'p, 'c> {
     pub exact_probes: usize,
     /// Whether the exact pass stopped because its budget was spent.
     pub exact_exhausted: bool,
+    /// Whether [`run`](Self::run)'s "no plan" is proven for every resolution (exact
+    /// disproofs of every grasp point of the pair at one end, whatever the cell size and the
+    /// slice count): a finer attempt cannot find a plan.
+    pub proven: bool,
 }
 
 /// What became of a candidate offered to the verification ([`PairSearch::offer`]).
@@ -325,21 +329,45 @@ impl<'p, 'c> PairSearch<'p, 'c> {
             GraspOrder::StabilityFirst => self.stability_tiers(&grasp_candidates),
             GraspOrder::ClearanceFirst => vec![grasp_candidates.clone()],
         };
-        // What the exact probes would surely refuse: grasps a finger cannot avoid at some θ
-        // (at either end), the whole pair out of reach at one end.
+        // What the exact probes would surely refuse: grasps where a finger cannot avoid a
+        // solid at any θ (at either end), the pair out of reach at one end.
         let sure = crate::exact::sure_blocked(self.exact, self.projection);
         let sure_any = sure[0].union(&sure[1]);
-        if let Some(probe) = self.exact
-            && let Some((x, y)) = extent(self.frame(), &grasp_candidates.difference(&sure_any))
-        {
+        let stage_of = |at_pickup: bool, pickup: Stage, putdown: Stage| {
+            if at_pickup { pickup } else { putdown }
+        };
+        if grasp_candidates.difference(&sure_any).is_empty() {
+            // Proven for every resolution when the cells of any resolution's grasp points are.
+            self.proven = self
+                .any_resolution_cells()
+                .is_some_and(|cells| cells.difference(&sure_any).is_empty());
+            self.advance(stage_of(
+                grasp_candidates.difference(&sure[0]).is_empty(),
+                Stage::GripperCollisionAtPickup,
+                Stage::GripperCollisionAtPutdown,
+            ));
+            return Ok(None);
+        }
+        if let Some(probe) = self.exact {
             let turn = [-std::f64::consts::PI, std::f64::consts::PI];
-            for (at, stage) in [
-                (Placement::Pickup, Stage::KinematicallyInfeasibleAtPickup),
-                (Placement::Putdown, Stage::KinematicallyInfeasibleAtPutdown),
-            ] {
-                if probe.surely_unreachable(at, x, y, turn) {
-                    self.advance(stage);
-                    return Ok(None);
+            // The whole window (padded by two cells: a finer window is no larger), then the
+            // grasps left.
+            let frame = *self.frame();
+            let pad = 2.0 * frame.cell;
+            let window = extent(&frame, &Region::full(frame.width, frame.height))
+                .map(|(x, y)| ([x[0] - pad, x[1] + pad], [y[0] - pad, y[1] + pad]));
+            let left = extent(&frame, &grasp_candidates.difference(&sure_any));
+            for (area, proven) in [(window, true), (left, false)] {
+                let Some((x, y)) = area else { continue };
+                for (at, stage) in [
+                    (Placement::Pickup, Stage::KinematicallyInfeasibleAtPickup),
+                    (Placement::Putdown, Stage::KinematicallyInfeasibleAtPutdown),
+                ] {
+                    if probe.surely_unreachable(at, x, y, turn) {
+                        self.proven = proven;
+                        self.advance(stage);
+                        return Ok(None);
+                    }
                 }
             }
         }
@@ -368,6 +396,24 @@ impl<'p, 'c> PairSearch<'p, 'c> {
             }
         }
         Ok(None)
+    }
+
+    /// Cells of the window that hold every grasp point of the pair at any resolution: a
+    /// grasp point has its inscribed finger circle inside the face (both faces of a
+    /// face-face pair), so the centre of its cell, within half a cell diagonal of it, lies
+    /// inside too when that radius exceeds half a cell diagonal. `None` otherwise (or
+    /// without exact probes).
+    fn any_resolution_cells(&self) -> Option<&Region> {
+        let r = self.exact?.finger_disk(&self.projection.slabs)?;
+        if r <= self.frame().cell * std::f64::consts::FRAC_1_SQRT_2 {
+            return None;
+        }
+        let f = &self.projection.features;
+        Some(if self.pair.kind() == "face-face" {
+            &f.overlap
+        } else {
+            &f.face_a
+        })
     }
 
     /// The grasp seeds of `tier` in slice `k`, searched branch by branch (see [`Self::run`]).
@@ -1149,6 +1195,7 @@ mod tests {
             exact_budget: 0,
             exact_probes: 0,
             exact_exhausted: false,
+            proven: false,
         };
         let found = search.run(|_| Ok(true)).unwrap();
         (search.stage, found.is_some())
@@ -1225,6 +1272,7 @@ mod tests {
                 exact_budget: 0,
                 exact_probes: 0,
                 exact_exhausted: false,
+                proven: false,
             };
             let found = search.run(|_| Ok(true)).unwrap();
             (found, search.stage)

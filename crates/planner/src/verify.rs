@@ -548,8 +548,12 @@ impl crate::exact::ExactProbe for Verifier<'_> {
             return false;
         };
         let pose_base_grasp = arm.pose_world_base.inverse() * part * self.frame.pose_object_grasp;
-        handey_kinematics::GraspPlaneReach::new(arm.robot, pose_base_grasp, &arm.pose_flange_gripper)
-            .is_ok_and(|reach| reach.reach(x, y, theta).never == 0xff)
+        handey_kinematics::GraspPlaneReach::new(
+            arm.robot,
+            pose_base_grasp,
+            &arm.pose_flange_gripper,
+        )
+        .is_ok_and(|reach| reach.reach(x, y, theta).never == 0xff)
     }
 }
 

@@ -98,7 +98,10 @@ fn brute_force(scene: &Scene) -> Vec<Brute> {
         World::new(scene, Placement::Pickup).unwrap(),
         World::new(scene, Placement::Putdown).unwrap(),
     ];
-    let parts = [scene.part.pickup.to_affine(), scene.part.putdown.to_affine()];
+    let parts = [
+        scene.part.pickup.to_affine(),
+        scene.part.putdown.to_affine(),
+    ];
     let pose_world_base = scene.robot.base.to_affine();
     let tool = scene.gripper.pose_flange_gripper();
     let n = scene.resolution.theta_slices as usize;
@@ -113,9 +116,12 @@ fn brute_force(scene: &Scene) -> Vec<Brute> {
                 for k in 0..n {
                     out.samples += 1;
                     for end in 0..2 {
-                        let pose: DAffine3 =
-                            pair.frame
-                                .pose_world_gripper(&parts[end], c[0], c[1], slice_centre(k, n));
+                        let pose: DAffine3 = pair.frame.pose_world_gripper(
+                            &parts[end],
+                            c[0],
+                            c[1],
+                            slice_centre(k, n),
+                        );
                         let free = GripperPart::ALL.iter().all(|p| {
                             let bx = scene.gripper.part_box(*p, opening);
                             worlds[end]
@@ -188,8 +194,16 @@ fn assert_no_plan(scene: &Scene, out: &PlanOutcome) -> Vec<Stage> {
             p.reason
         );
     }
-    // What the planner proved it did not probe.
+    // Proven for every resolution: not probed, not refined.
     assert_eq!(out.counts.exact_probes, 0, "{}", scene.name);
+    for p in &out.pairs {
+        assert!(
+            p.proven,
+            "{} pair {}-{}",
+            scene.name, p.pair.face_a, p.pair.face_b
+        );
+        assert_eq!(p.resolution, scene.resolution, "{}", scene.name);
+    }
     sampler_finds_nothing(scene);
     out.pairs.iter().map(|p| p.stage).collect()
 }
