@@ -415,12 +415,14 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
     // 2. The divan benches, one core each.
     let mut entries = Vec::new();
     let mut planner_counts = String::new();
+    let mut samplers = String::new();
     for (pkg, bench) in [
         ("handey-projection", "projection"),
         ("handey-kinematics", "kinematics"),
         ("handey-armspace", "armspace"),
         ("handey-planner", "planner"),
         ("handey-planner", "execution"),
+        ("handey-planner", "samplers"),
         ("handey-gross", "gross"),
     ] {
         let out = run_capture(
@@ -430,6 +432,9 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
                 .env("RAYON_NUM_THREADS", "1"),
             &format!("cargo bench -p {pkg} --bench {bench}"),
         )?;
+        if bench == "samplers" {
+            samplers = samplers_section(&out);
+        }
         if bench == "planner"
             && let Some(l) = out.lines().find(|l| l.starts_with("fig6-sample"))
         {
@@ -690,7 +695,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
     )?;
     write("targets.json", pretty(&json!(targets_json)))?;
     write("scanline-vs-n.svg", plot_svg(&grids))?;
-    let md = report_md(
+    let mut md = report_md(
         &machine_run,
         &scan,
         &entries,
@@ -700,6 +705,7 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
         &planner_counts,
         agree_all,
     );
+    md.push_str(&samplers);
     let md_path = root.join("docs/PERFORMANCE.md");
     std::fs::write(&md_path, md).map_err(|e| format!("write {}: {e}", md_path.display()))?;
     eprintln!(
@@ -707,6 +713,29 @@ pub fn perf(args: &PerfArgs) -> Result<(), String> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The section of `cargo bench -p handey-planner --bench samplers`: the table it prints
+/// before divan's (per scene the planner's and the sampler's interleaved medians and their
+/// ratio) with the load averages around it.
+fn samplers_section(out: &str) -> String {
+    let mut s = String::from(
+        "\n## The grasp planner against the samplers\n\n\
+         `cargo bench -p handey-planner --bench samplers`: per fixture scene the grasp plan \
+         (`--no-motion`) beside the first-hit sampler (same exact checks, same grid and θ \
+         slices), per infeasible scene (`fixtures/scenes/infeasible/`) the planner's \"no plan\" \
+         beside the exhaustive sampler; interleaved medians from one run, ratio sampler / \
+         planner (> 1: the planner is faster).\n\n",
+    );
+    for line in out.lines() {
+        if line.starts_with('|') {
+            s.push_str(line);
+            s.push('\n');
+        } else if line.starts_with("load average") {
+            s.push_str(&format!("\n{line}\n"));
+        }
+    }
+    s
 }
 
 /// Row helper: `| label | fastest | median |` from a divan entry.
@@ -1142,6 +1171,19 @@ fn report_md(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn samplers_section_keeps_the_table_and_the_load() {
+        let out = "load average before: 1.0 0.5 0.2\n| scene | planner (ms) |\n|---|---|\n\
+                   | fig6-sample | 3.2 |\nload average after: 1.1 0.6 0.3\nTimer precision: 20 ns\n";
+        let s = samplers_section(out);
+        assert!(s.contains("| fig6-sample | 3.2 |\n"), "{s}");
+        assert!(
+            s.contains("load average before: 1.0") && s.contains("after: 1.1"),
+            "{s}"
+        );
+        assert!(!s.contains("Timer precision"), "{s}");
+    }
 
     #[test]
     fn parses_divan_trees() {

@@ -341,11 +341,13 @@ impl<'p, 'c> PairSearch<'p, 'c> {
             self.proven = self
                 .any_resolution_cells()
                 .is_some_and(|cells| cells.difference(&sure_any).is_empty());
+            let at_pickup = grasp_candidates.difference(&sure[0]).is_empty();
             self.advance(stage_of(
-                grasp_candidates.difference(&sure[0]).is_empty(),
+                at_pickup,
                 Stage::GripperCollisionAtPickup,
                 Stage::GripperCollisionAtPutdown,
             ));
+            self.first_slices(!at_pickup)?;
             return Ok(None);
         }
         if let Some(probe) = self.exact {
@@ -366,6 +368,7 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                     if probe.surely_unreachable(at, x, y, turn) {
                         self.proven = proven;
                         self.advance(stage);
+                        self.first_slices(true)?;
                         return Ok(None);
                     }
                 }
@@ -396,6 +399,17 @@ impl<'p, 'c> PairSearch<'p, 'c> {
             }
         }
         Ok(None)
+    }
+
+    /// The gripper slice tried first at pickup (and at putdown), built for the figures of a
+    /// pair the proofs rejected before any slice was needed.
+    fn first_slices(&mut self, putdown: bool) -> Result<(), PlannerError> {
+        let k = slice_of(self.preferred_theta, self.num_slices());
+        self.pickup.gripper_blocked(k, self.shapes)?;
+        if putdown {
+            self.putdown.gripper_blocked(k, self.shapes)?;
+        }
+        Ok(())
     }
 
     /// Cells of the window that hold every grasp point of the pair at any resolution: a
