@@ -78,7 +78,7 @@ pub(crate) fn sure_blocked(
         return [empty(), empty()];
     };
     let reach = r - frame.cell * std::f64::consts::SQRT_2 - SURE_MARGIN_M;
-    if !(reach >= 0.0) {
+    if reach.is_nan() || reach < 0.0 {
         return [empty(), empty()];
     }
     let cells = reach / frame.cell;
