@@ -7,7 +7,7 @@ use handey_scene::FeaturePair;
 
 use crate::cspace::{GraspPlaneConstraints, PhaseCspace, SliceShapes, slice_centre, slice_of};
 use crate::error::PlannerError;
-use crate::exact::ExactProbe;
+use crate::exact::{ExactProbe, extent};
 use handey_world::Placement;
 
 /// How far a pair got before it failed; later stages are better. Ordered.
@@ -234,6 +234,10 @@ pub struct PairSearch<'p, 'c> {
     pub exact_probes: usize,
     /// Whether the exact pass stopped because its budget was spent.
     pub exact_exhausted: bool,
+    /// Whether [`run`](Self::run)'s "no plan" is proven for every resolution (exact
+    /// disproofs of every grasp point of the pair at one end, whatever the cell size and the
+    /// slice count): a finer attempt cannot find a plan.
+    pub proven: bool,
 }
 
 /// What became of a candidate offered to the verification ([`PairSearch::offer`]).
@@ -325,10 +329,61 @@ impl<'p, 'c> PairSearch<'p, 'c> {
             GraspOrder::StabilityFirst => self.stability_tiers(&grasp_candidates),
             GraspOrder::ClearanceFirst => vec![grasp_candidates.clone()],
         };
+        // What the exact probes would surely refuse: grasps where a finger cannot avoid a
+        // solid at any θ (at either end), the pair out of reach at one end.
+        let sure = crate::exact::sure_blocked(self.exact, self.projection);
+        let sure_any = sure[0].union(&sure[1]);
+        let stage_of = |at_pickup: bool, pickup: Stage, putdown: Stage| {
+            if at_pickup { pickup } else { putdown }
+        };
+        if grasp_candidates.difference(&sure_any).is_empty() {
+            // Proven for every resolution when the cells of any resolution's grasp points are.
+            self.proven = self
+                .any_resolution_cells()
+                .is_some_and(|cells| cells.difference(&sure_any).is_empty());
+            let at_pickup = grasp_candidates.difference(&sure[0]).is_empty();
+            self.advance(stage_of(
+                at_pickup,
+                Stage::GripperCollisionAtPickup,
+                Stage::GripperCollisionAtPutdown,
+            ));
+            self.first_slices(!at_pickup)?;
+            return Ok(None);
+        }
+        if let Some(probe) = self.exact {
+            let turn = [-std::f64::consts::PI, std::f64::consts::PI];
+            // The whole window (padded by two cells: a finer window is no larger), then the
+            // grasps left.
+            let frame = *self.frame();
+            let pad = 2.0 * frame.cell;
+            let window = extent(&frame, &Region::full(frame.width, frame.height))
+                .map(|(x, y)| ([x[0] - pad, x[1] + pad], [y[0] - pad, y[1] + pad]));
+            let left = extent(&frame, &grasp_candidates.difference(&sure_any));
+            for (area, proven) in [(window, true), (left, false)] {
+                let Some((x, y)) = area else { continue };
+                for (at, stage) in [
+                    (Placement::Pickup, Stage::KinematicallyInfeasibleAtPickup),
+                    (Placement::Putdown, Stage::KinematicallyInfeasibleAtPutdown),
+                ] {
+                    if probe.surely_unreachable(at, x, y, turn) {
+                        self.proven = proven;
+                        self.advance(stage);
+                        self.first_slices(true)?;
+                        return Ok(None);
+                    }
+                }
+            }
+        }
         let mut tried = 0usize;
         for tier in &tiers {
+            if tier.difference(&sure[0]).is_empty() {
+                // Every grasp of the tier puts a finger on a solid at pickup at every θ: the
+                // rasters would block it in every slice.
+                self.advance(Stage::GripperCollisionAtPickup);
+                continue;
+            }
             for k in self.slice_order() {
-                if let Some(c) = self.slice(k, tier, &mut tried, &mut accept)? {
+                if let Some(c) = self.slice(k, tier, &sure[1], &mut tried, &mut accept)? {
                     return Ok(Some(c));
                 }
                 if tried >= self.options.max_candidates {
@@ -336,7 +391,7 @@ impl<'p, 'c> PairSearch<'p, 'c> {
                 }
             }
             // What the rasters block in this tier, resolved exactly before a less stable tier.
-            if let Some(c) = self.exact_tier(tier, &mut tried, &mut accept)? {
+            if let Some(c) = self.exact_tier(tier, &sure_any, &mut tried, &mut accept)? {
                 return Ok(Some(c));
             }
             if tried >= self.options.max_candidates {
@@ -346,11 +401,41 @@ impl<'p, 'c> PairSearch<'p, 'c> {
         Ok(None)
     }
 
+    /// The gripper slice tried first at pickup (and at putdown), built for the figures of a
+    /// pair the proofs rejected before any slice was needed.
+    fn first_slices(&mut self, putdown: bool) -> Result<(), PlannerError> {
+        let k = slice_of(self.preferred_theta, self.num_slices());
+        self.pickup.gripper_blocked(k, self.shapes)?;
+        if putdown {
+            self.putdown.gripper_blocked(k, self.shapes)?;
+        }
+        Ok(())
+    }
+
+    /// Cells of the window that hold every grasp point of the pair at any resolution: a
+    /// grasp point has its inscribed finger circle inside the face (both faces of a
+    /// face-face pair), so the centre of its cell, within half a cell diagonal of it, lies
+    /// inside too when that radius exceeds half a cell diagonal. `None` otherwise (or
+    /// without exact probes).
+    fn any_resolution_cells(&self) -> Option<&Region> {
+        let r = self.exact?.finger_disk(&self.projection.slabs)?;
+        if r <= self.frame().cell * std::f64::consts::FRAC_1_SQRT_2 {
+            return None;
+        }
+        let f = &self.projection.features;
+        Some(if self.pair.kind() == "face-face" {
+            &f.overlap
+        } else {
+            &f.face_a
+        })
+    }
+
     /// The grasp seeds of `tier` in slice `k`, searched branch by branch (see [`Self::run`]).
     fn slice(
         &mut self,
         k: usize,
         tier: &Region,
+        sure_blocked_putdown: &Region,
         tried: &mut usize,
         accept: &mut impl FnMut(&Candidate) -> Result<bool, PlannerError>,
     ) -> Result<Option<Candidate>, PlannerError> {
@@ -359,6 +444,11 @@ impl<'p, 'c> PairSearch<'p, 'c> {
         let at_pickup = tier.difference(self.pickup.gripper_blocked(k, self.shapes)?);
         if at_pickup.is_empty() {
             self.advance(Stage::GripperCollisionAtPickup);
+            return Ok(None);
+        }
+        if at_pickup.difference(sure_blocked_putdown).is_empty() {
+            // A finger hits a solid at putdown at every θ (the rasters block them all).
+            self.advance(Stage::GripperCollisionAtPutdown);
             return Ok(None);
         }
         let both = at_pickup.difference(self.putdown.gripper_blocked(k, self.shapes)?);
@@ -1119,6 +1209,7 @@ mod tests {
             exact_budget: 0,
             exact_probes: 0,
             exact_exhausted: false,
+            proven: false,
         };
         let found = search.run(|_| Ok(true)).unwrap();
         (search.stage, found.is_some())
@@ -1195,6 +1286,7 @@ mod tests {
                 exact_budget: 0,
                 exact_probes: 0,
                 exact_exhausted: false,
+                proven: false,
             };
             let found = search.run(|_| Ok(true)).unwrap();
             (found, search.stage)
