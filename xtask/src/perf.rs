@@ -732,7 +732,11 @@ fn samplers_section(out: &str) -> String {
             s.push_str(line);
             s.push('\n');
         } else if line.starts_with("load average") {
-            s.push_str(&format!("\n{line}\n"));
+            // A paragraph of its own: a table needs a blank line on either side.
+            if !s.ends_with("\n\n") {
+                s.push('\n');
+            }
+            s.push_str(&format!("{line}\n\n"));
         }
     }
     s
