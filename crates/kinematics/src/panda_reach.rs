@@ -19,10 +19,11 @@
 
 use glam::DAffine3;
 
+use crate::chain::JointLimits;
 use crate::interval::{Dual, Interval, Scalar, Tri, strictly_negative};
 use crate::joint_lines::rot_x_quarter;
 use crate::panda::{PandaArm, PandaBranch, PandaElbow, PandaShoulder, PandaWrist};
-use crate::reach::{BranchReach, PlaneMap, Rot, mean_value, within_wrapped};
+use crate::reach::{BranchReach, PatchForm, PlaneMap, PoseSet, Rot, mean_value, within_wrapped};
 
 /// Margin of the elbow triangle's slacks, `h²` and the lean of axis 3 above 0 for a sure
 /// answer (metres, m², and sine).
@@ -36,7 +37,7 @@ const UNIT_SLACK: f64 = 1e-13;
 
 /// The closed form's quantities over a pose set.
 #[derive(Clone, Copy, Debug)]
-struct PandaEval<T> {
+pub(crate) struct PandaEval<T> {
     /// The elbow triangle's outer and inner slacks.
     slack: [T; 2],
     /// Per elbow: θ4, `h²`, the elbow vector's x, `ρ² + e_y²` (the scale of `h²`).
@@ -85,77 +86,16 @@ impl<'r> PandaPlane<'r> {
         }
     }
 
-    /// Three-valued reach of every branch in `open` over the patch `x × y × θ`: plain
-    /// intervals, then, for what stays unsure, the mean-value form over all three
-    /// parameters (`Some(true)`) or over θ only (`Some(false)`).
-    pub(crate) fn reach(
-        &self,
-        x: Interval,
-        y: Interval,
-        t: Interval,
-        open: u8,
-        mean: Option<bool>,
-    ) -> BranchReach {
-        let set = self.map.pose_set(x, y, t, true);
-        let plain = self.eval(&set.wrist, &set.rotation, None);
-        let first = self.decide(&plain);
-        let open = first.unsure() & open;
-        match mean {
-            Some(full) if open != 0 => {
-                first.refine(self.decide(&self.tightened(&plain, x, y, t, full)))
-            }
-            _ => first,
-        }
-    }
-
-    /// `plain` intersected with the mean-value form over the patch.
-    fn tightened(
-        &self,
-        plain: &PandaEval<Interval>,
-        x: Interval,
-        y: Interval,
-        t: Interval,
-        full: bool,
-    ) -> PandaEval<Interval> {
-        let (cx, cy, ct) = (x.mid(), y.mid(), t.mid());
-        let rt = (t.hi() - ct).max(ct - t.lo());
-        if full {
-            let d = self.map.pose_set(
-                Dual::<3>::param(x, 0),
-                Dual::param(y, 1),
-                Dual::param(t, 2),
-                true,
-            );
-            let dual = self.eval(&d.wrist, &d.rotation, Some(plain.sx));
-            let c = self.map.pose_set(
-                Interval::point(cx),
-                Interval::point(cy),
-                Interval::point(ct),
-                true,
-            );
-            let at_c = self.eval(&c.wrist, &c.rotation, Some(plain.sx));
-            let radius = [
-                (x.hi() - cx).max(cx - x.lo()),
-                (y.hi() - cy).max(cy - y.lo()),
-                rt,
-            ];
-            tighten(plain, &dual, &at_c, &radius)
-        } else {
-            let d = self
-                .map
-                .pose_set(Dual::<1>::fixed(x), Dual::fixed(y), Dual::param(t, 0), true);
-            let dual = self.eval(&d.wrist, &d.rotation, Some(plain.sx));
-            let c = self.map.pose_set(x, y, Interval::point(ct), true);
-            let at_c = self.eval(&c.wrist, &c.rotation, Some(plain.sx));
-            tighten(plain, &dual, &at_c, &[rt])
-        }
-    }
-
     /// `solve_dh` of `panda.rs` over the pose set with frame 6's origin `w` (DH base) and
     /// rotation `r06` (row-major: `r[i][j]` = component `i` of axis `j`); the elbow
     /// vector's x signs `sx` as given (the mean-value form takes the plain evaluation's),
     /// else from this evaluation.
-    fn eval<T: Scalar>(&self, w: &[T; 3], r06: &Rot<T>, sx: Option<[f64; 2]>) -> PandaEval<T> {
+    fn quantities<T: Scalar>(
+        &self,
+        w: &[T; 3],
+        r06: &Rot<T>,
+        sx: Option<[f64; 2]>,
+    ) -> PandaEval<T> {
         let p = self.arm.parameters();
         let (l24, l46, beta) = self.arm.elbow_lengths();
         let zero = T::constant(0.0);
@@ -261,7 +201,7 @@ impl<'r> PandaPlane<'r> {
     }
 
     /// The three-valued answers from (tightened) enclosures (see the module docs).
-    fn decide(&self, e: &PandaEval<Interval>) -> BranchReach {
+    fn answers(&self, e: &PandaEval<Interval>) -> BranchReach {
         let mut out = BranchReach::UNKNOWN;
         let limits = self.arm.limits();
         let slack_tri = |s: Interval| {
@@ -332,6 +272,36 @@ impl<'r> PandaPlane<'r> {
             }
         }
         out
+    }
+}
+
+impl PatchForm for PandaPlane<'_> {
+    type Eval<T: Scalar> = PandaEval<T>;
+
+    fn map(&self) -> &PlaneMap {
+        &self.map
+    }
+
+    fn eval<T: Scalar>(
+        &self,
+        set: &PoseSet<T>,
+        plain: Option<&PandaEval<Interval>>,
+    ) -> PandaEval<T> {
+        self.quantities(&set.wrist, &set.rotation, plain.map(|p| p.sx))
+    }
+
+    fn tighten<const N: usize>(
+        plain: &PandaEval<Interval>,
+        dual: &PandaEval<Dual<N>>,
+        at_c: &PandaEval<Interval>,
+        radius: &[f64; N],
+    ) -> PandaEval<Interval> {
+        tighten(plain, dual, at_c, radius)
+    }
+
+    /// The Panda applies its own limits (those of its model, from the chain at load).
+    fn decide(&self, e: &PandaEval<Interval>, _limits: &JointLimits) -> BranchReach {
+        self.answers(e)
     }
 }
 

@@ -619,6 +619,90 @@ fn wrap_within(q: Interval, lower: f64, upper: f64) -> Option<Interval> {
     (shifted.lo() >= lo && shifted.hi() <= hi).then_some(shifted)
 }
 
+/// A closed form evaluated over grasp-plane patches step by step (the UR's and the Panda's
+/// interval forms, `ur_reach.rs` and `panda_reach.rs`): its quantities over a pose set in any
+/// number type, their intersection with the mean-value form, and its three-valued decision.
+pub(crate) trait PatchForm {
+    /// The closed form's quantities in number type `T`.
+    type Eval<T: Scalar>: Copy;
+    /// The grasp plane's map from patch parameters to poses.
+    fn map(&self) -> &PlaneMap;
+    /// The quantities over `set`; `plain`, when given, is the plain evaluation of the same
+    /// patch, whose discrete choices this one repeats.
+    fn eval<T: Scalar>(
+        &self,
+        set: &PoseSet<T>,
+        plain: Option<&Self::Eval<Interval>>,
+    ) -> Self::Eval<T>;
+    /// `plain` intersected with its mean-value form (`dual` over the box of half-widths
+    /// `radius`, `at_c` at its centre).
+    fn tighten<const N: usize>(
+        plain: &Self::Eval<Interval>,
+        dual: &Self::Eval<Dual<N>>,
+        at_c: &Self::Eval<Interval>,
+        radius: &[f64; N],
+    ) -> Self::Eval<Interval>;
+    /// The three-valued answers from (tightened) enclosures.
+    fn decide(&self, e: &Self::Eval<Interval>, limits: &JointLimits) -> BranchReach;
+}
+
+/// Three-valued reach of the branches `open` over the patch `x × y × θ` by `form`: plain
+/// intervals, then, for what stays unsure, the mean-value form over all three parameters
+/// (`Some(true)`) or over θ only (`Some(false)`).
+pub(crate) fn patch_reach<F: PatchForm>(
+    form: &F,
+    limits: &JointLimits,
+    [x, y, t]: [Interval; 3],
+    open: u8,
+    mean: Option<bool>,
+) -> BranchReach {
+    let set = form.map().pose_set(x, y, t, true);
+    let plain = form.eval(&set, None);
+    let first = form.decide(&plain, limits);
+    let open = first.unsure() & open;
+    let Some(full) = mean.filter(|_| open != 0) else {
+        return first;
+    };
+    let (cx, cy, ct) = (x.mid(), y.mid(), t.mid());
+    let rt = (t.hi() - ct).max(ct - t.lo());
+    let map = form.map();
+    let tight = if full {
+        let d = map.pose_set(
+            Dual::<3>::param(x, 0),
+            Dual::param(y, 1),
+            Dual::param(t, 2),
+            true,
+        );
+        let c = map.pose_set(
+            Interval::point(cx),
+            Interval::point(cy),
+            Interval::point(ct),
+            true,
+        );
+        let radius = [
+            (x.hi() - cx).max(cx - x.lo()),
+            (y.hi() - cy).max(cy - y.lo()),
+            rt,
+        ];
+        F::tighten(
+            &plain,
+            &form.eval(&d, Some(&plain)),
+            &form.eval(&c, Some(&plain)),
+            &radius,
+        )
+    } else {
+        let d = map.pose_set(Dual::<1>::fixed(x), Dual::fixed(y), Dual::param(t, 0), true);
+        let c = map.pose_set(x, y, Interval::point(ct), true);
+        F::tighten(
+            &plain,
+            &form.eval(&d, Some(&plain)),
+            &form.eval(&c, Some(&plain)),
+            &[rt],
+        )
+    };
+    first.refine(form.decide(&tight, limits))
+}
+
 /// A quantity's plain enclosure `p` intersected with its mean-value form: `c` evaluated at
 /// the box centre, `d` (value and derivative enclosures) over the box of half-widths
 /// `radius`; `angle` for an unwrapped angle (arcs aligned by a multiple of 2π first).
@@ -883,7 +967,13 @@ impl<'r> GraspPlaneReach<'r> {
                     MeanValue::Full => Some(true),
                     MeanValue::Theta => Some(false),
                 };
-                return ur.reach(limits, ordered(x), ordered(y), ordered(theta), open, mean);
+                return patch_reach(
+                    &**ur,
+                    limits,
+                    [ordered(x), ordered(y), ordered(theta)],
+                    open,
+                    mean,
+                );
             }
             PlaneModel::Panda(panda) => {
                 let mean = match mean_value {
@@ -891,7 +981,13 @@ impl<'r> GraspPlaneReach<'r> {
                     MeanValue::Full => Some(true),
                     MeanValue::Theta => Some(false),
                 };
-                return panda.reach(ordered(x), ordered(y), ordered(theta), open, mean);
+                return patch_reach(
+                    &**panda,
+                    limits,
+                    [ordered(x), ordered(y), ordered(theta)],
+                    open,
+                    mean,
+                );
             }
         };
         let need_t6 = self.need_t6;

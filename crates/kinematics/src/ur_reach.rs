@@ -22,7 +22,7 @@ use glam::DAffine3;
 
 use crate::chain::JointLimits;
 use crate::interval::{Dual, Interval, Scalar, Tri};
-use crate::reach::{BranchReach, PlaneMap, Rot, mean_value, within_wrapped};
+use crate::reach::{BranchReach, PatchForm, PlaneMap, PoseSet, Rot, mean_value, within_wrapped};
 use crate::ur::{UrArm, UrBranch, UrElbow, UrShoulder, UrWrist};
 
 /// Margin of `|sin θ5|` above 0 for a sure answer (θ6 is taken from `atan2(∓zy, ±zx)`).
@@ -43,7 +43,7 @@ const UNIT_SLACK: f64 = 1e-13;
 
 /// The closed form's quantities over a pose set.
 #[derive(Clone, Copy, Debug)]
-struct UrEval<T> {
+pub(crate) struct UrEval<T> {
     /// `|p5_xy|² − d4²`.
     disc: T,
     /// `|p5_xy|²`.
@@ -85,77 +85,9 @@ impl<'r> UrPlane<'r> {
         }
     }
 
-    /// Three-valued reach of every branch in `open` over the patch `x × y × θ`: plain
-    /// intervals, then, for what stays unsure, the mean-value form over all three
-    /// parameters (`Some(true)`) or over θ only (`Some(false)`).
-    pub(crate) fn reach(
-        &self,
-        limits: &JointLimits,
-        x: Interval,
-        y: Interval,
-        t: Interval,
-        open: u8,
-        mean: Option<bool>,
-    ) -> BranchReach {
-        let set = self.map.pose_set(x, y, t, true);
-        let plain = self.eval(&set.wrist, &set.rotation);
-        let first = self.decide(&plain, limits);
-        let open = first.unsure() & open;
-        match mean {
-            Some(full) if open != 0 => {
-                first.refine(self.decide(&self.tightened(&plain, x, y, t, full), limits))
-            }
-            _ => first,
-        }
-    }
-
-    /// `plain` intersected with the mean-value form over the patch (all three parameters,
-    /// or θ only).
-    fn tightened(
-        &self,
-        plain: &UrEval<Interval>,
-        x: Interval,
-        y: Interval,
-        t: Interval,
-        full: bool,
-    ) -> UrEval<Interval> {
-        let (cx, cy, ct) = (x.mid(), y.mid(), t.mid());
-        let rt = (t.hi() - ct).max(ct - t.lo());
-        if full {
-            let d = self.map.pose_set(
-                Dual::<3>::param(x, 0),
-                Dual::param(y, 1),
-                Dual::param(t, 2),
-                true,
-            );
-            let dual = self.eval(&d.wrist, &d.rotation);
-            let c = self.map.pose_set(
-                Interval::point(cx),
-                Interval::point(cy),
-                Interval::point(ct),
-                true,
-            );
-            let at_c = self.eval(&c.wrist, &c.rotation);
-            let radius = [
-                (x.hi() - cx).max(cx - x.lo()),
-                (y.hi() - cy).max(cy - y.lo()),
-                rt,
-            ];
-            tighten(plain, &dual, &at_c, &radius)
-        } else {
-            let d = self
-                .map
-                .pose_set(Dual::<1>::fixed(x), Dual::fixed(y), Dual::param(t, 0), true);
-            let dual = self.eval(&d.wrist, &d.rotation);
-            let c = self.map.pose_set(x, y, Interval::point(ct), true);
-            let at_c = self.eval(&c.wrist, &c.rotation);
-            tighten(plain, &dual, &at_c, &[rt])
-        }
-    }
-
     /// `solve_dh` of `ur.rs` over the pose set with `p5` = `wrist` (DH base) and DH frame 6's
     /// rotation `r` (row-major: `r[i][j]` = component `i` of axis `j`).
-    fn eval<T: Scalar>(&self, p5: &[T; 3], r: &Rot<T>) -> UrEval<T> {
+    fn quantities<T: Scalar>(&self, p5: &[T; 3], r: &Rot<T>) -> UrEval<T> {
         let p = self.arm.parameters();
         let zero = T::constant(0.0);
         let radial2 = p5[0].sqr() + p5[1].sqr();
@@ -238,7 +170,7 @@ impl<'r> UrPlane<'r> {
     }
 
     /// The three-valued answers from (tightened) enclosures (see the module docs).
-    fn decide(&self, e: &UrEval<Interval>, limits: &JointLimits) -> BranchReach {
+    fn answers(&self, e: &UrEval<Interval>, limits: &JointLimits) -> BranchReach {
         let mut out = BranchReach::UNKNOWN;
         let scale = e
             .radial2
@@ -309,6 +241,31 @@ impl<'r> UrPlane<'r> {
             }
         }
         out
+    }
+}
+
+impl PatchForm for UrPlane<'_> {
+    type Eval<T: Scalar> = UrEval<T>;
+
+    fn map(&self) -> &PlaneMap {
+        &self.map
+    }
+
+    fn eval<T: Scalar>(&self, set: &PoseSet<T>, _plain: Option<&UrEval<Interval>>) -> UrEval<T> {
+        self.quantities(&set.wrist, &set.rotation)
+    }
+
+    fn tighten<const N: usize>(
+        plain: &UrEval<Interval>,
+        dual: &UrEval<Dual<N>>,
+        at_c: &UrEval<Interval>,
+        radius: &[f64; N],
+    ) -> UrEval<Interval> {
+        tighten(plain, dual, at_c, radius)
+    }
+
+    fn decide(&self, e: &UrEval<Interval>, limits: &JointLimits) -> BranchReach {
+        self.answers(e, limits)
     }
 }
 

@@ -159,6 +159,21 @@ fn compare(
     }
 }
 
+/// A random grasp frame world ← grasp in the arm's reach: any orientation, its origin at a
+/// distance `r[0] + r[1]·u` from the base's z axis and a height `z[0] + z[1]·u` (base frame).
+fn random_plane(rng: &mut Rng, world_base: DAffine3, r: [f64; 2], z: [f64; 2]) -> DAffine3 {
+    let axis = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
+    let rot = DMat3::from_quat(DQuat::from_axis_angle(axis, rng.next() * 6.2));
+    let radius = r[0] + r[1] * rng.next();
+    let phi = (rng.next() - 0.5) * 5.0;
+    let origin = DVec3::new(
+        radius * phi.cos(),
+        radius * phi.sin(),
+        z[0] + z[1] * rng.next(),
+    );
+    world_base * DAffine3::from_mat3_translation(rot, origin)
+}
+
 fn print(label: &str, c: &Counts) {
     eprintln!(
         "{label}: {} allowed (cell, slice, branch) checked, 0 unsound; miss share pointwise {:.2} % of {}, per unit {:.2} % of {}",
@@ -233,12 +248,7 @@ fn random_planes_constraint_is_sound_and_its_misses_are_measured() {
     let mut rng = Rng(0x5eed);
     let mut counts = Counts::default();
     for _ in 0..12 {
-        let axis = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
-        let rot = DMat3::from_quat(DQuat::from_axis_angle(axis, rng.next() * 6.2));
-        let r = 0.2 + 0.6 * rng.next();
-        let phi = (rng.next() - 0.5) * 5.0;
-        let origin = DVec3::new(r * phi.cos(), r * phi.sin(), 0.1 + 1.0 * rng.next());
-        let pose = world_base * DAffine3::from_mat3_translation(rot, origin);
+        let pose = random_plane(&mut rng, world_base, [0.2, 0.6], [0.1, 1.0]);
         let i0 = (rng.next() * 120.0) as i64;
         let j0 = (rng.next() * 120.0) as i64;
         let slices: Vec<usize> = (0..2).map(|_| (rng.next() * 64.0) as usize).collect();
@@ -283,13 +293,7 @@ fn ur5_and_panda_constraints_are_sound_and_their_misses_are_measured() {
             let poses = if case < 4 {
                 own
             } else {
-                let axis =
-                    DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize();
-                let rot = DMat3::from_quat(DQuat::from_axis_angle(axis, rng.next() * 6.2));
-                let r = 0.2 + 0.5 * rng.next();
-                let phi = (rng.next() - 0.5) * 5.0;
-                let origin = DVec3::new(r * phi.cos(), r * phi.sin(), -0.2 + 0.9 * rng.next());
-                let pose = world_base * DAffine3::from_mat3_translation(rot, origin);
+                let pose = random_plane(&mut rng, world_base, [0.2, 0.5], [-0.2, 0.9]);
                 [pose, pose]
             };
             let i0 = (rng.next() * 120.0) as i64;
