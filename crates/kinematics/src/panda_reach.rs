@@ -23,7 +23,9 @@ use crate::chain::JointLimits;
 use crate::interval::{Dual, Interval, Scalar, Tri, strictly_negative};
 use crate::joint_lines::rot_x_quarter;
 use crate::panda::{PandaArm, PandaBranch, PandaElbow, PandaShoulder, PandaWrist};
-use crate::reach::{BranchReach, PatchForm, PlaneMap, PoseSet, Rot, mean_value, within_wrapped};
+use crate::reach::{
+    BranchReach, PatchForm, PlaneMap, PoseSet, Rot, mean_value, mean_value_rows, within_wrapped,
+};
 
 /// Margin of the elbow triangle's slacks, `h²` and the lean of axis 3 above 0 for a sure
 /// answer (metres, m², and sine).
@@ -344,41 +346,11 @@ fn tighten<const N: usize>(
     radius: &[f64; N],
 ) -> PandaEval<Interval> {
     let mut out = *plain;
-    for (q, slot) in out.slack.iter_mut().enumerate() {
-        *slot = mean_value(plain.slack[q], &dual.slack[q], at_c.slack[q], radius, false);
+    for ((slot, d), c) in out.slack.iter_mut().zip(&dual.slack).zip(&at_c.slack) {
+        *slot = mean_value(*slot, d, *c, radius, false);
     }
-    for (k, row) in out.elbow.iter_mut().enumerate() {
-        for (q, slot) in row.iter_mut().enumerate() {
-            *slot = mean_value(
-                plain.elbow[k][q],
-                &dual.elbow[k][q],
-                at_c.elbow[k][q],
-                radius,
-                E_ANGLE[q],
-            );
-        }
-    }
-    for (k, row) in out.wrist.iter_mut().enumerate() {
-        for (q, slot) in row.iter_mut().enumerate() {
-            *slot = mean_value(
-                plain.wrist[k][q],
-                &dual.wrist[k][q],
-                at_c.wrist[k][q],
-                radius,
-                W_ANGLE[q],
-            );
-        }
-    }
-    for (b, row) in out.arm.iter_mut().enumerate() {
-        for (q, slot) in row.iter_mut().enumerate() {
-            *slot = mean_value(
-                plain.arm[b][q],
-                &dual.arm[b][q],
-                at_c.arm[b][q],
-                radius,
-                true,
-            );
-        }
-    }
+    mean_value_rows(&mut out.elbow, &dual.elbow, &at_c.elbow, radius, &E_ANGLE);
+    mean_value_rows(&mut out.wrist, &dual.wrist, &at_c.wrist, radius, &W_ANGLE);
+    mean_value_rows(&mut out.arm, &dual.arm, &at_c.arm, radius, &[true; 3]);
     out
 }

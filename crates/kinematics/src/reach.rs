@@ -744,6 +744,23 @@ pub(crate) fn mean_value<const N: usize>(
     base.intersect(mv).unwrap_or(base)
 }
 
+/// Each quantity of a table of rows of `plain` (out) intersected with its mean-value form
+/// ([`mean_value`]): `dual` and `at_c` the same table over the box and at its centre;
+/// `angle[q]` for the columns that are unwrapped angles.
+pub(crate) fn mean_value_rows<const R: usize, const Q: usize, const N: usize>(
+    out: &mut [[Interval; Q]; R],
+    dual: &[[Dual<N>; Q]; R],
+    at_c: &[[Interval; Q]; R],
+    radius: &[f64; N],
+    angle: &[bool; Q],
+) {
+    for ((row, d), c) in out.iter_mut().zip(dual).zip(at_c) {
+        for (q, slot) in row.iter_mut().enumerate() {
+            *slot = mean_value(*slot, &d[q], c[q], radius, angle[q]);
+        }
+    }
+}
+
 /// Intersects every quantity of the plain evaluation `plain` with its mean-value form: `at_c`
 /// evaluated at the box centre, `dual` over the box of half-widths `radius`.
 fn tighten<const N: usize>(

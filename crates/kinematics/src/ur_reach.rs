@@ -22,7 +22,9 @@ use glam::DAffine3;
 
 use crate::chain::JointLimits;
 use crate::interval::{Dual, Interval, Scalar, Tri};
-use crate::reach::{BranchReach, PatchForm, PlaneMap, PoseSet, Rot, mean_value, within_wrapped};
+use crate::reach::{
+    BranchReach, PatchForm, PlaneMap, PoseSet, Rot, mean_value, mean_value_rows, within_wrapped,
+};
 use crate::ur::{UrArm, UrBranch, UrElbow, UrShoulder, UrWrist};
 
 /// Margin of `|sin θ5|` above 0 for a sure answer (θ6 is taken from `atan2(∓zy, ±zx)`).
@@ -278,27 +280,7 @@ fn tighten<const N: usize>(
 ) -> UrEval<Interval> {
     let mut out = *plain;
     out.disc = mean_value(plain.disc, &dual.disc, at_c.disc, radius, false);
-    for (k, row) in out.path.iter_mut().enumerate() {
-        for (q, slot) in row.iter_mut().enumerate() {
-            *slot = mean_value(
-                plain.path[k][q],
-                &dual.path[k][q],
-                at_c.path[k][q],
-                radius,
-                P_ANGLE[q],
-            );
-        }
-    }
-    for (b, row) in out.arm.iter_mut().enumerate() {
-        for (q, slot) in row.iter_mut().enumerate() {
-            *slot = mean_value(
-                plain.arm[b][q],
-                &dual.arm[b][q],
-                at_c.arm[b][q],
-                radius,
-                true,
-            );
-        }
-    }
+    mean_value_rows(&mut out.path, &dual.path, &at_c.path, radius, &P_ANGLE);
+    mean_value_rows(&mut out.arm, &dual.arm, &at_c.arm, radius, &[true; 3]);
     out
 }
