@@ -178,6 +178,23 @@ impl std::fmt::Debug for JointRegions {
     }
 }
 
+/// A box of grid cells `[lo, hi)` cut in two across its longest side (in joint angle: cells
+/// × `step`; ties to the lower joint): the lower half, then the upper half. A side of one cell
+/// is never cut; a box of one cell comes back as itself and an empty box.
+pub fn halve_box(lo: [usize; 3], hi: [usize; 3], step: [f64; 3]) -> [([usize; 3], [usize; 3]); 2] {
+    let count: [usize; 3] = std::array::from_fn(|k| hi[k].saturating_sub(lo[k]));
+    let widths: [f64; 3] = std::array::from_fn(|k| count[k] as f64 * step[k]);
+    let k = (0..3)
+        .filter(|&k| count[k] > 1)
+        .max_by(|&a, &b| widths[a].total_cmp(&widths[b]).then(b.cmp(&a)))
+        .unwrap_or(0);
+    let mid = lo[k] + count[k] / 2;
+    let (mut hi_a, mut lo_b) = (hi, lo);
+    hi_a[k] = mid;
+    lo_b[k] = mid;
+    [(lo, hi_a), (lo_b, hi)]
+}
+
 impl JointRegions {
     /// Joint regions of `robot` (base at `pose_world_base`) among `obstacles`.
     ///
@@ -371,18 +388,9 @@ impl JointRegions {
                 }
                 continue;
             }
-            // Halve the longest side (in joint angle, ties to the lower joint).
-            let widths: [f64; 3] = std::array::from_fn(|k| count[k] as f64 * self.axes[k].step);
-            let k = (0..3)
-                .filter(|&k| count[k] > 1)
-                .max_by(|&a, &b| widths[a].total_cmp(&widths[b]).then(b.cmp(&a)))
-                .unwrap_or(0);
-            let mid = lo[k] + count[k] / 2;
-            let (mut hi_a, mut lo_b) = (hi, lo);
-            hi_a[k] = mid;
-            lo_b[k] = mid;
-            stack.push((lo_b, hi));
-            stack.push((lo, hi_a));
+            let [a, b] = halve_box(lo, hi, self.axes.map(|a| a.step));
+            stack.push(b);
+            stack.push(a);
         }
         for i2 in 0..n[1] {
             for i1 in 0..n[0] {

@@ -58,7 +58,7 @@ mod wrist;
 pub use error::{ArmspaceError, Result};
 pub use handey_kinematics::ArmBranch;
 pub use joint_regions::{
-    JointRegions, JointResolution, JointStats, MAX_JOINT_GRID_CELLS, MAX_JOINT3_CELLS,
+    JointRegions, JointResolution, JointStats, MAX_JOINT_GRID_CELLS, MAX_JOINT3_CELLS, halve_box,
 };
 pub use wrist::{
     ArmConstraint, ArmResolution, ArmSpace, ArmStats, LazyWristPlane, WristPlane,

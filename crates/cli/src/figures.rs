@@ -393,6 +393,12 @@ pub fn figures_of(
                 if let Some(w) = whole {
                     arm.union_with(w);
                 }
+                let free_label = if whole.is_some() {
+                    "gripper-free"
+                } else {
+                    "gripper-free (arm evaluated inside)"
+                };
+                let gripper_free = blocked.complement();
                 let mut p = panel(format!("(a) {phase}: gripper and obstacles"), scene, d, ph);
                 p.region(
                     "gripper C-space obstacle",
@@ -408,15 +414,7 @@ pub fn figures_of(
                     ph,
                 );
                 p.region("arm constraint", &arm, Fill::ScanLines(ARM))
-                    .region(
-                        if whole.is_some() {
-                            "gripper-free"
-                        } else {
-                            "gripper-free (arm evaluated inside)"
-                        },
-                        &blocked.complement(),
-                        Fill::Outline(GRIPPER_FREE),
-                    );
+                    .region(free_label, &gripper_free, Fill::Outline(GRIPPER_FREE));
                 faces(&mut p, d);
                 s14.push(p);
                 let mut p = panel(format!("(c) {phase}: union"), scene, d, ph);
@@ -426,15 +424,7 @@ pub fn figures_of(
                     Fill::ScanLines(OBSTACLE),
                 )
                 .region("arm constraint", &arm, Fill::ScanLines(ARM))
-                .region(
-                    if whole.is_some() {
-                        "gripper-free"
-                    } else {
-                        "gripper-free (arm evaluated inside)"
-                    },
-                    &blocked.complement(),
-                    Fill::Outline(GRIPPER_FREE),
-                );
+                .region(free_label, &gripper_free, Fill::Outline(GRIPPER_FREE));
                 faces(&mut p, d);
                 s14.push(p);
             }

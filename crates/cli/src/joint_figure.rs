@@ -167,18 +167,10 @@ pub(crate) fn fill_window(regions: &mut JointRegions, window: [(usize, usize); 2
         if count == [1, 1, 1] {
             continue;
         }
-        // Halve the longest side (in joint angle, ties to the lower joint).
-        let widths: [f64; 3] = std::array::from_fn(|k| count[k] as f64 * size[k]);
-        let k = (0..3)
-            .filter(|&k| count[k] > 1)
-            .max_by(|&a, &b| widths[a].total_cmp(&widths[b]).then(b.cmp(&a)))
-            .unwrap_or(0);
-        let mid = lo[k] + count[k] / 2;
-        let (mut hi_a, mut lo_b) = (hi, lo);
-        hi_a[k] = mid;
-        lo_b[k] = mid;
-        stack.push((lo_b, hi));
-        stack.push((lo, hi_a));
+        // Halve the longest side (in joint angle), as the arm space's own fill does.
+        let [a, b] = handey_armspace::halve_box(lo, hi, size);
+        stack.push(b);
+        stack.push(a);
     }
     legal
 }

@@ -7,7 +7,10 @@
 use std::sync::OnceLock;
 
 use glam::DAffine3;
-use handey_kinematics::{Robot, Table, TableSettings, ToolSpec};
+use handey_kinematics::{Robot, Table};
+
+mod common;
+use common::small_table;
 use handey_planner::baseline::{Sampling, sampling_baseline};
 use handey_planner::{ArmInputs, ArmModel, PlanOptions, PlanOutcome, Planner, Stage, slice_centre};
 use handey_projection::project;
@@ -34,19 +37,7 @@ fn arm() -> &'static Arm {
     ARM.get_or_init(|| {
         let scene = load("boxed-in");
         let robot = Robot::from_urdf_file(&scene.robot.urdf).unwrap();
-        let tool = ToolSpec {
-            name: "infeasible-test".to_string(),
-            fingerprint: scene.gripper.fingerprint(),
-            source: "fixtures/grippers/parallel-jaw.ron".to_string(),
-            pose_flange_gripper: scene.gripper.pose_flange_gripper(),
-        };
-        let settings = TableSettings {
-            cell: 0.2,
-            normals: 24,
-            theta_bins: 8,
-            refine: 0,
-        };
-        let table = Table::build(&robot, &tool, &settings, |_| {}).unwrap();
+        let table = small_table(&robot, &scene);
         Arm { robot, table }
     })
 }

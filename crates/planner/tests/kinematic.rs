@@ -5,7 +5,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use glam::{DAffine3, DMat3, DQuat, DVec3};
-use handey_kinematics::{Robot, Table, TableSettings, ToolSpec};
+use handey_kinematics::{Robot, Table};
+
+mod common;
+use common::small_table;
 use handey_planner::testing::{GraspPlaneConstraints, RobotConstraints};
 use handey_planner::{ArmInputs, slice_range};
 use handey_projection::project;
@@ -183,22 +186,6 @@ fn print(label: &str, c: &Counts) {
         100.0 * c.unit_missed as f64 / c.unit_feasible.max(1) as f64,
         c.unit_feasible
     );
-}
-
-fn small_table(robot: &Robot, scene: &Scene) -> Table {
-    let tool = ToolSpec {
-        name: "kinematic-test".into(),
-        fingerprint: scene.gripper.fingerprint(),
-        source: "fixtures/grippers/parallel-jaw.ron".into(),
-        pose_flange_gripper: scene.gripper.pose_flange_gripper(),
-    };
-    let settings = TableSettings {
-        cell: 0.2,
-        normals: 24,
-        theta_bins: 8,
-        refine: 0,
-    };
-    Table::build(robot, &tool, &settings, |_| {}).unwrap()
 }
 
 /// fig6's own grasp planes (the best pair at pickup and putdown), with and without a table.

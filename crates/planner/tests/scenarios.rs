@@ -11,7 +11,10 @@ use std::sync::OnceLock;
 
 use glam::{DAffine3, DVec3};
 use handey_gross::{CollisionModel, Resolution};
-use handey_kinematics::{Robot, Table, TableSettings, ToolSpec};
+use handey_kinematics::{Robot, Table};
+
+mod common;
+use common::small_table;
 use handey_planner::{
     ArmInputs, Config, MotionOptions, PlanOptions, PlanReport, Planner, PlannerError, SegmentName,
     Stage, slice_centre, slice_of,
@@ -42,26 +45,6 @@ fn arm() -> &'static Arm {
         let table = small_table(&robot, &scene);
         Arm { robot, table }
     })
-}
-
-/// A small table for `robot` and the scene's gripper (a tenth of a second): the kinematic
-/// constraint is exact at the planner's resolution whatever the table (it proves what the
-/// table leaves open), so a coarse table plans the same grasps as the default one, only more
-/// slowly.
-fn small_table(robot: &Robot, scene: &Scene) -> Table {
-    let tool = ToolSpec {
-        name: "scenario-test".to_string(),
-        fingerprint: scene.gripper.fingerprint(),
-        source: "fixtures/grippers/parallel-jaw.ron".to_string(),
-        pose_flange_gripper: scene.gripper.pose_flange_gripper(),
-    };
-    let settings = TableSettings {
-        cell: 0.2,
-        normals: 24,
-        theta_bins: 8,
-        refine: 0,
-    };
-    Table::build(robot, &tool, &settings, |_| {}).unwrap()
 }
 
 /// The naive grasp: the most stable feature pair, the gripper at the slice whose θ points the
